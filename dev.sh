@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# Set-up, main job and tests for libsnow. Idempotent: a second run with
+# nothing changed only checks and rebuilds what changed.
+#
+#   ./dev.sh main   set up, build, run the main job on a built-in scene -> out/
+#   ./dev.sh test   set up, build, run every test (C, sanitizers, Python)
+set -euo pipefail
+cd "$(dirname "$0")"
+root=$PWD
+venv=$root/.venv
+
+log() { [ -n "${SNOW_QUIET:-}" ] || echo "== $*" >&2; }
+
+debian_packages=(build-essential pkg-config libhdf5-dev check python3-venv)
+
+setup_system() {
+  local missing=()
+  for p in "${debian_packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+  done
+  if [ ${#missing[@]} -gt 0 ]; then
+    log "installing Debian packages: ${missing[*]}"
+    local sudo=""
+    [ "$(id -u)" = 0 ] || sudo=sudo
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${missing[@]}" >/dev/null
+  fi
+}
+
+setup_python() {
+  if [ ! -x "$venv/bin/python" ]; then
+    log "creating $venv"
+    python3 -m venv "$venv"
+  fi
+  local stamp=$venv/.requirements.stamp
+  if [ ! -f "$stamp" ] || [ python/requirements.txt -nt "$stamp" ]; then
+    log "installing Python packages"
+    "$venv/bin/pip" install -q --upgrade pip
+    "$venv/bin/pip" install -q -r python/requirements.txt
+    touch "$stamp"
+  fi
+}
+
+# Configure (once), build and install into the venv: libsnow.so, snowtool,
+# headers, pkg-config file and the Python package.
+build() {
+  local dir=$1; shift
+  if [ ! -f "$dir/build.ninja" ]; then
+    log "configuring $dir"
+    "$venv/bin/meson" setup "$dir" --prefix="$venv" --libdir=lib "$@" >/dev/null
+  fi
+  "$venv/bin/meson" compile -C "$dir" >/dev/null
+}
+
+setup() {
+  setup_system
+  setup_python
+  export PATH=$venv/bin:$PATH
+  build build
+  "$venv/bin/meson" install -C build --quiet >/dev/null
+}
+
+main_job() {
+  setup
+  mkdir -p out
+  local tool=$venv/bin/snowtool
+  log "scene: lantern 128^3 with a 4-voxel snow layer"
+  "$tool" scene lantern --size 128 --snow-depth 4 -o out/lantern.h5
+  "$tool" info out/lantern.h5
+  log "preview picture"
+  "$venv/bin/python" -m libsnow.preview out/lantern.h5 out/lantern.png
+  log "done: pictures in out/"
+}
+
+run_tests() {
+  setup
+  log "C unit tests"
+  "$venv/bin/meson" test -C build --print-errorlogs
+  log "C unit tests under AddressSanitizer and UBSan"
+  build build-asan -Dbuildtype=debug -Db_sanitize=address,undefined -Dpython=false
+  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+    "$venv/bin/meson" test -C build-asan --print-errorlogs
+  log "Python tests"
+  "$venv/bin/python" -m pytest -q tests/python
+}
+
+case "${1:-}" in
+  main) main_job ;;
+  test) run_tests ;;
+  setup) setup ;;
+  *) echo "usage: ./dev.sh main|test|setup" >&2; exit 2 ;;
+esac

@@ -1,0 +1,14 @@
+/* libsnow: visual simulation of snow landscapes. The one header to include. */
+#ifndef SNOW_SNOW_H
+#define SNOW_SNOW_H
+
+#include "snow/export.h"
+#include "snow/status.h"
+#include "snow/rng.h"
+#include "snow/grid.h"
+#include "snow/history.h"
+#include "snow/scene.h"
+#include "snow/io.h"
+#include "snow/progress.h"
+
+#endif

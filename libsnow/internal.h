@@ -1,0 +1,90 @@
+/* Private to the library: the grid's layout, error helpers and checks shared
+ * by the stages. Never installed. */
+#ifndef SNOW_INTERNAL_H
+#define SNOW_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "snow/snow.h"
+
+#define SNOW_COOKIE 0x534e4f57u /* "SNOW" */
+
+/* Records a message for the calling thread and returns `status`. Never call
+ * inside an OpenMP region: workers record a code, the caller reports. */
+snow_status snow_fail(snow_status status, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/* Prefixes the calling thread's message with "context: ". */
+void snow_error_prefix(const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 1, 2)))
+#endif
+    ;
+
+#define SNOW_RETURN_IF(cond, status, ...) \
+    do { if (cond) return snow_fail((status), __VA_ARGS__); } while (0)
+#define SNOW_FORWARD(expr) \
+    do { snow_status snow_fwd_rc_ = (expr); if (snow_fwd_rc_ != SNOW_OK) return snow_fwd_rc_; } while (0)
+#define SNOW_CHECK_DEF(def, what) \
+    SNOW_RETURN_IF((def) == NULL || (def)->cookie != SNOW_COOKIE, SNOW_ERR_DEF, \
+                   "%s: not initialised by its default function", (what))
+
+typedef struct snow_attr {
+    char key[64];
+    snow_attr_type type;
+    int count;            /* doubles held (1 for int and string) */
+    int64_t i;
+    double *d;
+    char *s;
+} snow_attr;
+
+struct snow_history_entry {
+    char name[48];        /* "<n>_<stage>" */
+    int attr_count, attr_capacity;
+    snow_attr *attrs;
+};
+
+typedef struct snow_array {
+    char path[128];
+    snow_dtype dtype;
+    int ndim;
+    int64_t shape[4];
+    void *data;
+} snow_array;
+
+struct snow_grid {
+    int nx, ny, nz;
+    int64_t count;        /* nx*ny*nz */
+    double voxel_size;
+    double origin[3];
+    double time;
+    int64_t step;
+    uint8_t *material;
+    float *temperature;       /* NULL if absent */
+    uint32_t *deposit_step;   /* NULL if absent */
+    int history_count, history_capacity;
+    snow_history_entry *history;
+    int array_count, array_capacity;
+    snow_array *arrays;
+};
+
+/* Linear index of (x, y, z) in the [z][y][x] layout. */
+static inline size_t snow_index(const snow_grid *g, int x, int y, int z)
+{
+    return ((size_t)z * (size_t)g->ny + (size_t)y) * (size_t)g->nx + (size_t)x;
+}
+
+/* nx*ny*nz without overflow, against a limit; the message names `what`. */
+snow_status snow_check_dims(int64_t nx, int64_t ny, int64_t nz, int64_t max_voxels,
+                            const char *what);
+
+/* Adds an already-filled history entry (used by the reader). */
+snow_status snow_history_adopt(snow_grid *g, const char *name, snow_history_entry **out);
+void snow_history_entry_clear(snow_history_entry *e);
+
+int snow_is_finite(double v);
+
+#endif

@@ -1,0 +1,42 @@
+libsnow_sources = files(
+  'status.c',
+  'rng.c',
+  'grid.c',
+  'history.c',
+  'scene_shapes.c',
+  'scene_builtin.c',
+  'io_common.c',
+  'io_read.c',
+  'io_write.c',
+)
+
+libsnow_deps = [openmp_dep, hdf5_dep, m_dep]
+
+libsnow_lib = shared_library('snow', libsnow_sources,
+  include_directories: [public_inc, config_inc, include_directories('../data')],
+  dependencies: libsnow_deps,
+  c_args: ['-DSNOW_BUILDING_LIBRARY'],
+  gnu_symbol_visibility: 'hidden',
+  version: meson.project_version(),
+  install: true)
+
+# For users: only include/.
+libsnow_dep = declare_dependency(link_with: libsnow_lib, include_directories: public_inc)
+
+# For the tests: internal headers too (a static copy exposes hidden symbols).
+libsnow_internal_lib = static_library('snow_internal', libsnow_sources,
+  include_directories: [public_inc, config_inc, include_directories('../data')],
+  dependencies: libsnow_deps,
+  c_args: ['-DSNOW_BUILDING_LIBRARY'],
+  install: false)
+libsnow_internal_dep = declare_dependency(link_with: libsnow_internal_lib,
+  include_directories: [public_inc, config_inc, include_directories('.')],
+  dependencies: libsnow_deps)
+
+pkg = import('pkgconfig')
+pkg.generate(libsnow_lib,
+  name: 'libsnow',
+  description: 'Visual simulation of snow landscapes',
+  subdirs: [],
+  requires_private: [],
+  libraries_private: ['-lm'])

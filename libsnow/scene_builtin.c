@@ -1,0 +1,127 @@
+/* The built-in scenes (data/scenes.inc) at any grid size. */
+#include <math.h>
+#include <string.h>
+
+#include "internal.h"
+
+enum shape { BOX, FRUSTUM, SPHERE };
+
+typedef struct part {
+    const char *scene;
+    enum shape shape;
+    uint8_t material;
+    double p[8];
+} part;
+
+static const part parts[] = {
+#define PART(scene, shape, material, a, b, c, d, e, f, g, h) {scene, shape, material, {a, b, c, d, e, f, g, h}},
+#include "scenes.inc"
+#undef PART
+};
+
+static const struct {
+    const char *name;
+    const char *description;
+} scenes[] = {
+    {"ground", "flat ground"},
+    {"post", "a square post (0.3 of the grid wide, top at half height) on flat ground"},
+    {"lantern", "a Japanese stone lantern (base, shaft, fire box, wide roof, finial) on flat ground"},
+    {"cylinder", "an upright cylinder (radius 0.1 of the grid) on flat ground"},
+};
+
+enum { SCENE_COUNT = sizeof scenes / sizeof scenes[0] };
+
+/* Thickness of the ground slab as a fraction of the grid edge. */
+static const double GROUND_FRACTION = 0.04;
+
+int snow_scene_count(void) { return SCENE_COUNT; }
+
+const char *snow_scene_name(int index)
+{
+    return index >= 0 && index < SCENE_COUNT ? scenes[index].name : NULL;
+}
+
+const char *snow_scene_description(int index)
+{
+    return index >= 0 && index < SCENE_COUNT ? scenes[index].description : NULL;
+}
+
+snow_scene_def snow_scene_def_default(void)
+{
+    snow_scene_def def;
+    memset(&def, 0, sizeof def);
+    def.name = "lantern";
+    def.size = 128;
+    def.voxel_size = 0.02;
+    def.snow_depth = 0;
+    def.cookie = SNOW_COOKIE;
+    return def;
+}
+
+static int scene_index(const char *name)
+{
+    for (int i = 0; i < SCENE_COUNT; ++i)
+        if (strcmp(scenes[i].name, name) == 0) return i;
+    return -1;
+}
+
+static snow_status paint(snow_grid *g, const part *pt, double edge, double ground_top)
+{
+    const double *p = pt->p;
+    if (pt->shape == BOX) {
+        const double lo[3] = {p[0] * edge, p[1] * edge, ground_top + p[2] * edge};
+        const double hi[3] = {p[3] * edge, p[4] * edge, ground_top + p[5] * edge};
+        return snow_grid_fill_box(g, lo, hi, pt->material);
+    }
+    const double at[3] = {p[0] * edge, p[1] * edge, ground_top + p[2] * edge};
+    if (pt->shape == FRUSTUM)
+        return snow_grid_fill_frustum(g, at, p[3] * edge, p[4] * edge, p[5] * edge, pt->material);
+    return snow_grid_fill_sphere(g, at, p[3] * edge, pt->material);
+}
+
+snow_status snow_scene_build(const snow_scene_def *def, snow_grid **out)
+{
+    SNOW_RETURN_IF(out == NULL, SNOW_ERR_ARGUMENT, "snow_scene_build: out is NULL");
+    *out = NULL;
+    SNOW_CHECK_DEF(def, "snow_scene_def");
+    SNOW_RETURN_IF(def->name == NULL, SNOW_ERR_ARGUMENT, "scene name is NULL");
+    int which = scene_index(def->name);
+    SNOW_RETURN_IF(which < 0, SNOW_ERR_ARGUMENT,
+                   "unknown scene '%s' (built-in scenes: ground, post, lantern, cylinder)", def->name);
+    SNOW_RETURN_IF(def->size < SNOW_SCENE_SIZE_MIN || def->size > SNOW_SCENE_SIZE_MAX, SNOW_ERR_ARGUMENT,
+                   "scene size %d is outside the allowed range %d..%d voxels", def->size,
+                   SNOW_SCENE_SIZE_MIN, SNOW_SCENE_SIZE_MAX);
+    SNOW_RETURN_IF(!(def->voxel_size > 0) || !snow_is_finite(def->voxel_size), SNOW_ERR_ARGUMENT,
+                   "voxel size %g must be a finite number > 0 m", def->voxel_size);
+    SNOW_RETURN_IF(def->snow_depth < 0 || def->snow_depth >= def->size, SNOW_ERR_ARGUMENT,
+                   "snow depth %d voxels is outside the allowed range 0..%d (the grid is %d voxels high)",
+                   def->snow_depth, def->size - 1, def->size);
+
+    snow_grid_def gd = snow_grid_def_default();
+    gd.nx = gd.ny = gd.nz = def->size;
+    gd.voxel_size = def->voxel_size;
+    snow_grid *g;
+    SNOW_FORWARD(snow_grid_create(&gd, &g));
+
+    double edge = def->size * def->voxel_size;
+    int ground_voxels = (int)lround(GROUND_FRACTION * def->size);
+    if (ground_voxels < 1) ground_voxels = 1;
+    double ground_top = ground_voxels * def->voxel_size;
+    const double lo[3] = {0, 0, 0}, hi[3] = {edge, edge, ground_top};
+    snow_status rc = snow_grid_fill_box(g, lo, hi, SNOW_GROUND);
+    for (size_t i = 0; rc == SNOW_OK && i < sizeof parts / sizeof parts[0]; ++i)
+        if (strcmp(parts[i].scene, def->name) == 0) rc = paint(g, &parts[i], edge, ground_top);
+    if (rc == SNOW_OK) rc = snow_grid_lay_snow(g, def->snow_depth);
+    snow_history_entry *h = NULL;
+    if (rc == SNOW_OK) rc = snow_grid_history_append(g, "scene", &h);
+    if (rc == SNOW_OK) rc = snow_history_set_string(h, "name", def->name);
+    if (rc == SNOW_OK) rc = snow_history_set_int(h, "size", def->size);
+    if (rc == SNOW_OK) rc = snow_history_set_double(h, "voxel_size", def->voxel_size);
+    if (rc == SNOW_OK) rc = snow_history_set_int(h, "snow_depth", def->snow_depth);
+    if (rc != SNOW_OK) {
+        snow_grid_free(g);
+        return rc;
+    }
+    *out = g;
+    return SNOW_OK;
+}

@@ -1,0 +1,29 @@
+"""libsnow: visual simulation of snow landscapes (Python bindings).
+
+    import libsnow
+    scene = libsnow.Scene.builtin("lantern", size=128, snow_depth=4)
+    scene.material[0]          # numpy view of the C grid, [z, y, x]
+    scene.save("lantern.h5")
+"""
+from ._errors import (SnowError, SnowFormatError, SnowInternalError, SnowIOError, SnowLimitError,
+                      SnowMemoryError, SnowStateError, SnowUnstableError, SnowValueError)
+from ._ffi import ffi as _ffi
+from ._ffi import lib as _lib
+from .scene import AIR, GROUND, OBJECT, SNOW, Scene
+
+__version__ = _ffi.string(_lib.snow_version()).decode()
+
+
+def builtin_scenes():
+    """{name: description} of the built-in scenes."""
+    return {
+        _ffi.string(_lib.snow_scene_name(i)).decode(): _ffi.string(_lib.snow_scene_description(i)).decode()
+        for i in range(_lib.snow_scene_count())
+    }
+
+
+__all__ = [
+    "AIR", "SNOW", "OBJECT", "GROUND", "Scene", "builtin_scenes",
+    "SnowError", "SnowValueError", "SnowFormatError", "SnowLimitError", "SnowUnstableError",
+    "SnowIOError", "SnowMemoryError", "SnowStateError", "SnowInternalError",
+]

@@ -1,0 +1,26 @@
+py = import('python').find_installation(pure: false)
+
+# Headers in dependency order: each may use the types of those before it.
+ffi_headers = files(
+  '../include/snow/status.h', '../include/snow/rng.h', '../include/snow/grid.h',
+  '../include/snow/history.h', '../include/snow/progress.h', '../include/snow/scene.h',
+  '../include/snow/io.h')
+
+ffi_c = custom_target('libsnow_ffi_c',
+  input: ['build_ffi.py'] + ffi_headers,
+  output: '_ffi.c',
+  command: [py, '@INPUT0@', '@OUTPUT@', ffi_headers])
+
+py.extension_module('_ffi', ffi_c,
+  dependencies: [libsnow_dep, py.dependency()],
+  c_args: ['-Wno-unused-parameter', '-Wno-pedantic', '-Wno-missing-field-initializers'],
+  install: true,
+  subdir: 'libsnow',
+  install_rpath: get_option('prefix') / get_option('libdir'))
+
+py.install_sources(
+  'libsnow/__init__.py',
+  'libsnow/_errors.py',
+  'libsnow/scene.py',
+  'libsnow/preview.py',
+  subdir: 'libsnow')

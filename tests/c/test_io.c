@@ -1,0 +1,1137 @@
+/* Scene files (SPEC section 2): exact round trips, the file's layout as other
+ * HDF5 readers see it, atomic writes, output-path checks, and every
+ * validation failure of the reader, each from its own bad file made here
+ * with the HDF5 C API. */
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <hdf5.h>
+
+#include "check_suite.h"
+#include "internal.h"
+
+/* ---- helpers ---- */
+
+/* No HDF5 file, group, dataset, named type or attribute left open. */
+static void assert_no_open_ids(void)
+{
+    ck_assert_int_eq(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL), 0);
+}
+
+static snow_grid *make_grid(int nx, int ny, int nz)
+{
+    snow_grid_def def = snow_grid_def_default();
+    def.nx = nx;
+    def.ny = ny;
+    def.nz = nz;
+    snow_grid *g = NULL;
+    ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_OK);
+    return g;
+}
+
+/* A valid 4x4x4 scene with temperature and deposit steps. */
+static void save_good(const char *path)
+{
+    snow_grid *g = make_grid(4, 4, 4);
+    ck_assert_int_eq(snow_grid_add_temperature(g, -5.0f), SNOW_OK);
+    ck_assert_int_eq(snow_grid_add_deposit_step(g), SNOW_OK);
+    snow_grid_material(g)[0] = SNOW_GROUND;
+    ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
+    snow_grid_free(g);
+    assert_no_open_ids();
+}
+
+static hid_t open_rw(const char *path)
+{
+    hid_t f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+    ck_assert_int_ge(f, 0);
+    return f;
+}
+
+static void close_file(hid_t f)
+{
+    ck_assert_int_ge(H5Fclose(f), 0);
+    assert_no_open_ids();
+}
+
+static void drop_attr(hid_t loc, const char *name)
+{
+    if (H5Aexists(loc, name) > 0) ck_assert_int_ge(H5Adelete(loc, name), 0);
+}
+
+/* Replaces attribute `name` with `n` values (n == 0: scalar) stored as
+ * `type`, given in memory as `mem`. */
+static void put_attr_as(hid_t loc, const char *name, hid_t type, hid_t mem, int n, const void *data)
+{
+    drop_attr(loc, name);
+    hsize_t dims[1] = {(hsize_t)n};
+    hid_t space = n == 0 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, dims, NULL);
+    hid_t a = H5Acreate2(loc, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+    ck_assert_int_ge(a, 0);
+    ck_assert_int_ge(H5Awrite(a, mem, data), 0);
+    H5Aclose(a);
+    H5Sclose(space);
+}
+
+static void put_attr(hid_t loc, const char *name, hid_t type, int n, const void *data)
+{
+    put_attr_as(loc, name, type, type, n, data);
+}
+
+/* A scalar fixed-length string attribute (as numpy bytes_ would write it). */
+static void put_fixed_string(hid_t loc, const char *name, const char *value)
+{
+    hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, strlen(value) > 0 ? strlen(value) : 1);
+    H5Tset_strpad(type, H5T_STR_NULLPAD);
+    put_attr(loc, name, type, 0, value);
+    H5Tclose(type);
+}
+
+static void put_f64(hid_t loc, const char *name, double v) { put_attr(loc, name, H5T_NATIVE_DOUBLE, 0, &v); }
+static void put_i64(hid_t loc, const char *name, int64_t v) { put_attr(loc, name, H5T_NATIVE_INT64, 0, &v); }
+
+/* Replaces dataset `path` (below the file root). `data` NULL: nothing
+ * written, so a chunked dataset of any declared size stays tiny. */
+static void put_dataset_as(hid_t file, const char *path, hid_t type, hid_t mem, int rank,
+                           const hsize_t *dims, const hsize_t *chunk, const void *data)
+{
+    H5E_auto2_t func;
+    void *data_;
+    H5Eget_auto2(H5E_DEFAULT, &func, &data_);
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL); /* a missing parent group is an error to H5Lexists */
+    htri_t has = H5Lexists(file, path, H5P_DEFAULT);
+    H5Eset_auto2(H5E_DEFAULT, func, data_);
+    if (has > 0) ck_assert_int_ge(H5Ldelete(file, path, H5P_DEFAULT), 0);
+    hid_t space = H5Screate_simple(rank, dims, NULL);
+    ck_assert_int_ge(space, 0);
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    if (chunk != NULL) ck_assert_int_ge(H5Pset_chunk(dcpl, rank, chunk), 0);
+    hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+    H5Pset_create_intermediate_group(lcpl, 1);
+    hid_t ds = H5Dcreate2(file, path, type, space, lcpl, dcpl, H5P_DEFAULT);
+    ck_assert_int_ge(ds, 0);
+    if (data != NULL) ck_assert_int_ge(H5Dwrite(ds, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), 0);
+    H5Dclose(ds);
+    H5Pclose(lcpl);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+}
+
+static void put_dataset(hid_t file, const char *path, hid_t type, int rank, const hsize_t *dims,
+                        const hsize_t *chunk, const void *data)
+{
+    put_dataset_as(file, path, type, type, rank, dims, chunk, data);
+}
+
+/* Overwrites one value of an existing 3-D dataset. */
+static void poke(hid_t file, const char *path, hid_t type, hsize_t z, hsize_t y, hsize_t x, const void *value)
+{
+    hid_t ds = H5Dopen2(file, path, H5P_DEFAULT);
+    ck_assert_int_ge(ds, 0);
+    hid_t fspace = H5Dget_space(ds);
+    hsize_t start[3] = {z, y, x}, one[3] = {1, 1, 1};
+    H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, NULL, one, NULL);
+    hid_t mspace = H5Screate_simple(3, one, NULL);
+    ck_assert_int_ge(H5Dwrite(ds, type, mspace, fspace, H5P_DEFAULT, value), 0);
+    H5Sclose(mspace);
+    H5Sclose(fspace);
+    H5Dclose(ds);
+}
+
+/* Loading fails with `want`; the message starts with the file path and
+ * names what is wrong (`needle`, and `needle2` when not NULL). */
+static void expect_load_fail(const char *path, const snow_load_def *def, snow_status want,
+                             const char *needle, const char *needle2)
+{
+    snow_grid *g = (snow_grid *)&g; /* must be reset to NULL */
+    snow_status rc = snow_grid_load(path, def, &g);
+    const char *msg = snow_last_error();
+    if (getenv("SNOW_TEST_VERBOSE") != NULL) printf("%s: %s\n", snow_status_name(rc), msg);
+    if (rc != want || strncmp(msg, path, strlen(path)) != 0 || strstr(msg, needle) == NULL
+        || (needle2 != NULL && strstr(msg, needle2) == NULL))
+        ck_abort_msg("load '%s': got %s \"%s\"; wanted %s naming '%s'%s%s", path, snow_status_name(rc), msg,
+                     snow_status_name(want), needle, needle2 ? " and " : "", needle2 ? needle2 : "");
+    ck_assert_ptr_null(g);
+    assert_no_open_ids();
+}
+
+/* A good file changed by `edit` must fail to load as stated. */
+typedef void (*edit_fn)(hid_t file);
+
+static void expect_edit_fails(const char *path, edit_fn edit, snow_status want, const char *needle,
+                              const char *needle2)
+{
+    save_good(path);
+    hid_t f = open_rw(path);
+    edit(f);
+    close_file(f);
+    expect_load_fail(path, NULL, want, needle, needle2);
+    unlink(path);
+}
+
+static void write_text(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "wb");
+    ck_assert_ptr_nonnull(f);
+    fputs(text, f);
+    fclose(f);
+}
+
+/* Number of entries in a folder other than "." and "..". */
+static int folder_entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    ck_assert_ptr_nonnull(d);
+    int n = 0;
+    for (struct dirent *e; (e = readdir(d)) != NULL;)
+        if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0) ++n;
+    closedir(d);
+    return n;
+}
+
+/* An empty scratch folder. */
+static void fresh_folder(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (d != NULL) {
+        char path[512];
+        for (struct dirent *e; (e = readdir(d)) != NULL;) {
+            if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
+            snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+            unlink(path);
+        }
+        closedir(d);
+    } else {
+        ck_assert_int_eq(mkdir(dir, 0777), 0);
+    }
+}
+
+static void assert_same_history(const snow_grid *a, const snow_grid *b)
+{
+    ck_assert_int_eq(snow_grid_history_count(a), snow_grid_history_count(b));
+    for (int i = 0; i < snow_grid_history_count(a); ++i) {
+        const snow_history_entry *ea = snow_grid_history_entry(a, i), *eb = snow_grid_history_entry(b, i);
+        ck_assert_str_eq(snow_history_name(ea), snow_history_name(eb));
+        ck_assert_int_eq(snow_history_attr_count(ea), snow_history_attr_count(eb));
+        for (int k = 0; k < snow_history_attr_count(ea); ++k) {
+            ck_assert_str_eq(snow_history_attr_key(ea, k), snow_history_attr_key(eb, k));
+            ck_assert_int_eq(snow_history_attr_type(ea, k), snow_history_attr_type(eb, k));
+            switch (snow_history_attr_type(ea, k)) {
+            case SNOW_ATTR_INT:
+                ck_assert_int_eq(snow_history_attr_int(ea, k), snow_history_attr_int(eb, k));
+                break;
+            case SNOW_ATTR_DOUBLE: {
+                double va[16], vb[16];
+                int na = snow_history_attr_doubles(ea, k, va, 16), nb = snow_history_attr_doubles(eb, k, vb, 16);
+                ck_assert_int_eq(na, nb);
+                ck_assert(na <= 16 && memcmp(va, vb, (size_t)na * sizeof(double)) == 0);
+                break;
+            }
+            case SNOW_ATTR_STRING:
+                ck_assert_str_eq(snow_history_attr_string(ea, k), snow_history_attr_string(eb, k));
+                break;
+            }
+        }
+    }
+}
+
+static void assert_same_grid(const snow_grid *a, const snow_grid *b)
+{
+    int ax, ay, az, bx, by, bz;
+    snow_grid_shape(a, &ax, &ay, &az);
+    snow_grid_shape(b, &bx, &by, &bz);
+    ck_assert(ax == bx && ay == by && az == bz);
+    size_t n = (size_t)snow_grid_voxel_count(a);
+    ck_assert(snow_grid_voxel_size(a) == snow_grid_voxel_size(b));
+    double oa[3], ob[3];
+    snow_grid_origin(a, oa);
+    snow_grid_origin(b, ob);
+    ck_assert(memcmp(oa, ob, sizeof oa) == 0);
+    ck_assert(snow_grid_time(a) == snow_grid_time(b));
+    ck_assert_int_eq(snow_grid_step(a), snow_grid_step(b));
+    ck_assert(memcmp(snow_grid_material_const(a), snow_grid_material_const(b), n) == 0);
+    const float *ta = snow_grid_temperature_const(a), *tb = snow_grid_temperature_const(b);
+    ck_assert((ta == NULL) == (tb == NULL));
+    if (ta) ck_assert(memcmp(ta, tb, n * sizeof(float)) == 0);
+    const uint32_t *da = snow_grid_deposit_step_const(a), *db = snow_grid_deposit_step_const(b);
+    ck_assert((da == NULL) == (db == NULL));
+    if (da) ck_assert(memcmp(da, db, n * sizeof(uint32_t)) == 0);
+    ck_assert_int_eq(snow_grid_array_count(a), snow_grid_array_count(b));
+    for (int i = 0; i < snow_grid_array_count(a); ++i) {
+        const char *path = snow_grid_array_path(a, i);
+        ck_assert_str_eq(path, snow_grid_array_path(b, i)); /* order kept too */
+        snow_dtype ta_, tb_;
+        int na, nb;
+        int64_t sa[4], sb[4];
+        const void *pa = snow_grid_array(a, path, &ta_, &na, sa);
+        const void *pb = snow_grid_array(b, path, &tb_, &nb, sb);
+        ck_assert(ta_ == tb_ && na == nb);
+        int64_t count = 1;
+        for (int k = 0; k < na; ++k) {
+            ck_assert_int_eq(sa[k], sb[k]);
+            count *= sa[k];
+        }
+        if (count > 0) ck_assert(memcmp(pa, pb, (size_t)count * snow_dtype_size(ta_)) == 0);
+    }
+    assert_same_history(a, b);
+}
+
+static snow_grid *load_ok(const char *path)
+{
+    snow_grid *g = NULL;
+    snow_status rc = snow_grid_load(path, NULL, &g);
+    if (rc != SNOW_OK) ck_abort_msg("load '%s': %s %s", path, snow_status_name(rc), snow_last_error());
+    assert_no_open_ids();
+    return g;
+}
+
+/* ---- round trips ---- */
+
+START_TEST(round_trip_is_exact)
+{
+    const char *path = SNOW_TEST_PATH("io_round_trip.h5");
+    snow_grid_def def = snow_grid_def_default();
+    def.nx = 5;
+    def.ny = 4;
+    def.nz = 3;
+    def.voxel_size = 0.025;
+    def.origin[0] = 1.5;
+    def.origin[1] = -2.25;
+    def.origin[2] = 0.1; /* not exact in binary: must survive bit for bit */
+    snow_grid *g;
+    ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_clock(g, 3600.123456789, 42), SNOW_OK);
+    ck_assert_int_eq(snow_grid_add_temperature(g, 0.0f), SNOW_OK);
+    ck_assert_int_eq(snow_grid_add_deposit_step(g), SNOW_OK);
+    for (int64_t i = 0; i < snow_grid_voxel_count(g); ++i) {
+        snow_grid_material(g)[i] = (uint8_t)(i % 4);
+        snow_grid_temperature(g)[i] = -20.0f + 0.37f * (float)i;
+        snow_grid_deposit_step(g)[i] = (uint32_t)(i * 7) + (i == 5 ? 4000000000u : 0u);
+    }
+    float pos[6][3];
+    for (int i = 0; i < 6; ++i)
+        for (int k = 0; k < 3; ++k) pos[i][k] = 0.1f * (float)(i * 3 + k);
+    const double radius[4] = {0.5, 1.0 / 3.0, 2.0, -0.0};
+    const uint8_t flags[4] = {0, 1, 255, 7};
+    const int32_t ids[2][2] = {{-1, 2}, {INT32_MIN, INT32_MAX}};
+    const int64_t big[1][1][2][3] = {{{{INT64_MIN, -1, 0}, {1, 2, INT64_MAX}}}};
+    const uint32_t u[3] = {0, 1, UINT32_MAX};
+    int64_t s_pos[2] = {6, 3}, s_none[2] = {0, 3}, s4[1] = {4}, s22[2] = {2, 2}, s_big[4] = {1, 1, 2, 3}, s3[1] = {3};
+    ck_assert_int_eq(snow_grid_set_array(g, "flakes/position", SNOW_DTYPE_F32, 2, s_pos, pos), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "flakes/velocity", SNOW_DTYPE_F32, 2, s_none, NULL), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "vortices/radius", SNOW_DTYPE_F64, 1, s4, radius), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "vortices/flags", SNOW_DTYPE_U8, 1, s4, flags), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "vortices/ids", SNOW_DTYPE_I32, 2, s22, ids), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "misc/big", SNOW_DTYPE_I64, 4, s_big, big), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "Misc/u", SNOW_DTYPE_U32, 1, s3, u), SNOW_OK);
+
+    snow_history_entry *e;
+    const double vals[3] = {1.0, -2.5, 1e-300};
+    ck_assert_int_eq(snow_grid_history_append(g, "fall", &e), SNOW_OK);
+    ck_assert_int_eq(snow_history_set_int(e, "seed", -5), SNOW_OK);
+    ck_assert_int_eq(snow_history_set_int(e, "big", INT64_MAX), SNOW_OK);
+    ck_assert_int_eq(snow_history_set_double(e, "dt", 0.1), SNOW_OK);
+    ck_assert_int_eq(snow_history_set_doubles(e, "wind", 3, vals), SNOW_OK);
+    ck_assert_int_eq(snow_history_set_string(e, "note", "snow \xc3\xa9t\xc3\xa9, \"quoted\""), SNOW_OK);
+    ck_assert_int_eq(snow_history_set_string(e, "empty", ""), SNOW_OK);
+    ck_assert_int_eq(snow_grid_history_append(g, "melt", &e), SNOW_OK);
+    ck_assert_int_eq(snow_history_set_int(e, "a_last_key", 1), SNOW_OK); /* order is creation, not names */
+    ck_assert_int_eq(snow_history_set_double(e, "A_first", 2.0), SNOW_OK);
+
+    ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
+    assert_no_open_ids();
+    snow_grid *back = load_ok(path);
+    assert_same_grid(g, back);
+
+    /* Saving what was loaded gives the same scene again. */
+    ck_assert_int_eq(snow_grid_save(back, path), SNOW_OK);
+    snow_grid *again = load_ok(path);
+    assert_same_grid(g, again);
+    snow_grid_free(again);
+    snow_grid_free(back);
+    snow_grid_free(g);
+    unlink(path);
+}
+END_TEST
+
+START_TEST(round_trip_without_optional_parts)
+{
+    const char *path = SNOW_TEST_PATH("io_minimal.h5");
+    snow_grid *g = make_grid(1, 1, 1);
+    snow_grid_material(g)[0] = SNOW_SNOW;
+    ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
+    snow_grid *back = load_ok(path);
+    assert_same_grid(g, back);
+    ck_assert_ptr_null(snow_grid_temperature_const(back));
+    ck_assert_ptr_null(snow_grid_deposit_step_const(back));
+    ck_assert_int_eq(snow_grid_array_count(back), 0);
+    ck_assert_int_eq(snow_grid_history_count(back), 0);
+    snow_grid_free(back);
+    snow_grid_free(g);
+    unlink(path);
+}
+END_TEST
+
+/* Several chunks per dataset (f32 slabs larger than one chunk). */
+START_TEST(round_trip_many_chunks)
+{
+    const char *path = SNOW_TEST_PATH("io_chunks.h5");
+    snow_grid *g = make_grid(300, 257, 9);
+    ck_assert_int_eq(snow_grid_add_temperature(g, 0.0f), SNOW_OK);
+    uint64_t s = 12345;
+    for (int64_t i = 0; i < snow_grid_voxel_count(g); ++i) {
+        s = s * 6364136223846793005ull + 1442695040888963407ull;
+        snow_grid_material(g)[i] = (uint8_t)((s >> 33) % 4);
+        snow_grid_temperature(g)[i] = (float)((s >> 40) % 1000) * -0.01f;
+    }
+    ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
+    snow_grid *back = load_ok(path);
+    assert_same_grid(g, back);
+    snow_grid_free(back);
+    snow_grid_free(g);
+    unlink(path);
+}
+END_TEST
+
+/* More than ten entries: name order would put 10_x before 2_x. */
+START_TEST(history_keeps_its_order)
+{
+    const char *path = SNOW_TEST_PATH("io_history.h5");
+    snow_grid *g = make_grid(2, 2, 2);
+    for (int i = 0; i < 12; ++i) {
+        snow_history_entry *e;
+        ck_assert_int_eq(snow_grid_history_append(g, i % 2 ? "melt" : "accumulate", &e), SNOW_OK);
+        ck_assert_int_eq(snow_history_set_int(e, "index", i), SNOW_OK);
+    }
+    ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
+    snow_grid *back = load_ok(path);
+    assert_same_grid(g, back);
+    ck_assert_str_eq(snow_history_name(snow_grid_history_entry(back, 11)), "11_melt");
+    snow_grid_free(back);
+    snow_grid_free(g);
+    unlink(path);
+}
+END_TEST
+
+/* ---- the file as other HDF5 readers see it ---- */
+
+static void assert_attr(hid_t loc, const char *name, H5T_class_t cls, int64_t elements)
+{
+    ck_assert_int_gt(H5Aexists(loc, name), 0);
+    hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+    hid_t t = H5Aget_type(a), s = H5Aget_space(a);
+    ck_assert_int_eq(H5Tget_class(t), cls);
+    ck_assert_int_eq(H5Sget_simple_extent_npoints(s), elements);
+    if (elements == 1) ck_assert_int_eq(H5Sget_simple_extent_type(s), H5S_SCALAR);
+    H5Sclose(s);
+    H5Tclose(t);
+    H5Aclose(a);
+}
+
+static void assert_dataset(hid_t file, const char *path, H5T_class_t cls, size_t size, int chunked)
+{
+    hid_t ds = H5Dopen2(file, path, H5P_DEFAULT);
+    ck_assert_int_ge(ds, 0);
+    hid_t t = H5Dget_type(ds), dcpl = H5Dget_create_plist(ds);
+    ck_assert_int_eq(H5Tget_class(t), cls);
+    ck_assert_uint_eq(H5Tget_size(t), size);
+    ck_assert_int_eq(H5Pget_layout(dcpl), chunked ? H5D_CHUNKED : H5D_CONTIGUOUS);
+    if (chunked) {
+        int found = 0;
+        for (int i = 0; i < H5Pget_nfilters(dcpl); ++i) {
+            unsigned flags, config;
+            size_t nvals = 0;
+            H5Z_filter_t f = H5Pget_filter2(dcpl, (unsigned)i, &flags, &nvals, NULL, 0, NULL, &config);
+            found |= f == H5Z_FILTER_DEFLATE ? 1 : f == H5Z_FILTER_SHUFFLE ? 2 : 0;
+        }
+        ck_assert_int_eq(found, 3);
+    }
+    H5Pclose(dcpl);
+    H5Tclose(t);
+    H5Dclose(ds);
+}
+
+static char *read_vlen_string(hid_t loc, const char *name)
+{
+    hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+    hid_t t = H5Aget_type(a);
+    ck_assert_int_gt(H5Tis_variable_str(t), 0);
+    char *raw = NULL;
+    ck_assert_int_ge(H5Aread(a, t, &raw), 0);
+    char *copy = malloc(strlen(raw) + 1);
+    strcpy(copy, raw);
+    H5free_memory(raw);
+    H5Tclose(t);
+    H5Aclose(a);
+    return copy;
+}
+
+START_TEST(file_layout_for_other_readers)
+{
+    const char *path = SNOW_TEST_PATH("io_layout.h5");
+    snow_grid *g = make_grid(3, 4, 5);
+    ck_assert_int_eq(snow_grid_add_temperature(g, 1.0f), SNOW_OK);
+    ck_assert_int_eq(snow_grid_add_deposit_step(g), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_clock(g, 12.5, 3), SNOW_OK);
+    const int64_t none[2] = {0, 3}, some[2] = {2, 3};
+    const float xyz[6] = {0};
+    ck_assert_int_eq(snow_grid_set_array(g, "flakes/velocity", SNOW_DTYPE_F32, 2, none, NULL), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "flakes/position", SNOW_DTYPE_F32, 2, some, xyz), SNOW_OK);
+    snow_history_entry *e;
+    ck_assert_int_eq(snow_grid_history_append(g, "scene", &e), SNOW_OK);
+    ck_assert_int_eq(snow_history_set_doubles(e, "size", 2, (const double[]){1, 2}), SNOW_OK);
+    ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
+    snow_grid_free(g);
+
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    ck_assert_int_ge(f, 0);
+    assert_attr(f, "format", H5T_STRING, 1);
+    assert_attr(f, "format_version", H5T_INTEGER, 1);
+    assert_attr(f, "libsnow_version", H5T_STRING, 1);
+    assert_attr(f, "voxel_size", H5T_FLOAT, 1);
+    assert_attr(f, "origin", H5T_FLOAT, 3);
+    assert_attr(f, "time", H5T_FLOAT, 1);
+    assert_attr(f, "step", H5T_INTEGER, 1);
+    char *format = read_vlen_string(f, "format"), *version = read_vlen_string(f, "libsnow_version");
+    ck_assert_str_eq(format, "libsnow-scene");
+    ck_assert_str_eq(version, snow_version());
+    free(format);
+    free(version);
+    int64_t fv = 0, step = 0;
+    double t = 0;
+    hid_t a = H5Aopen(f, "format_version", H5P_DEFAULT);
+    H5Aread(a, H5T_NATIVE_INT64, &fv);
+    H5Aclose(a);
+    a = H5Aopen(f, "step", H5P_DEFAULT);
+    H5Aread(a, H5T_NATIVE_INT64, &step);
+    H5Aclose(a);
+    a = H5Aopen(f, "time", H5P_DEFAULT);
+    H5Aread(a, H5T_NATIVE_DOUBLE, &t);
+    H5Aclose(a);
+    ck_assert_int_eq(fv, 1);
+    ck_assert_int_eq(step, 3);
+    ck_assert(t == 12.5);
+
+    assert_dataset(f, "/voxels/material", H5T_INTEGER, 1, 1);
+    assert_dataset(f, "/voxels/temperature", H5T_FLOAT, 4, 1);
+    assert_dataset(f, "/voxels/deposit_step", H5T_INTEGER, 4, 1);
+    assert_dataset(f, "/flakes/position", H5T_FLOAT, 4, 1);
+    assert_dataset(f, "/flakes/velocity", H5T_FLOAT, 4, 0); /* zero-sized: not chunked */
+    hid_t ds = H5Dopen2(f, "/voxels/material", H5P_DEFAULT), space = H5Dget_space(ds);
+    hsize_t dims[3];
+    ck_assert_int_eq(H5Sget_simple_extent_dims(space, dims, NULL), 3);
+    ck_assert(dims[0] == 5 && dims[1] == 4 && dims[2] == 3); /* [nz, ny, nx] */
+    H5Sclose(space);
+    H5Dclose(ds);
+    hid_t h = H5Gopen2(f, "/history/0_scene", H5P_DEFAULT);
+    ck_assert_int_ge(h, 0);
+    assert_attr(h, "stage", H5T_STRING, 1);
+    assert_attr(h, "size", H5T_FLOAT, 2);
+    H5Gclose(h);
+    H5Fclose(f);
+    assert_no_open_ids();
+    unlink(path);
+}
+END_TEST
+
+/* ---- atomic writes and output paths ---- */
+
+START_TEST(save_leaves_no_temporary)
+{
+    const char *dir = SNOW_TEST_PATH("io_atomic");
+    char path[256];
+    fresh_folder(dir);
+    snprintf(path, sizeof path, "%s/scene.h5", dir);
+    snow_grid *g = make_grid(3, 3, 3);
+    ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
+    ck_assert_int_eq(folder_entries(dir), 1);
+    struct stat st;
+    mode_t mask = umask(0);
+    umask(mask);
+    ck_assert_int_eq(stat(path, &st), 0);
+    ck_assert_int_eq(st.st_mode & 0777, 0666 & ~mask); /* as a plain new file, not mkstemp's 0600 */
+    snow_grid_material(g)[4] = SNOW_OBJECT;
+    ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK); /* over an existing file */
+    ck_assert_int_eq(folder_entries(dir), 1);
+    snow_grid *back = load_ok(path);
+    ck_assert_int_eq(snow_grid_material(back)[4], SNOW_OBJECT);
+    snow_grid_free(back);
+    snow_grid_free(g);
+    unlink(path);
+    rmdir(dir);
+}
+END_TEST
+
+START_TEST(failed_save_leaves_nothing)
+{
+    const char *dir = SNOW_TEST_PATH("io_failed");
+    char path[256];
+    fresh_folder(dir);
+    snprintf(path, sizeof path, "%s/scene.h5", dir);
+
+    /* Into a missing folder: refused before any work, nothing created. */
+    snow_grid *g = make_grid(2, 2, 2);
+    const char *missing = SNOW_TEST_PATH("io_no_such_folder/scene.h5");
+    ck_assert_int_eq(snow_grid_save(g, missing), SNOW_ERR_IO);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), missing));
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "does not exist"));
+    ck_assert_int_ne(access(missing, F_OK), 0);
+
+    /* Failing half-way (two history entries of one name cannot both be
+     * HDF5 groups): the temporary is removed and an older file survives. */
+    ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
+    snow_grid *bad = make_grid(2, 2, 2);
+    snow_grid_material(bad)[0] = SNOW_SNOW;
+    snow_history_entry *e;
+    ck_assert_int_eq(snow_history_adopt(bad, "0_same", &e), SNOW_OK);
+    ck_assert_int_eq(snow_history_adopt(bad, "0_same", &e), SNOW_OK);
+    ck_assert_int_eq(snow_grid_save(bad, path), SNOW_ERR_IO);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), path));
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "/history/0_same"));
+    assert_no_open_ids();
+    ck_assert_int_eq(folder_entries(dir), 1);
+    snow_grid *old = load_ok(path);
+    ck_assert_int_eq(snow_grid_material(old)[0], SNOW_AIR);
+    snow_grid_free(old);
+    unlink(path);
+    ck_assert_int_eq(snow_grid_save(bad, path), SNOW_ERR_IO);
+    ck_assert_int_eq(folder_entries(dir), 0);
+    snow_grid_free(bad);
+    snow_grid_free(g);
+    rmdir(dir);
+}
+END_TEST
+
+START_TEST(output_path_checks)
+{
+    const char *dir = SNOW_TEST_PATH("io_outdir");
+    fresh_folder(dir);
+    char path[256];
+    snprintf(path, sizeof path, "%s/x.h5", dir);
+    ck_assert_int_eq(snow_check_output_path(path), SNOW_OK);
+    ck_assert_int_eq(snow_check_output_path("plain_name.h5"), SNOW_OK);
+
+    const char *missing = SNOW_TEST_PATH("io_missing_dir/b.h5");
+    char want[256];
+    snprintf(want, sizeof want, "output path '%s': folder '%s' does not exist", missing,
+             SNOW_TEST_PATH("io_missing_dir"));
+    ck_assert_int_eq(snow_check_output_path(missing), SNOW_ERR_IO);
+    ck_assert_str_eq(snow_last_error(), want);
+
+    ck_assert_int_eq(snow_check_output_path(dir), SNOW_ERR_IO); /* a folder */
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), dir));
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "is a folder"));
+
+    /* A path through a file, not a folder. */
+    char through[300];
+    snprintf(through, sizeof through, "%s/x.h5", path);
+    write_text(path, "x");
+    ck_assert_int_eq(snow_check_output_path(through), SNOW_ERR_IO);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), through));
+    unlink(path);
+
+    /* Not over a device or other special file. */
+    ck_assert_int_eq(snow_check_output_path("/dev/null"), SNOW_ERR_IO);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "not a regular file"));
+
+    if (geteuid() != 0) { /* root may write anywhere */
+        ck_assert_int_eq(chmod(dir, 0500), 0);
+        ck_assert_int_eq(snow_check_output_path(path), SNOW_ERR_IO);
+        ck_assert_ptr_nonnull(strstr(snow_last_error(), "not writable"));
+        chmod(dir, 0700);
+    }
+    ck_assert_int_eq(snow_check_output_path(NULL), SNOW_ERR_ARGUMENT);
+    ck_assert_int_eq(snow_grid_save(NULL, path), SNOW_ERR_ARGUMENT);
+    rmdir(dir);
+}
+END_TEST
+
+/* ---- defs ---- */
+
+START_TEST(load_def_rules)
+{
+    snow_load_def def = snow_load_def_default();
+    ck_assert_int_eq(def.max_voxels, SNOW_GRID_MAX_VOXELS_DEFAULT);
+    const char *path = SNOW_TEST_PATH("io_def.h5");
+    save_good(path);
+    snow_load_def raw;
+    memset(&raw, 0, sizeof raw);
+    raw.max_voxels = 1000;
+    snow_grid *g = (snow_grid *)&raw;
+    ck_assert_int_eq(snow_grid_load(path, &raw, &g), SNOW_ERR_DEF);
+    ck_assert_ptr_null(g);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "snow_load_def"));
+    def.max_voxels = 0;
+    ck_assert_int_eq(snow_grid_load(path, &def, &g), SNOW_ERR_ARGUMENT);
+    def.max_voxels = 64; /* exactly the file's 4x4x4 */
+    ck_assert_int_eq(snow_grid_load(path, &def, &g), SNOW_OK);
+    snow_grid_free(g);
+    ck_assert_int_eq(snow_grid_load(path, NULL, NULL), SNOW_ERR_ARGUMENT);
+    unlink(path);
+}
+END_TEST
+
+/* ---- HDF5's error printing stays as the host set it ---- */
+
+static int host_handler_calls;
+
+static herr_t host_handler(hid_t stack, void *data)
+{
+    (void)stack;
+    (void)data;
+    ++host_handler_calls;
+    return 0;
+}
+
+START_TEST(hdf5_printing_is_restored)
+{
+    H5E_auto2_t old_func;
+    void *old_data;
+    H5Eget_auto2(H5E_DEFAULT, &old_func, &old_data);
+    ck_assert_int_ge(H5Eset_auto2(H5E_DEFAULT, host_handler, &host_handler_calls), 0);
+    host_handler_calls = 0;
+
+    const char *path = SNOW_TEST_PATH("io_quiet.h5");
+    save_good(path);
+    hid_t f = open_rw(path);
+    ck_assert_int_ge(H5Ldelete(f, "/voxels/material", H5P_DEFAULT), 0);
+    close_file(f);
+    expect_load_fail(path, NULL, SNOW_ERR_FORMAT, "/voxels/material", "missing");
+    snow_grid *g = make_grid(1, 1, 1);
+    snow_history_entry *e;
+    snow_history_adopt(g, "0_x", &e);
+    snow_history_adopt(g, "0_x", &e);
+    ck_assert_int_eq(snow_grid_save(g, path), SNOW_ERR_IO);
+    snow_grid_free(g);
+    ck_assert_int_eq(host_handler_calls, 0);
+
+    H5E_auto2_t now_func;
+    void *now_data;
+    H5Eget_auto2(H5E_DEFAULT, &now_func, &now_data);
+    ck_assert(now_func == host_handler && now_data == &host_handler_calls);
+    H5Eset_auto2(H5E_DEFAULT, old_func, old_data);
+    unlink(path);
+}
+END_TEST
+
+/* ---- the file itself ---- */
+
+START_TEST(missing_file)
+{
+    const char *path = SNOW_TEST_PATH("io_does_not_exist.h5");
+    unlink(path);
+    expect_load_fail(path, NULL, SNOW_ERR_IO, "No such file", NULL);
+}
+END_TEST
+
+START_TEST(zero_byte_file)
+{
+    const char *path = SNOW_TEST_PATH("io_empty.h5");
+    write_text(path, "");
+    expect_load_fail(path, NULL, SNOW_ERR_FORMAT, "empty", "0 bytes");
+    unlink(path);
+}
+END_TEST
+
+START_TEST(text_file)
+{
+    const char *path = SNOW_TEST_PATH("io_text.h5");
+    write_text(path, "this is not a scene\n");
+    expect_load_fail(path, NULL, SNOW_ERR_FORMAT, "not an HDF5 file", NULL);
+    unlink(path);
+}
+END_TEST
+
+START_TEST(folder_or_unreadable_file)
+{
+    const char *dir = SNOW_TEST_PATH("io_a_folder.h5");
+    fresh_folder(dir);
+    expect_load_fail(dir, NULL, SNOW_ERR_IO, "folder", NULL);
+    rmdir(dir);
+    if (geteuid() != 0) {
+        const char *path = SNOW_TEST_PATH("io_unreadable.h5");
+        save_good(path);
+        chmod(path, 0);
+        expect_load_fail(path, NULL, SNOW_ERR_IO, "Permission denied", NULL);
+        unlink(path);
+    }
+}
+END_TEST
+
+/* ---- root attributes ---- */
+
+static void drop_format(hid_t f) { drop_attr(f, "format"); }
+static void other_format(hid_t f) { put_fixed_string(f, "format", "other-scene"); }
+static void drop_version(hid_t f) { drop_attr(f, "format_version"); }
+static void version_2(hid_t f) { put_i64(f, "format_version", 2); }
+static void version_float(hid_t f) { put_f64(f, "format_version", 1.0); }
+static void drop_voxel_size(hid_t f) { drop_attr(f, "voxel_size"); }
+static void voxel_size_string(hid_t f) { put_fixed_string(f, "voxel_size", "0.02"); }
+static void voxel_size_negative(hid_t f) { put_f64(f, "voxel_size", -0.02); }
+static void voxel_size_nan(hid_t f) { put_f64(f, "voxel_size", NAN); }
+static void origin_two(hid_t f) { put_attr(f, "origin", H5T_NATIVE_DOUBLE, 2, (const double[]){0, 0}); }
+static void origin_inf(hid_t f) { put_attr(f, "origin", H5T_NATIVE_DOUBLE, 3, (const double[]){0, INFINITY, 0}); }
+static void drop_time(hid_t f) { drop_attr(f, "time"); }
+static void time_inf(hid_t f) { put_f64(f, "time", -INFINITY); }
+static void step_negative(hid_t f) { put_i64(f, "step", -1); }
+static void step_float(hid_t f) { put_f64(f, "step", 3.0); }
+
+START_TEST(bad_root_attributes)
+{
+    const char *p = SNOW_TEST_PATH("io_bad_root.h5");
+    expect_edit_fails(p, drop_format, SNOW_ERR_FORMAT, "'format'", "missing");
+    expect_edit_fails(p, other_format, SNOW_ERR_FORMAT, "'format'", "other-scene");
+    expect_edit_fails(p, drop_version, SNOW_ERR_FORMAT, "'format_version'", "missing");
+    expect_edit_fails(p, version_2, SNOW_ERR_FORMAT, "'format_version' is 2", "reads version 1");
+    expect_edit_fails(p, version_float, SNOW_ERR_FORMAT, "'format_version'", "expected an integer");
+    expect_edit_fails(p, drop_voxel_size, SNOW_ERR_FORMAT, "'voxel_size'", "missing");
+    expect_edit_fails(p, voxel_size_string, SNOW_ERR_FORMAT, "'voxel_size'", "expected a float");
+    expect_edit_fails(p, voxel_size_negative, SNOW_ERR_FORMAT, "'voxel_size'", "> 0");
+    expect_edit_fails(p, voxel_size_nan, SNOW_ERR_FORMAT, "'voxel_size'", "not finite");
+    expect_edit_fails(p, origin_two, SNOW_ERR_FORMAT, "'origin'", "2 values, expected 3");
+    expect_edit_fails(p, origin_inf, SNOW_ERR_FORMAT, "'origin'", "not finite");
+    expect_edit_fails(p, drop_time, SNOW_ERR_FORMAT, "'time'", "missing");
+    expect_edit_fails(p, time_inf, SNOW_ERR_FORMAT, "'time'", "not finite");
+    expect_edit_fails(p, step_negative, SNOW_ERR_FORMAT, "'step'", ">= 0");
+    expect_edit_fails(p, step_float, SNOW_ERR_FORMAT, "'step'", "expected an integer");
+}
+END_TEST
+
+/* ---- /voxels/material ---- */
+
+static void drop_material(hid_t f) { ck_assert_int_ge(H5Ldelete(f, "/voxels/material", H5P_DEFAULT), 0); }
+static void drop_voxels(hid_t f) { ck_assert_int_ge(H5Ldelete(f, "/voxels", H5P_DEFAULT), 0); }
+
+static void material_rank_2(hid_t f)
+{
+    const hsize_t dims[2] = {4, 4};
+    put_dataset(f, "/voxels/material", H5T_NATIVE_UINT8, 2, dims, NULL, NULL);
+}
+
+static void material_zero_dim(hid_t f)
+{
+    const hsize_t dims[3] = {4, 0, 4};
+    put_dataset(f, "/voxels/material", H5T_NATIVE_UINT8, 3, dims, NULL, NULL);
+}
+
+static void material_i16(hid_t f)
+{
+    const hsize_t dims[3] = {4, 4, 4};
+    put_dataset(f, "/voxels/material", H5T_STD_I16LE, 3, dims, NULL, NULL);
+}
+
+static void material_f32(hid_t f)
+{
+    const hsize_t dims[3] = {4, 4, 4};
+    put_dataset(f, "/voxels/material", H5T_IEEE_F32LE, 3, dims, NULL, NULL);
+}
+
+/* 2^21 per axis: each fits hsize_t, the product (2^63) overflows int64. */
+static void material_overflow(hid_t f)
+{
+    const hsize_t dims[3] = {(hsize_t)1 << 21, (hsize_t)1 << 21, (hsize_t)1 << 21}, chunk[3] = {1, 1, 1024};
+    put_dataset(f, "/voxels/material", H5T_NATIVE_UINT8, 3, dims, chunk, NULL);
+}
+
+/* 65536^3: every axis at the limit, 2^48 voxels over the default guard. */
+static void material_huge(hid_t f)
+{
+    const hsize_t dims[3] = {65536, 65536, 65536}, chunk[3] = {1, 1, 65536};
+    put_dataset(f, "/voxels/material", H5T_NATIVE_UINT8, 3, dims, chunk, NULL);
+    ck_assert_int_ge(H5Ldelete(f, "/voxels/temperature", H5P_DEFAULT), 0);
+    ck_assert_int_ge(H5Ldelete(f, "/voxels/deposit_step", H5P_DEFAULT), 0);
+}
+
+static void material_code_9(hid_t f)
+{
+    const uint8_t nine = 9;
+    poke(f, "/voxels/material", H5T_NATIVE_UINT8, 2, 1, 3, &nine);
+}
+
+START_TEST(bad_material)
+{
+    const char *p = SNOW_TEST_PATH("io_bad_material.h5");
+    expect_edit_fails(p, drop_material, SNOW_ERR_FORMAT, "/voxels/material", "missing");
+    expect_edit_fails(p, drop_voxels, SNOW_ERR_FORMAT, "/voxels/material", "missing");
+    expect_edit_fails(p, material_rank_2, SNOW_ERR_FORMAT, "/voxels/material: rank 2", "expected 3");
+    expect_edit_fails(p, material_zero_dim, SNOW_ERR_FORMAT, "/voxels/material", "[4, 0, 4]");
+    expect_edit_fails(p, material_i16, SNOW_ERR_FORMAT, "/voxels/material", "type i16");
+    expect_edit_fails(p, material_f32, SNOW_ERR_FORMAT, "/voxels/material", "type f32");
+    expect_edit_fails(p, material_overflow, SNOW_ERR_LIMIT, "/voxels/material", "2097152");
+    expect_edit_fails(p, material_huge, SNOW_ERR_LIMIT, "/voxels/material", "memory limit");
+    expect_edit_fails(p, material_code_9, SNOW_ERR_FORMAT, "/voxels/material: code 9",
+                      "[z=2, y=1, x=3]");
+}
+END_TEST
+
+START_TEST(exceeds_max_voxels)
+{
+    const char *p = SNOW_TEST_PATH("io_max_voxels.h5");
+    save_good(p);
+    snow_load_def def = snow_load_def_default();
+    def.max_voxels = 63; /* the file holds 4x4x4 = 64 */
+    expect_load_fail(p, &def, SNOW_ERR_LIMIT, "/voxels/material", "memory limit of 63");
+
+    /* Extra arrays are guarded too: at most 9 bytes per allowed voxel. */
+    hid_t f = open_rw(p);
+    const hsize_t dims[1] = {100}; /* 800 bytes > 9 x 64 */
+    put_dataset(f, "/vortices/omega", H5T_NATIVE_DOUBLE, 1, dims, NULL, NULL);
+    close_file(f);
+    def.max_voxels = 64;
+    expect_load_fail(p, &def, SNOW_ERR_LIMIT, "/vortices/omega", "memory limit");
+    def.max_voxels = 100;
+    snow_grid *g = NULL;
+    ck_assert_int_eq(snow_grid_load(p, &def, &g), SNOW_OK);
+    snow_grid_free(g);
+    unlink(p);
+}
+END_TEST
+
+/* ---- temperature and deposit steps ---- */
+
+static void temperature_shape(hid_t f)
+{
+    const hsize_t dims[3] = {4, 4, 5};
+    put_dataset(f, "/voxels/temperature", H5T_NATIVE_FLOAT, 3, dims, NULL, NULL);
+}
+
+static void temperature_rank_2(hid_t f)
+{
+    const hsize_t dims[2] = {16, 4};
+    put_dataset(f, "/voxels/temperature", H5T_NATIVE_FLOAT, 2, dims, NULL, NULL);
+}
+
+static void temperature_int(hid_t f)
+{
+    const hsize_t dims[3] = {4, 4, 4};
+    put_dataset(f, "/voxels/temperature", H5T_NATIVE_INT32, 3, dims, NULL, NULL);
+}
+
+static void temperature_nan(hid_t f)
+{
+    const float v = NAN;
+    poke(f, "/voxels/temperature", H5T_NATIVE_FLOAT, 3, 0, 1, &v);
+}
+
+static void temperature_inf(hid_t f)
+{
+    const float v = INFINITY;
+    poke(f, "/voxels/temperature", H5T_NATIVE_FLOAT, 0, 2, 0, &v);
+}
+
+/* f64 beyond the f32 range must not be clipped silently. */
+static void temperature_f64_huge(hid_t f)
+{
+    double v[64];
+    for (int i = 0; i < 64; ++i) v[i] = i == 7 ? 1e300 : -1.0;
+    const hsize_t dims[3] = {4, 4, 4};
+    put_dataset(f, "/voxels/temperature", H5T_NATIVE_DOUBLE, 3, dims, NULL, v);
+}
+
+static void deposit_shape(hid_t f)
+{
+    const hsize_t dims[3] = {3, 4, 4};
+    put_dataset(f, "/voxels/deposit_step", H5T_NATIVE_UINT32, 3, dims, NULL, NULL);
+}
+
+static void deposit_float(hid_t f)
+{
+    const hsize_t dims[3] = {4, 4, 4};
+    put_dataset(f, "/voxels/deposit_step", H5T_NATIVE_FLOAT, 3, dims, NULL, NULL);
+}
+
+static void deposit_negative(hid_t f)
+{
+    int64_t v[64] = {0};
+    v[10] = -3;
+    const hsize_t dims[3] = {4, 4, 4};
+    put_dataset(f, "/voxels/deposit_step", H5T_NATIVE_INT64, 3, dims, NULL, v);
+}
+
+START_TEST(bad_voxel_fields)
+{
+    const char *p = SNOW_TEST_PATH("io_bad_fields.h5");
+    expect_edit_fails(p, temperature_shape, SNOW_ERR_FORMAT, "/voxels/temperature: shape [4, 4, 5]",
+                      "/voxels/material [4, 4, 4]");
+    expect_edit_fails(p, temperature_rank_2, SNOW_ERR_FORMAT, "/voxels/temperature: shape [16, 4]",
+                      "[4, 4, 4]");
+    expect_edit_fails(p, temperature_int, SNOW_ERR_FORMAT, "/voxels/temperature", "type i32");
+    expect_edit_fails(p, temperature_nan, SNOW_ERR_FORMAT, "/voxels/temperature", "[z=3, y=0, x=1] is not finite");
+    expect_edit_fails(p, temperature_inf, SNOW_ERR_FORMAT, "/voxels/temperature", "[z=0, y=2, x=0] is not finite");
+    expect_edit_fails(p, temperature_f64_huge, SNOW_ERR_FORMAT, "/voxels/temperature", "does not fit f32");
+    expect_edit_fails(p, deposit_shape, SNOW_ERR_FORMAT, "/voxels/deposit_step: shape [3, 4, 4]",
+                      "/voxels/material [4, 4, 4]");
+    expect_edit_fails(p, deposit_float, SNOW_ERR_FORMAT, "/voxels/deposit_step", "type f32");
+    expect_edit_fails(p, deposit_negative, SNOW_ERR_FORMAT, "/voxels/deposit_step", "does not fit u32");
+}
+END_TEST
+
+/* ---- extra arrays and history ---- */
+
+static void array_i16(hid_t f)
+{
+    const hsize_t dims[1] = {3};
+    put_dataset(f, "/flakes/kind", H5T_STD_I16LE, 1, dims, NULL, NULL);
+}
+
+static void array_scalar(hid_t f)
+{
+    hid_t space = H5Screate(H5S_SCALAR);
+    hid_t g = H5Gcreate2(f, "/flakes", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t ds = H5Dcreate2(g, "count", H5T_NATIVE_INT32, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    ck_assert_int_ge(ds, 0);
+    H5Dclose(ds);
+    H5Gclose(g);
+    H5Sclose(space);
+}
+
+static void array_bad_name(hid_t f)
+{
+    const hsize_t dims[1] = {2};
+    put_dataset(f, "/flakes/bad-name", H5T_NATIVE_FLOAT, 1, dims, NULL, NULL);
+}
+
+static void history_not_group(hid_t f)
+{
+    const hsize_t dims[1] = {2};
+    put_dataset(f, "/history/0_fall", H5T_NATIVE_FLOAT, 1, dims, NULL, NULL);
+}
+
+static void history_compound_attr(hid_t f)
+{
+    hid_t g = H5Gcreate2(f, "/history/0_fall", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t t = H5Tcreate(H5T_COMPOUND, 8);
+    H5Tinsert(t, "a", 0, H5T_NATIVE_DOUBLE);
+    const double v = 1;
+    put_attr(g, "pair", t, 0, &v);
+    H5Tclose(t);
+    H5Gclose(g);
+}
+
+START_TEST(bad_arrays_and_history)
+{
+    const char *p = SNOW_TEST_PATH("io_bad_extra.h5");
+    expect_edit_fails(p, array_i16, SNOW_ERR_FORMAT, "/flakes/kind", "type i16");
+    expect_edit_fails(p, array_scalar, SNOW_ERR_FORMAT, "/flakes/count", "rank 0");
+    expect_edit_fails(p, array_bad_name, SNOW_ERR_FORMAT, "/flakes/bad-name", "letters");
+    expect_edit_fails(p, history_not_group, SNOW_ERR_FORMAT, "/history/0_fall", "not a group");
+    expect_edit_fails(p, history_compound_attr, SNOW_ERR_FORMAT, "/history/0_fall: attribute 'pair'",
+                      "compound");
+}
+END_TEST
+
+/* A file written by another tool: fixed-length strings, other integer and
+ * float widths, f64 temperatures, i64 deposit steps, and /history without
+ * creation order (entries sorted by their number, not their name). */
+START_TEST(foreign_file)
+{
+    const char *path = SNOW_TEST_PATH("io_foreign.h5");
+    hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    ck_assert_int_ge(f, 0);
+    put_fixed_string(f, "format", "libsnow-scene");
+    const int32_t one = 1, step = 7;
+    const float voxel = 0.5f;
+    put_attr_as(f, "format_version", H5T_STD_I32BE, H5T_NATIVE_INT32, 0, &one);
+    put_attr(f, "voxel_size", H5T_NATIVE_FLOAT, 0, &voxel);
+    put_attr(f, "origin", H5T_NATIVE_DOUBLE, 3, (const double[]){1, 2, 3});
+    put_f64(f, "time", 60.0);
+    put_attr(f, "step", H5T_NATIVE_INT32, 0, &step);
+    const hsize_t dims[3] = {2, 3, 4};
+    uint8_t mat[24];
+    double temp[24];
+    int64_t dep[24];
+    for (int i = 0; i < 24; ++i) {
+        mat[i] = (uint8_t)(i % 4);
+        temp[i] = -0.25 * i;
+        dep[i] = 3 * i;
+    }
+    put_dataset(f, "/voxels/material", H5T_NATIVE_UINT8, 3, dims, NULL, mat);
+    put_dataset_as(f, "/voxels/temperature", H5T_IEEE_F64BE, H5T_NATIVE_DOUBLE, 3, dims, NULL, temp);
+    put_dataset(f, "/voxels/deposit_step", H5T_NATIVE_INT64, 3, dims, NULL, dep);
+    put_dataset(f, "/voxels/unknown_extra", H5T_NATIVE_UINT8, 3, dims, NULL, mat); /* ignored */
+    const char *names[3] = {"10_melt", "2_fall", "0_scene"};
+    hid_t hist = H5Gcreate2(f, "history", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    for (int i = 0; i < 3; ++i) {
+        hid_t g = H5Gcreate2(hist, names[i], H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+        const int16_t small = -12;
+        const uint64_t wide = 1234567890123ull;
+        const float half = 0.5f;
+        put_attr(g, "small", H5T_NATIVE_INT16, 0, &small);
+        put_attr(g, "wide", H5T_NATIVE_UINT64, 0, &wide);
+        put_attr(g, "half", H5T_NATIVE_FLOAT, 0, &half);
+        put_attr(g, "pair", H5T_NATIVE_FLOAT, 2, (const float[]){1.5f, 2.5f});
+        put_fixed_string(g, "stage", names[i] + (i == 0 ? 3 : 2));
+        H5Gclose(g);
+    }
+    H5Gclose(hist);
+    close_file(f);
+
+    snow_grid *g = load_ok(path);
+    int nx, ny, nz;
+    snow_grid_shape(g, &nx, &ny, &nz);
+    ck_assert(nx == 4 && ny == 3 && nz == 2);
+    ck_assert(snow_grid_voxel_size(g) == 0.5);
+    ck_assert_int_eq(snow_grid_step(g), 7);
+    for (int i = 0; i < 24; ++i) {
+        ck_assert_int_eq(snow_grid_material(g)[i], i % 4);
+        ck_assert(snow_grid_temperature(g)[i] == (float)(-0.25 * i));
+        ck_assert_uint_eq(snow_grid_deposit_step(g)[i], 3u * (unsigned)i);
+    }
+    ck_assert_int_eq(snow_grid_array_count(g), 0);
+    ck_assert_int_eq(snow_grid_history_count(g), 3);
+    ck_assert_str_eq(snow_history_name(snow_grid_history_entry(g, 0)), "0_scene");
+    ck_assert_str_eq(snow_history_name(snow_grid_history_entry(g, 1)), "2_fall");
+    ck_assert_str_eq(snow_history_name(snow_grid_history_entry(g, 2)), "10_melt");
+    const snow_history_entry *e = snow_grid_history_entry(g, 2);
+    int k = snow_history_find(e, "small");
+    ck_assert(k >= 0 && snow_history_attr_type(e, k) == SNOW_ATTR_INT && snow_history_attr_int(e, k) == -12);
+    k = snow_history_find(e, "wide");
+    ck_assert(k >= 0 && snow_history_attr_type(e, k) == SNOW_ATTR_INT
+              && snow_history_attr_int(e, k) == 1234567890123ll);
+    k = snow_history_find(e, "half");
+    double v[2];
+    ck_assert(k >= 0 && snow_history_attr_doubles(e, k, v, 2) == 1 && v[0] == 0.5);
+    k = snow_history_find(e, "pair");
+    ck_assert(k >= 0 && snow_history_attr_doubles(e, k, v, 2) == 2 && v[0] == 1.5 && v[1] == 2.5);
+    k = snow_history_find(e, "stage");
+    ck_assert(k >= 0 && snow_history_attr_type(e, k) == SNOW_ATTR_STRING);
+    ck_assert_str_eq(snow_history_attr_string(e, k), "melt");
+    snow_grid_free(g);
+    unlink(path);
+}
+END_TEST
+
+Suite *make_suite(void)
+{
+    Suite *s = suite_create("io");
+    TCase *tc = tcase_create("io");
+    tcase_set_timeout(tc, 120);
+    tcase_add_test(tc, round_trip_is_exact);
+    tcase_add_test(tc, round_trip_without_optional_parts);
+    tcase_add_test(tc, round_trip_many_chunks);
+    tcase_add_test(tc, history_keeps_its_order);
+    tcase_add_test(tc, file_layout_for_other_readers);
+    tcase_add_test(tc, save_leaves_no_temporary);
+    tcase_add_test(tc, failed_save_leaves_nothing);
+    tcase_add_test(tc, output_path_checks);
+    tcase_add_test(tc, load_def_rules);
+    tcase_add_test(tc, hdf5_printing_is_restored);
+    tcase_add_test(tc, missing_file);
+    tcase_add_test(tc, zero_byte_file);
+    tcase_add_test(tc, text_file);
+    tcase_add_test(tc, folder_or_unreadable_file);
+    tcase_add_test(tc, bad_root_attributes);
+    tcase_add_test(tc, bad_material);
+    tcase_add_test(tc, exceeds_max_voxels);
+    tcase_add_test(tc, bad_voxel_fields);
+    tcase_add_test(tc, bad_arrays_and_history);
+    tcase_add_test(tc, foreign_file);
+    suite_add_tcase(s, tc);
+    return s;
+}

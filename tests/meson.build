@@ -1,0 +1,15 @@
+check_dep = dependency('check')
+
+# One executable per concept. CK_FORK=no: libgomp is not fork-safe
+# (STYLE.md), and a crash then fails the whole executable, which is as loud.
+c_tests = ['rng', 'grid', 'scene', 'io']
+
+foreach name : c_tests
+  exe = executable('test_' + name, 'c/test_' + name + '.c', 'c/check_main.c',
+    dependencies: [libsnow_internal_dep, check_dep],
+    include_directories: include_directories('c'))
+  test(name, exe,
+    env: ['CK_FORK=no', 'CK_VERBOSITY=normal', 'OMP_NUM_THREADS=2'],
+    workdir: meson.current_build_dir(),
+    timeout: 300)
+endforeach

@@ -1,0 +1,268 @@
+/* Flag parsing, exit codes and progress for snowtool. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <omp.h>
+
+#include "cli.h"
+
+static const cli_flag common_flags[] = {
+    {"--quiet", CLI_SWITCH, NULL, 0, 0, NULL, "print nothing but errors"},
+    {"--threads", CLI_INT, NULL, 1, 1024, "N", "OpenMP threads (default: all cores)"},
+    {"--help", CLI_SWITCH, NULL, 0, 0, NULL, "show this help"},
+};
+
+static int parse_int(const char *cmd, const cli_flag *f, const char *text, int *out)
+{
+    char *end;
+    errno = 0;
+    long long v = strtoll(text, &end, 10);
+    if (end == text || *end != '\0' || errno == ERANGE) {
+        fprintf(stderr, "snowtool %s: %s '%s' is not an integer (allowed %.0f..%.0f)\n", cmd, f->name,
+                text, f->min, f->max);
+        return EXIT_USAGE;
+    }
+    if ((double)v < f->min || (double)v > f->max) {
+        fprintf(stderr, "snowtool %s: %s %lld is outside the allowed range %.0f..%.0f\n", cmd, f->name, v,
+                f->min, f->max);
+        return EXIT_USAGE;
+    }
+    *out = (int)v;
+    return EXIT_OK;
+}
+
+static int parse_double_text(const char *text, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(text, &end);
+    if (end == text || *end != '\0' || errno == ERANGE || !isfinite(v)) return 0;
+    *out = v;
+    return 1;
+}
+
+static int parse_double(const char *cmd, const cli_flag *f, const char *text, double *out)
+{
+    double v;
+    if (!parse_double_text(text, &v)) {
+        fprintf(stderr, "snowtool %s: %s '%s' is not a finite number (allowed %g..%g)\n", cmd, f->name, text,
+                f->min, f->max);
+        return EXIT_USAGE;
+    }
+    if (v < f->min || v > f->max) {
+        fprintf(stderr, "snowtool %s: %s %g is outside the allowed range %g..%g\n", cmd, f->name, v, f->min,
+                f->max);
+        return EXIT_USAGE;
+    }
+    *out = v;
+    return EXIT_OK;
+}
+
+static int parse_vec3(const char *cmd, const cli_flag *f, const char *text, double out[3])
+{
+    char buf[256];
+    double v[3];
+    snprintf(buf, sizeof buf, "%s", text);
+    char *save = NULL, *tok = strtok_r(buf, ",", &save);
+    int n = 0;
+    while (tok != NULL && n < 3 && parse_double_text(tok, &v[n])) {
+        ++n;
+        tok = strtok_r(NULL, ",", &save);
+    }
+    if (n != 3 || tok != NULL) {
+        fprintf(stderr, "snowtool %s: %s '%s' must be three finite numbers x,y,z\n", cmd, f->name, text);
+        return EXIT_USAGE;
+    }
+    for (int k = 0; k < 3; ++k)
+        if (v[k] < f->min || v[k] > f->max) {
+            fprintf(stderr, "snowtool %s: %s component %g is outside the allowed range %g..%g\n", cmd, f->name,
+                    v[k], f->min, f->max);
+            return EXIT_USAGE;
+        }
+    memcpy(out, v, sizeof v);
+    return EXIT_OK;
+}
+
+static const cli_flag *find_flag(const cli_command *cmd, const char *name, size_t len)
+{
+    for (int i = 0; i < cmd->flag_count; ++i)
+        if (strlen(cmd->flags[i].name) == len && strncmp(cmd->flags[i].name, name, len) == 0) return &cmd->flags[i];
+    for (size_t i = 0; i < sizeof common_flags / sizeof common_flags[0]; ++i)
+        if (strlen(common_flags[i].name) == len && strncmp(common_flags[i].name, name, len) == 0)
+            return &common_flags[i];
+    return NULL;
+}
+
+static int apply(const char *cmd, const cli_flag *f, void *target, const char *value)
+{
+    switch (f->kind) {
+    case CLI_INT: return parse_int(cmd, f, value, target);
+    case CLI_DOUBLE: return parse_double(cmd, f, value, target);
+    case CLI_VEC3: return parse_vec3(cmd, f, value, target);
+    case CLI_STRING: *(const char **)target = value; return EXIT_OK;
+    case CLI_SWITCH: *(int *)target = 1; return EXIT_OK;
+    }
+    return EXIT_USAGE;
+}
+
+int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common)
+{
+    memset(common, 0, sizeof *common);
+    int only_positional = 0;
+    for (int i = 0; i < argc; ++i) {
+        const char *arg = argv[i];
+        if (only_positional || arg[0] != '-' || strcmp(arg, "-") == 0) {
+            if (common->positional_count >= cmd->positional_max) {
+                fprintf(stderr, "snowtool %s: unexpected argument '%s' (usage: snowtool %s %s)\n", cmd->name, arg,
+                        cmd->name, cmd->usage);
+                return EXIT_USAGE;
+            }
+            common->positional[common->positional_count++] = arg;
+            continue;
+        }
+        if (strcmp(arg, "--") == 0) {
+            only_positional = 1;
+            continue;
+        }
+        const char *eq = strchr(arg, '=');
+        size_t len = eq ? (size_t)(eq - arg) : strlen(arg);
+        const cli_flag *f = find_flag(cmd, arg, len);
+        if (f == NULL) {
+            fprintf(stderr, "snowtool %s: unknown flag '%.*s' (see snowtool %s --help)\n", cmd->name, (int)len, arg,
+                    cmd->name);
+            return EXIT_USAGE;
+        }
+        void *target = f->target;
+        if (f >= common_flags && f < common_flags + sizeof common_flags / sizeof common_flags[0])
+            target = f == &common_flags[0] ? (void *)&common->quiet
+                     : f == &common_flags[1] ? (void *)&common->threads
+                                             : (void *)&common->help;
+        const char *value = NULL;
+        if (f->kind == CLI_SWITCH) {
+            if (eq != NULL) {
+                fprintf(stderr, "snowtool %s: %s takes no value\n", cmd->name, f->name);
+                return EXIT_USAGE;
+            }
+        } else if (eq != NULL) {
+            value = eq + 1;
+        } else if (i + 1 < argc) {
+            value = argv[++i];
+        } else {
+            fprintf(stderr, "snowtool %s: %s needs a value %s\n", cmd->name, f->name, f->metavar ? f->metavar : "");
+            return EXIT_USAGE;
+        }
+        int rc = apply(cmd->name, f, target, value);
+        if (rc != EXIT_OK) return rc;
+    }
+    if (!common->help && common->positional_count < cmd->positional_min) {
+        fprintf(stderr, "snowtool %s: missing arguments (usage: snowtool %s %s)\n", cmd->name, cmd->name, cmd->usage);
+        return EXIT_USAGE;
+    }
+    return EXIT_OK;
+}
+
+static void print_flag(const cli_flag *f)
+{
+    char left[64];
+    snprintf(left, sizeof left, "%s%s%s", f->name, f->metavar ? " " : "", f->metavar ? f->metavar : "");
+    printf("  %-26s %s", left, f->help);
+    if (f->kind == CLI_INT && f->target != NULL)
+        printf(" (default %d; %.0f..%.0f)", *(const int *)f->target, f->min, f->max);
+    else if (f->kind == CLI_DOUBLE && f->target != NULL)
+        printf(" (default %g; %g..%g)", *(const double *)f->target, f->min, f->max);
+    else if (f->kind == CLI_VEC3 && f->target != NULL) {
+        const double *v = f->target;
+        printf(" (default %g,%g,%g)", v[0], v[1], v[2]);
+    } else if (f->kind == CLI_STRING && f->target != NULL && *(const char *const *)f->target != NULL)
+        printf(" (default %s)", *(const char *const *)f->target);
+    printf("\n");
+}
+
+void cli_print_help(const cli_command *cmd)
+{
+    printf("usage: snowtool %s %s\n\n%s\n\nflags:\n", cmd->name, cmd->usage, cmd->summary);
+    for (int i = 0; i < cmd->flag_count; ++i) print_flag(&cmd->flags[i]);
+    for (size_t i = 0; i < sizeof common_flags / sizeof common_flags[0]; ++i) print_flag(&common_flags[i]);
+    printf("\nexit codes: 0 success, 1 runtime failure, 2 usage error, 3 bad input file\n");
+}
+
+int cli_exit_code(snow_status status)
+{
+    switch (status) {
+    case SNOW_OK: return EXIT_OK;
+    case SNOW_ERR_ARGUMENT: case SNOW_ERR_UNSTABLE: case SNOW_ERR_DEF: return EXIT_USAGE;
+    case SNOW_ERR_IO: case SNOW_ERR_FORMAT: case SNOW_ERR_LIMIT: return EXIT_BAD_INPUT;
+    default: return EXIT_RUNTIME;
+    }
+}
+
+int cli_report(const char *cmd, snow_status status)
+{
+    fprintf(stderr, "snowtool %s: %s\n", cmd, snow_last_error());
+    return cli_exit_code(status);
+}
+
+int cli_load(const char *cmd, const char *path, snow_grid **out)
+{
+    snow_status rc = snow_grid_load(path, NULL, out);
+    if (rc == SNOW_OK) return EXIT_OK;
+    fprintf(stderr, "snowtool %s: %s\n", cmd, snow_last_error());
+    return rc == SNOW_ERR_NOMEM ? EXIT_RUNTIME : EXIT_BAD_INPUT;
+}
+
+int cli_check_output(const char *cmd, const char *path)
+{
+    snow_status rc = snow_check_output_path(path);
+    if (rc == SNOW_OK) return EXIT_OK;
+    fprintf(stderr, "snowtool %s: %s\n", cmd, snow_last_error());
+    return EXIT_USAGE;
+}
+
+double cli_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void cli_progress_init(cli_progress *p, const cli_common *common)
+{
+    p->enabled = !common->quiet && isatty(STDERR_FILENO);
+    p->started = cli_now();
+    p->last_print = 0.0;
+}
+
+static int progress_print(void *user, const char *stage, int64_t done, int64_t total)
+{
+    cli_progress *p = user;
+    double now = cli_now();
+    if (!p->enabled || (now - p->last_print < 0.2 && done < total)) return 0;
+    p->last_print = now;
+    double elapsed = now - p->started;
+    double rate = elapsed > 0 ? (double)done / elapsed : 0.0;
+    double eta = rate > 0 ? (double)(total - done) / rate : 0.0;
+    fprintf(stderr, "\r%s: %lld/%lld (%.1f/s, ETA %.0f s)   ", stage, (long long)done, (long long)total, rate, eta);
+    fflush(stderr);
+    return 0;
+}
+
+snow_progress cli_progress_hook(cli_progress *p)
+{
+    snow_progress hook = {progress_print, p};
+    return hook;
+}
+
+void cli_progress_done(cli_progress *p)
+{
+    if (p->enabled && p->last_print > 0.0) fprintf(stderr, "\n");
+}
+
+void cli_apply_threads(const cli_common *common)
+{
+    if (common->threads > 0) omp_set_num_threads(common->threads);
+}

@@ -1,0 +1,79 @@
+/* Command-line parsing and reporting shared by the snowtool subcommands. */
+#ifndef SNOWTOOL_CLI_H
+#define SNOWTOOL_CLI_H
+
+#include <stdint.h>
+#include "snow/snow.h"
+
+/* Exit codes, pinned and documented in docs/snowtool.md. */
+enum {
+    EXIT_OK = 0,
+    EXIT_RUNTIME = 1,   /* the work failed */
+    EXIT_USAGE = 2,     /* bad flag or value (the message gives the allowed range) */
+    EXIT_BAD_INPUT = 3  /* an input file is missing or invalid */
+};
+
+typedef enum cli_kind { CLI_INT, CLI_DOUBLE, CLI_STRING, CLI_SWITCH, CLI_VEC3 } cli_kind;
+
+typedef struct cli_flag {
+    const char *name;     /* "--size" */
+    cli_kind kind;
+    void *target;         /* int*, double*, const char**, int* (switch), double[3] */
+    double min, max;      /* allowed range for CLI_INT and CLI_DOUBLE */
+    const char *metavar;  /* "N" */
+    const char *help;     /* one line; the default is appended */
+} cli_flag;
+
+typedef struct cli_command {
+    const char *name;          /* "scene" */
+    const char *usage;         /* "NAME [flags] -o OUT.h5" */
+    const char *summary;       /* one line */
+    int positional_min, positional_max;
+    const cli_flag *flags;
+    int flag_count;
+} cli_command;
+
+/* Options every subcommand takes. */
+typedef struct cli_common {
+    int quiet;
+    int threads;    /* 0 = OpenMP's default */
+    int help;
+    const char *positional[8];
+    int positional_count;
+} cli_common;
+
+/* Parses argv (after the subcommand name). Returns EXIT_OK, or EXIT_USAGE
+ * after printing what is wrong. Sets common->help if --help was given (the
+ * caller prints cli_print_help and exits 0). */
+int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common);
+void cli_print_help(const cli_command *cmd);
+
+/* Exit code for a library failure: file problems -> 3, bad values -> 2, else 1. */
+int cli_exit_code(snow_status status);
+
+/* Prints "snowtool CMD: <last error>" on stderr and returns cli_exit_code(). */
+int cli_report(const char *cmd, snow_status status);
+
+/* Loads an input file, reporting failures (exit code 3 via cli_report). */
+int cli_load(const char *cmd, const char *path, snow_grid **out);
+
+/* Checks an output path before any work (exit 2 if it cannot be written). */
+int cli_check_output(const char *cmd, const char *path);
+
+/* Progress on stderr when it is a terminal and not --quiet:
+ * "stage: done/total (rate/s, ETA)". */
+typedef struct cli_progress {
+    int enabled;
+    double started;   /* monotonic seconds */
+    double last_print;
+} cli_progress;
+
+void cli_progress_init(cli_progress *p, const cli_common *common);
+snow_progress cli_progress_hook(cli_progress *p);
+void cli_progress_done(cli_progress *p);
+double cli_now(void);
+
+/* Applies --threads. */
+void cli_apply_threads(const cli_common *common);
+
+#endif

@@ -1,0 +1,8 @@
+/* The snowtool subcommands, one file each (tools/cmd_<name>.c). */
+#ifndef SNOWTOOL_COMMANDS_H
+#define SNOWTOOL_COMMANDS_H
+
+int cmd_scene(int argc, char **argv);
+int cmd_info(int argc, char **argv);
+
+#endif

@@ -1,0 +1,6 @@
+snowtool_sources = files('snowtool.c', 'cli.c', 'cmd_scene.c', 'cmd_info.c')
+
+snowtool = executable('snowtool', snowtool_sources,
+  dependencies: [libsnow_dep, openmp_dep],
+  install: true,
+  install_rpath: get_option('prefix') / get_option('libdir'))

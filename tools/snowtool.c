@@ -1,0 +1,47 @@
+/* snowtool: every libsnow stage from the command line.
+ * `snowtool STAGE [args]`; see `snowtool --help` and docs/snowtool.md. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "commands.h"
+
+static const struct {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *summary;
+} commands[] = {
+    {"scene", cmd_scene, "build a built-in scene: snowtool scene NAME -o OUT.h5"},
+    {"info", cmd_info, "describe a scene file: snowtool info FILE.h5"},
+};
+
+enum { COMMAND_COUNT = sizeof commands / sizeof commands[0] };
+
+static void usage(FILE *out)
+{
+    fprintf(out, "usage: snowtool STAGE [args] [--quiet] [--threads N]\n\nstages:\n");
+    for (int i = 0; i < COMMAND_COUNT; ++i) fprintf(out, "  %-12s %s\n", commands[i].name, commands[i].summary);
+    fprintf(out, "\n`snowtool STAGE --help` describes a stage's flags. --version prints the version.\n"
+                 "exit codes: 0 success, 1 runtime failure, 2 usage error, 3 bad input file\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return EXIT_USAGE;
+    }
+    if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "help") == 0) {
+        usage(stdout);
+        return EXIT_OK;
+    }
+    if (strcmp(argv[1], "--version") == 0) {
+        printf("snowtool %s\n", snow_version());
+        return EXIT_OK;
+    }
+    for (int i = 0; i < COMMAND_COUNT; ++i)
+        if (strcmp(argv[1], commands[i].name) == 0) return commands[i].run(argc - 2, argv + 2);
+    fprintf(stderr, "snowtool: unknown stage '%s'\n", argv[1]);
+    usage(stderr);
+    return EXIT_USAGE;
+}
