@@ -68,7 +68,7 @@ main_job() {
   "$tool" scene lantern --size 128 --snow-depth 4 -o out/lantern.h5
   "$tool" info out/lantern.h5
   log "preview picture"
-  "$venv/bin/python" -m libsnow.preview out/lantern.h5 out/lantern.png
+  "$venv/bin/python" -m libsnow.preview out/lantern.h5 out/lantern.png --elevation 20
   log "done: pictures in out/"
 }
 
