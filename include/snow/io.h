@@ -22,7 +22,8 @@ typedef struct snow_load_def {
 
 SNOW_API snow_load_def snow_load_def_default(void);
 
-/* Reads and validates a scene file. `def` may be NULL for the defaults.
+/* Reads and validates a scene file. `def` may be NULL for the defaults;
+ * its max_voxels (not the grid def's) bounds the grid it makes.
  * SNOW_ERR_IO: cannot open; SNOW_ERR_FORMAT: bad content; SNOW_ERR_LIMIT:
  * dimensions overflow or exceed max_voxels. */
 SNOW_API snow_status snow_grid_load(const char *path, const snow_load_def *def,
@@ -33,7 +34,8 @@ SNOW_API snow_status snow_grid_load(const char *path, const snow_load_def *def,
 SNOW_API snow_status snow_grid_save(const snow_grid *grid, const char *path);
 
 /* Checks, before any work, that `path` can be written: its folder exists
- * and is writable, and it is not a folder itself. SNOW_ERR_IO otherwise. */
+ * and is writable, and it is not a folder itself. SNOW_ERR_IO otherwise;
+ * SNOW_ERR_ARGUMENT for a NULL or empty path. */
 SNOW_API snow_status snow_check_output_path(const char *path);
 
 #ifdef __cplusplus

@@ -1,5 +1,5 @@
-/* Shared main for the Check test executables: each test file defines
- * make_suite(); this runs it and returns non-zero on any failure. */
+/* Shared main and helpers for the Check test executables: each test file
+ * defines make_suite(); this runs it and returns non-zero on any failure. */
 #include <stdlib.h>
 
 #include "check_suite.h"
@@ -11,4 +11,16 @@ int main(void)
     int failed = srunner_ntests_failed(runner);
     srunner_free(runner);
     return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+}
+
+snow_grid *test_grid_new(int nx, int ny, int nz, double d)
+{
+    snow_grid_def def = snow_grid_def_default();
+    def.nx = nx;
+    def.ny = ny;
+    def.nz = nz;
+    def.voxel_size = d;
+    snow_grid *g = NULL;
+    ck_assert_msg(snow_grid_create(&def, &g) == SNOW_OK, "%s", snow_last_error());
+    return g;
 }

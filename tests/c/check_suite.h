@@ -6,6 +6,11 @@
 
 Suite *make_suite(void);
 
+#include "snow/snow.h"
+
+/* A new all-AIR grid of nx*ny*nz voxels of edge d metres (asserts success). */
+snow_grid *test_grid_new(int nx, int ny, int nz, double d);
+
 /* A scratch path under the test's working folder. */
 #define SNOW_TEST_PATH(name) ("scratch_" name)
 

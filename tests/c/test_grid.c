@@ -9,17 +9,6 @@
 #include "check_suite.h"
 #include "internal.h"
 
-static snow_grid *make(int nx, int ny, int nz)
-{
-    snow_grid_def def = snow_grid_def_default();
-    def.nx = nx;
-    def.ny = ny;
-    def.nz = nz;
-    snow_grid *g = NULL;
-    ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_OK);
-    return g;
-}
-
 START_TEST(def_must_come_from_default)
 {
     snow_grid_def def;
@@ -59,7 +48,7 @@ END_TEST
 
 START_TEST(layout_is_z_y_x)
 {
-    snow_grid *g = make(5, 3, 2);
+    snow_grid *g = test_grid_new(5, 3, 2, 0.02);
     ck_assert_int_eq(snow_grid_voxel_count(g), 30);
     ck_assert_uint_eq(snow_index(g, 1, 0, 0), 1);
     ck_assert_uint_eq(snow_index(g, 0, 1, 0), 5);
@@ -80,7 +69,7 @@ END_TEST
 
 START_TEST(optional_arrays)
 {
-    snow_grid *g = make(4, 4, 4);
+    snow_grid *g = test_grid_new(4, 4, 4, 0.02);
     ck_assert_ptr_null(snow_grid_temperature(g));
     ck_assert_int_eq(snow_grid_add_temperature(g, -20.0f), SNOW_OK);
     float *t = snow_grid_temperature(g);
@@ -100,7 +89,7 @@ END_TEST
 
 START_TEST(validate_names_the_voxel)
 {
-    snow_grid *g = make(4, 3, 2);
+    snow_grid *g = test_grid_new(4, 3, 2, 0.02);
     ck_assert_int_eq(snow_grid_validate(g), SNOW_OK);
     snow_grid_material(g)[snow_index(g, 2, 1, 1)] = 9;
     ck_assert_int_eq(snow_grid_validate(g), SNOW_ERR_FORMAT);
@@ -117,7 +106,7 @@ END_TEST
 
 START_TEST(extra_arrays)
 {
-    snow_grid *g = make(2, 2, 2);
+    snow_grid *g = test_grid_new(2, 2, 2, 0.02);
     const float pos[6] = {1, 2, 3, 4, 5, 6};
     const int64_t shape[2] = {2, 3};
     ck_assert_int_eq(snow_grid_set_array(g, "flakes/position", SNOW_DTYPE_F32, 2, shape, pos), SNOW_OK);
@@ -150,7 +139,7 @@ END_TEST
 
 START_TEST(history_entries)
 {
-    snow_grid *g = make(2, 2, 2);
+    snow_grid *g = test_grid_new(2, 2, 2, 0.02);
     snow_history_entry *e;
     ck_assert_int_eq(snow_grid_history_append(g, "scene", &e), SNOW_OK);
     ck_assert_str_eq(snow_history_name(e), "0_scene");
@@ -186,7 +175,7 @@ END_TEST
 
 START_TEST(clone_is_deep)
 {
-    snow_grid *g = make(3, 4, 5);
+    snow_grid *g = test_grid_new(3, 4, 5, 0.02);
     snow_grid_material(g)[7] = SNOW_OBJECT;
     snow_grid_add_temperature(g, 1.0f);
     snow_grid_set_clock(g, 360.0, 4);

@@ -23,21 +23,10 @@ static void assert_no_open_ids(void)
     ck_assert_int_eq(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL), 0);
 }
 
-static snow_grid *make_grid(int nx, int ny, int nz)
-{
-    snow_grid_def def = snow_grid_def_default();
-    def.nx = nx;
-    def.ny = ny;
-    def.nz = nz;
-    snow_grid *g = NULL;
-    ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_OK);
-    return g;
-}
-
 /* A valid 4x4x4 scene with temperature and deposit steps. */
 static void save_good(const char *path)
 {
-    snow_grid *g = make_grid(4, 4, 4);
+    snow_grid *g = test_grid_new(4, 4, 4, 0.02);
     ck_assert_int_eq(snow_grid_add_temperature(g, -5.0f), SNOW_OK);
     ck_assert_int_eq(snow_grid_add_deposit_step(g), SNOW_OK);
     snow_grid_material(g)[0] = SNOW_GROUND;
@@ -363,7 +352,7 @@ END_TEST
 START_TEST(round_trip_without_optional_parts)
 {
     const char *path = SNOW_TEST_PATH("io_minimal.h5");
-    snow_grid *g = make_grid(1, 1, 1);
+    snow_grid *g = test_grid_new(1, 1, 1, 0.02);
     snow_grid_material(g)[0] = SNOW_SNOW;
     ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
     snow_grid *back = load_ok(path);
@@ -382,7 +371,7 @@ END_TEST
 START_TEST(round_trip_many_chunks)
 {
     const char *path = SNOW_TEST_PATH("io_chunks.h5");
-    snow_grid *g = make_grid(300, 257, 9);
+    snow_grid *g = test_grid_new(300, 257, 9, 0.02);
     ck_assert_int_eq(snow_grid_add_temperature(g, 0.0f), SNOW_OK);
     uint64_t s = 12345;
     for (int64_t i = 0; i < snow_grid_voxel_count(g); ++i) {
@@ -403,7 +392,7 @@ END_TEST
 START_TEST(history_keeps_its_order)
 {
     const char *path = SNOW_TEST_PATH("io_history.h5");
-    snow_grid *g = make_grid(2, 2, 2);
+    snow_grid *g = test_grid_new(2, 2, 2, 0.02);
     for (int i = 0; i < 12; ++i) {
         snow_history_entry *e;
         ck_assert_int_eq(snow_grid_history_append(g, i % 2 ? "melt" : "accumulate", &e), SNOW_OK);
@@ -475,7 +464,7 @@ static char *read_vlen_string(hid_t loc, const char *name)
 START_TEST(file_layout_for_other_readers)
 {
     const char *path = SNOW_TEST_PATH("io_layout.h5");
-    snow_grid *g = make_grid(3, 4, 5);
+    snow_grid *g = test_grid_new(3, 4, 5, 0.02);
     ck_assert_int_eq(snow_grid_add_temperature(g, 1.0f), SNOW_OK);
     ck_assert_int_eq(snow_grid_add_deposit_step(g), SNOW_OK);
     ck_assert_int_eq(snow_grid_set_clock(g, 12.5, 3), SNOW_OK);
@@ -548,7 +537,7 @@ START_TEST(save_leaves_no_temporary)
     char path[256];
     fresh_folder(dir);
     snprintf(path, sizeof path, "%s/scene.h5", dir);
-    snow_grid *g = make_grid(3, 3, 3);
+    snow_grid *g = test_grid_new(3, 3, 3, 0.02);
     ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
     ck_assert_int_eq(folder_entries(dir), 1);
     struct stat st;
@@ -576,7 +565,7 @@ START_TEST(failed_save_leaves_nothing)
     snprintf(path, sizeof path, "%s/scene.h5", dir);
 
     /* Into a missing folder: refused before any work, nothing created. */
-    snow_grid *g = make_grid(2, 2, 2);
+    snow_grid *g = test_grid_new(2, 2, 2, 0.02);
     const char *missing = SNOW_TEST_PATH("io_no_such_folder/scene.h5");
     ck_assert_int_eq(snow_grid_save(g, missing), SNOW_ERR_IO);
     ck_assert_ptr_nonnull(strstr(snow_last_error(), missing));
@@ -586,7 +575,7 @@ START_TEST(failed_save_leaves_nothing)
     /* Failing half-way (two history entries of one name cannot both be
      * HDF5 groups): the temporary is removed and an older file survives. */
     ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
-    snow_grid *bad = make_grid(2, 2, 2);
+    snow_grid *bad = test_grid_new(2, 2, 2, 0.02);
     snow_grid_material(bad)[0] = SNOW_SNOW;
     snow_history_entry *e;
     ck_assert_int_eq(snow_history_adopt(bad, "0_same", &e), SNOW_OK);
@@ -703,7 +692,7 @@ START_TEST(hdf5_printing_is_restored)
     ck_assert_int_ge(H5Ldelete(f, "/voxels/material", H5P_DEFAULT), 0);
     close_file(f);
     expect_load_fail(path, NULL, SNOW_ERR_FORMAT, "/voxels/material", "missing");
-    snow_grid *g = make_grid(1, 1, 1);
+    snow_grid *g = test_grid_new(1, 1, 1, 0.02);
     snow_history_entry *e;
     snow_history_adopt(g, "0_x", &e);
     snow_history_adopt(g, "0_x", &e);

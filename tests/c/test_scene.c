@@ -18,16 +18,6 @@ static snow_grid *build(const char *name, int size, int depth)
     return g;
 }
 
-static snow_grid *empty(int n)
-{
-    snow_grid_def def = snow_grid_def_default();
-    def.nx = def.ny = def.nz = n;
-    def.voxel_size = 1.0;
-    snow_grid *g = NULL;
-    ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_OK);
-    return g;
-}
-
 static int64_t count(const snow_grid *g, uint8_t m)
 {
     int64_t c[4];
@@ -46,7 +36,7 @@ static int layer_count(const snow_grid *g, int z, uint8_t m)
 
 START_TEST(box_is_exact)
 {
-    snow_grid *g = empty(10);
+    snow_grid *g = test_grid_new(10, 10, 10, 1.0);
     const double lo[3] = {2.0, 3.0, 0.0}, hi[3] = {5.0, 4.0, 10.0};
     /* Centres 2.5, 3.5, 4.5 in x; 3.5 in y; all ten in z. */
     ck_assert_int_eq(snow_grid_fill_box(g, lo, hi, SNOW_OBJECT), SNOW_OK);
@@ -66,14 +56,14 @@ START_TEST(sphere_and_cone_volumes_converge)
 {
     double prev_sphere = 1e9, prev_cone = 1e9;
     for (int n = 16; n <= 128; n *= 2) {
-        snow_grid *g = empty(n);
+        snow_grid *g = test_grid_new(n, n, n, 1.0);
         const double c[3] = {n / 2.0 + 0.3, n / 2.0 - 0.2, n / 2.0 + 0.1};
         double r = 0.35 * n;
         snow_grid_fill_sphere(g, c, r, SNOW_OBJECT);
         double err_sphere = fabs(count(g, SNOW_OBJECT) / (4.0 / 3.0 * PI * r * r * r) - 1.0);
         snow_grid_free(g);
 
-        g = empty(n);
+        g = test_grid_new(n, n, n, 1.0);
         const double base[3] = {n / 2.0, n / 2.0, 0.1 * n};
         double h = 0.7 * n, rb = 0.4 * n, rt = 0.1 * n;
         snow_grid_fill_frustum(g, base, rb, rt, h, SNOW_OBJECT);
