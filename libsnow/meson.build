@@ -8,8 +8,7 @@ libsnow_sources = files(
   'io_common.c',
   'io_read.c',
   'io_write.c',
-  'accumulate.c', 'accumulate_world.c', 'accumulate_particle.c',
-  'fall_def.c', 'fall_field.c', 'fall_flakes.c', 'fall_sim.c',
+  'io_xdmf.c',
 )
 
 libsnow_deps = [openmp_dep, hdf5_dep, m_dep]

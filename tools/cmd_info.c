@@ -51,7 +51,11 @@ static void print_history(const snow_grid *grid)
 
 int cmd_info(int argc, char **argv)
 {
-    const cli_command cmd = {"info", "FILE.h5", "Describes a scene file.", 1, 1, NULL, 0};
+    const char *xdmf = NULL;
+    const cli_flag flags[] = {
+        {"--xdmf", CLI_STRING, &xdmf, 0, 0, "OUT.xmf", "also write an XDMF sidecar for ParaView"},
+    };
+    const cli_command cmd = {"info", "FILE.h5 [--xdmf OUT.xmf]", "Describes a scene file.", 1, 1, flags, 1};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK) return rc;
@@ -60,8 +64,17 @@ int cmd_info(int argc, char **argv)
         return EXIT_OK;
     }
     snow_grid *grid = NULL;
+    if (xdmf != NULL && (rc = cli_check_output("info", xdmf)) != EXIT_OK) return rc;
     rc = cli_load("info", common.positional[0], &grid);
     if (rc != EXIT_OK) return rc;
+    if (xdmf != NULL) {
+        snow_status st = snow_write_xdmf(grid, common.positional[0], xdmf);
+        if (st != SNOW_OK) {
+            snow_grid_free(grid);
+            fprintf(stderr, "snowtool info: %s\n", snow_last_error());
+            return EXIT_RUNTIME;
+        }
+    }
 
     int nx, ny, nz;
     snow_grid_shape(grid, &nx, &ny, &nz);

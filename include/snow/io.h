@@ -38,6 +38,11 @@ SNOW_API snow_status snow_grid_save(const snow_grid *grid, const char *path);
  * SNOW_ERR_ARGUMENT for a NULL or empty path. */
 SNOW_API snow_status snow_check_output_path(const char *path);
 
+/* Writes an XDMF sidecar `xmf_path` describing the voxel arrays of the
+ * scene file `h5_path` (as saved from `grid`) so ParaView can open it. */
+SNOW_API snow_status snow_write_xdmf(const snow_grid *grid, const char *h5_path,
+                                     const char *xmf_path);
+
 #ifdef __cplusplus
 }
 #endif

@@ -10,7 +10,5 @@
 #include "snow/scene.h"
 #include "snow/io.h"
 #include "snow/progress.h"
-#include "snow/accumulate.h"
-#include "snow/fall.h"
 
 #endif

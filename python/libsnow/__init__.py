@@ -10,7 +10,6 @@ from ._errors import (SnowError, SnowFormatError, SnowInternalError, SnowIOError
 from ._ffi import ffi as _ffi
 from ._ffi import lib as _lib
 from .scene import AIR, GROUND, OBJECT, SNOW, Scene
-from .accumulate import accumulate
 
 __version__ = _ffi.string(_lib.snow_version()).decode()
 
@@ -24,7 +23,7 @@ def builtin_scenes():
 
 
 __all__ = [
-    "AIR", "SNOW", "OBJECT", "GROUND", "Scene", "builtin_scenes", "accumulate",
+    "AIR", "SNOW", "OBJECT", "GROUND", "Scene", "builtin_scenes",
     "SnowError", "SnowValueError", "SnowFormatError", "SnowLimitError", "SnowUnstableError",
     "SnowIOError", "SnowMemoryError", "SnowStateError", "SnowInternalError",
 ]

@@ -152,3 +152,19 @@ def test_valid_helper_file_loads(tmp_path):
     write_scene(tmp_path / "ok.h5")
     s = libsnow.Scene.load(tmp_path / "ok.h5")
     assert s.shape == (4, 5, 6) and s.counts()["ground"] == 30
+
+
+def test_xdmf_sidecar_describes_the_voxels(snowtool, tmp_path):
+    import xml.etree.ElementTree as ET
+
+    out = tmp_path / "c.h5"
+    snowtool("scene", "cylinder", "--size", 16, "--quiet", "-o", out, check=0)
+    snowtool("info", out, "--xdmf", tmp_path / "c.xmf", check=0)
+    root = ET.parse(tmp_path / "c.xmf").getroot()
+    topo = root.find(".//Topology")
+    assert topo.get("TopologyType") == "3DCoRectMesh" and topo.get("Dimensions") == "17 17 17"
+    item = root.find(".//Attribute[@Name='material']/DataItem")
+    assert item.text == "c.h5:/voxels/material" and item.get("Dimensions") == "16 16 16"
+    spacing = root.findall(".//Geometry/DataItem")[1].text.split()
+    assert [float(v) for v in spacing] == [0.02, 0.02, 0.02]
+    assert snowtool("info", out, "--xdmf", tmp_path / "no" / "c.xmf").returncode == 2
