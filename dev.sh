@@ -69,6 +69,11 @@ main_job() {
   "$tool" info out/lantern.h5
   log "preview picture"
   "$venv/bin/python" -m libsnow.preview out/lantern.h5 out/lantern.png --elevation 20
+  log "snowfall (SPEC 3): storm frames, calm and storm GIFs"
+  "$tool" fall out/lantern.h5 out/lantern_fall.h5 --preset storm --flakes 4000 --steps 200 \
+    --frames out/fall_frames --frame-every 20
+  "$venv/bin/python" -m libsnow.fall_gif out/lantern.h5 out/fall_calm.gif --preset calm
+  "$venv/bin/python" -m libsnow.fall_gif out/lantern.h5 out/fall_storm.gif --preset storm
   log "done: pictures in out/"
 }
 

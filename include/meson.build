@@ -1,4 +1,5 @@
 install_headers(
   'snow/snow.h', 'snow/export.h', 'snow/status.h', 'snow/rng.h', 'snow/grid.h',
   'snow/history.h', 'snow/scene.h', 'snow/io.h', 'snow/progress.h',
+  'snow/fall.h',
   subdir: 'snow')

@@ -4,7 +4,9 @@ py = import('python').find_installation(pure: false)
 ffi_headers = files(
   '../include/snow/status.h', '../include/snow/rng.h', '../include/snow/grid.h',
   '../include/snow/history.h', '../include/snow/progress.h', '../include/snow/scene.h',
-  '../include/snow/io.h')
+  '../include/snow/io.h',
+  '../include/snow/fall.h',
+)
 
 ffi_c = custom_target('libsnow_ffi_c',
   input: ['build_ffi.py'] + ffi_headers,
@@ -23,4 +25,6 @@ py.install_sources(
   'libsnow/_errors.py',
   'libsnow/scene.py',
   'libsnow/preview.py',
+  'libsnow/fall.py',
+  'libsnow/fall_gif.py',
   subdir: 'libsnow')

@@ -4,5 +4,6 @@
 
 int cmd_scene(int argc, char **argv);
 int cmd_info(int argc, char **argv);
+int cmd_fall(int argc, char **argv);
 
 #endif

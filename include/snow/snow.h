@@ -10,5 +10,6 @@
 #include "snow/scene.h"
 #include "snow/io.h"
 #include "snow/progress.h"
+#include "snow/fall.h"
 
 #endif

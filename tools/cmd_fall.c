@@ -1,0 +1,171 @@
+/* snowtool fall IN.h5 OUT.h5 [flags]: snowfall through the vortex field
+ * (SPEC 3); writes /flakes, /landings, /vortices and a history entry. */
+#include <errno.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "cli.h"
+#include "cmd_fall_frames.h"
+#include "commands.h"
+
+static int has_flag(int argc, char **argv, const char *name)
+{
+    size_t len = strlen(name);
+    for (int i = 0; i < argc; ++i) {
+        if (strcmp(argv[i], "--") == 0) return 0;
+        if (strncmp(argv[i], name, len) == 0 && (argv[i][len] == '\0' || argv[i][len] == '=')) return 1;
+    }
+    return 0;
+}
+
+/* The preset must be applied before the other flags override it. */
+static const char *find_preset(int argc, char **argv)
+{
+    for (int i = 0; i < argc; ++i) {
+        if (strcmp(argv[i], "--") == 0) return NULL;
+        if (strcmp(argv[i], "--preset") == 0) return i + 1 < argc ? argv[i + 1] : NULL;
+        if (strncmp(argv[i], "--preset=", 9) == 0) return argv[i] + 9;
+    }
+    return NULL;
+}
+
+static int prepare_frames_dir(const char *dir)
+{
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "snowtool fall: --frames %s: cannot create the folder (%s)\n", dir, strerror(errno));
+        return EXIT_USAGE;
+    }
+    struct stat st;
+    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "snowtool fall: --frames %s is not a folder\n", dir);
+        return EXIT_USAGE;
+    }
+    return EXIT_OK;
+}
+
+int cmd_fall(int argc, char **argv)
+{
+    snow_fall_def def = snow_fall_def_default();
+    const char *preset = find_preset(argc, argv);
+    if (preset != NULL && snow_fall_def_preset(&def, preset) != SNOW_OK) {
+        fprintf(stderr, "snowtool fall: --preset %s is unknown (allowed: calm, storm)\n", preset);
+        return EXIT_USAGE;
+    }
+    const char *integrator = snow_fall_integrator_name(def.integrator);
+    const char *frames_dir = NULL;
+    int seed = (int)def.seed, no_respawn = 0, log_profile = 0, frame_every = 10;
+    const cli_flag flags[] = {
+        {"--preset", CLI_STRING, &preset, 0, 0, "NAME", "calm (thesis Fig. 3) or storm (Fig. 4), applied first"},
+        {"--flakes", CLI_INT, &def.flakes, 1, SNOW_FALL_FLAKES_MAX, "N", "number of flakes"},
+        {"--steps", CLI_INT, &def.steps, 0, 2147483647, "K", "time steps"},
+        {"--dt", CLI_DOUBLE, &def.dt, 1e-9, 1e4, "S", "time step in seconds"},
+        {"--integrator", CLI_STRING, &integrator, 0, 0, "NAME", "euler, semi-implicit, exponential or rk4"},
+        {"--seed", CLI_INT, &seed, 0, 2147483647, "S", "random seed"},
+        {"--mass", CLI_DOUBLE, &def.mass, 1e-15, 1e3, "M", "flake mass in kg"},
+        {"--drag", CLI_DOUBLE, &def.drag, 1e-15, 1e3, "C", "drag coefficient in kg/s (terminal speed M g / C)"},
+        {"--gravity", CLI_DOUBLE, &def.gravity, 0, 1e3, "G", "gravity in m/s^2"},
+        {"--random", CLI_DOUBLE, &def.random_force, 0, 1e3, "SIGMA",
+         "random force: per-step std SIGMA/sqrt(dt), N s^0.5"},
+        {"--wind", CLI_VEC3, def.wind, -1000, 1000, "WX,WY,WZ", "laminar wind in m/s"},
+        {"--log-profile", CLI_SWITCH, &log_profile, 0, 0, NULL, "logarithmic height profile of the horizontal wind"},
+        {"--roughness", CLI_DOUBLE, &def.roughness, 1e-9, 1e3, "Z0", "log profile roughness length in m"},
+        {"--reference-height", CLI_DOUBLE, &def.reference_height, 1e-9, 1e6, "H",
+         "log profile: height above the grid bottom where the wind is --wind, m"},
+        {"--vortices", CLI_INT, &def.vortices, 0, SNOW_FALL_VORTICES_MAX, "N", "target vortex population (0 = laminar only)"},
+        {"--radius-min", CLI_DOUBLE, &def.radius_min, 1e-6, 1e4, "R", "core radius of a new vortex, min, m"},
+        {"--radius-max", CLI_DOUBLE, &def.radius_max, 1e-6, 1e4, "R", "core radius of a new vortex, max, m"},
+        {"--speed-min", CLI_DOUBLE, &def.speed_min, 1e-9, 1e3, "V", "peak speed of a new vortex, min, m/s"},
+        {"--speed-max", CLI_DOUBLE, &def.speed_max, 1e-9, 1e3, "V", "peak speed of a new vortex, max, m/s"},
+        {"--window", CLI_DOUBLE, &def.window, 1.5, 10, "K", "a vortex acts within K core radii"},
+        {"--decay", CLI_DOUBLE, &def.decay, 0, 1e3, "RATE", "vortex angular speed decay rate, 1/s (> growth)"},
+        {"--growth", CLI_DOUBLE, &def.growth, 0, 1e3, "RATE", "vortex radius growth rate, 1/s"},
+        {"--death-speed", CLI_DOUBLE, &def.death_speed, 0, 1e3, "V", "a vortex dies below this peak speed, m/s"},
+        {"--start", CLI_VEC3, def.start, -1e6, 1e6, "X,Y,Z", "every flake starts here (m) instead of at random"},
+        {"--velocity", CLI_VEC3, def.velocity, -1000, 1000, "VX,VY,VZ",
+         "every flake starts with this velocity (m/s) instead of wind + terminal fall"},
+        {"--no-respawn", CLI_SWITCH, &no_respawn, 0, 0, NULL, "landed and lost flakes stay (no steady snowfall)"},
+        {"--allow-unstable", CLI_SWITCH, &def.allow_unstable, 0, 0, NULL,
+         "run euler/rk4 beyond their stability limit anyway"},
+        {"--frames", CLI_STRING, &frames_dir, 0, 0, "DIR", "write a side-view PNG every --frame-every steps"},
+        {"--frame-every", CLI_INT, &frame_every, 1, 1000000, "N", "steps between frames"},
+    };
+    const cli_command cmd = {"fall", "IN.h5 OUT.h5 [flags]",
+                             "Lets snow fall through a wind of laminar flow and Rankine vortices (SPEC 3).", 2, 2,
+                             flags, (int)(sizeof flags / sizeof flags[0])};
+    cli_common common;
+    int rc = cli_parse(&cmd, argc, argv, &common);
+    if (rc != EXIT_OK) return rc;
+    if (common.help) {
+        cli_print_help(&cmd);
+        return EXIT_OK;
+    }
+    def.integrator = snow_fall_integrator_parse(integrator);
+    if (def.integrator < 0) {
+        fprintf(stderr, "snowtool fall: --integrator %s is unknown (allowed: euler, semi-implicit, exponential, rk4)\n",
+                integrator);
+        return EXIT_USAGE;
+    }
+    def.seed = (uint64_t)seed;
+    def.respawn = !no_respawn;
+    def.wind_profile = log_profile ? SNOW_FALL_PROFILE_LOG : SNOW_FALL_PROFILE_UNIFORM;
+    def.use_start = has_flag(argc, argv, "--start");
+    def.use_velocity = has_flag(argc, argv, "--velocity");
+    const char *input = common.positional[0], *output = common.positional[1];
+    rc = cli_check_output("fall", output);
+    if (rc != EXIT_OK) return rc;
+    if (frames_dir != NULL && (rc = prepare_frames_dir(frames_dir)) != EXIT_OK) return rc;
+    cli_apply_threads(&common);
+
+    snow_grid *grid = NULL;
+    rc = cli_load("fall", input, &grid);
+    if (rc != EXIT_OK) return rc;
+    double started = cli_now();
+    fall_frames frames;
+    int use_frames = frames_dir != NULL;
+    if (use_frames) {
+        if (fall_frames_init(&frames, grid, frames_dir, frame_every) != 0) {
+            fprintf(stderr, "snowtool fall: out of memory for the frames\n");
+            fall_frames_free(&frames);
+            snow_grid_free(grid);
+            return EXIT_RUNTIME;
+        }
+        def.on_step = fall_frames_step;
+        def.on_step_user = &frames;
+    }
+    cli_progress progress;
+    cli_progress_init(&progress, &common);
+    def.progress = cli_progress_hook(&progress);
+    snow_fall *sim = NULL;
+    snow_status st = snow_fall_create(grid, &def, &sim);
+    if (st == SNOW_OK && use_frames) fall_frames_step(&frames, 0, snow_fall_flake_count(sim), snow_fall_positions(sim),
+                                                      snow_fall_states(sim));
+    if (st == SNOW_OK) st = snow_fall_advance(sim, def.steps);
+    cli_progress_done(&progress);
+    if (st == SNOW_OK) st = snow_fall_store(sim, grid, cli_now() - started);
+    if (st == SNOW_OK) st = snow_grid_save(grid, output);
+    if (st != SNOW_OK) {
+        if (use_frames && frames.error[0] != '\0') {
+            fprintf(stderr, "snowtool fall: %s\n", frames.error);
+            rc = EXIT_RUNTIME;
+        } else {
+            rc = cli_report("fall", st);
+            /* The input was read already: an I/O failure now is the output's. */
+            if (rc == EXIT_BAD_INPUT) rc = EXIT_RUNTIME;
+        }
+    } else if (!common.quiet) {
+        double h_var, drift;
+        snow_fall_summary(sim, &h_var, &drift);
+        printf("%s: %lld flakes, %d steps of %g s (%s), %lld landings, %lld lost, %d vortices; "
+               "horizontal velocity variance %.4g m^2/s^2, landing drift rms %.4g m",
+               output, (long long)snow_fall_flake_count(sim), def.steps, def.dt,
+               snow_fall_integrator_name(def.integrator), (long long)snow_fall_landing_count(sim),
+               (long long)snow_fall_lost_count(sim), snow_fall_vortices(sim, NULL, 0), h_var, drift);
+        if (use_frames) printf(", %d frames in %s", frames.written, frames_dir);
+        printf("\n");
+    }
+    snow_fall_free(sim);
+    if (use_frames) fall_frames_free(&frames);
+    snow_grid_free(grid);
+    return rc;
+}
