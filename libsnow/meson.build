@@ -9,6 +9,7 @@ libsnow_sources = files(
   'io_read.c',
   'io_write.c',
   'io_xdmf.c',
+  'accumulate.c', 'accumulate_world.c', 'accumulate_particle.c',
   'fall_def.c', 'fall_field.c', 'fall_flakes.c', 'fall_sim.c',
 )
 

@@ -5,6 +5,7 @@ ffi_headers = files(
   '../include/snow/status.h', '../include/snow/rng.h', '../include/snow/grid.h',
   '../include/snow/history.h', '../include/snow/progress.h', '../include/snow/scene.h',
   '../include/snow/io.h',
+  '../include/snow/accumulate.h',
   '../include/snow/fall.h',
 )
 
@@ -25,6 +26,7 @@ py.install_sources(
   'libsnow/_errors.py',
   'libsnow/scene.py',
   'libsnow/preview.py',
+  'libsnow/accumulate.py',
   'libsnow/fall.py',
   'libsnow/fall_gif.py',
   subdir: 'libsnow')

@@ -13,6 +13,7 @@ static const struct {
 } commands[] = {
     {"scene", cmd_scene, "build a built-in scene: snowtool scene NAME -o OUT.h5"},
     {"info", cmd_info, "describe a scene file: snowtool info FILE.h5"},
+    {"accumulate", cmd_accumulate, "drop virtual snow particles: snowtool accumulate IN.h5 OUT.h5"},
     {"fall", cmd_fall, "let snow fall through vortex wind: snowtool fall IN.h5 OUT.h5"},
 };
 

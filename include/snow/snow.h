@@ -10,6 +10,7 @@
 #include "snow/scene.h"
 #include "snow/io.h"
 #include "snow/progress.h"
+#include "snow/accumulate.h"
 #include "snow/fall.h"
 
 #endif

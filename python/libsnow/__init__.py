@@ -10,6 +10,7 @@ from ._errors import (SnowError, SnowFormatError, SnowInternalError, SnowIOError
 from ._ffi import ffi as _ffi
 from ._ffi import lib as _lib
 from .scene import AIR, GROUND, OBJECT, SNOW, Scene
+from .accumulate import accumulate
 from .fall import FallResult, Snowfall, fall, fall_animation, fall_preset
 
 __version__ = _ffi.string(_lib.snow_version()).decode()
@@ -24,7 +25,7 @@ def builtin_scenes():
 
 
 __all__ = [
-    "AIR", "SNOW", "OBJECT", "GROUND", "Scene", "builtin_scenes",
+    "AIR", "SNOW", "OBJECT", "GROUND", "Scene", "builtin_scenes", "accumulate",
     "fall", "fall_animation", "fall_preset", "Snowfall", "FallResult",
     "SnowError", "SnowValueError", "SnowFormatError", "SnowLimitError", "SnowUnstableError",
     "SnowIOError", "SnowMemoryError", "SnowStateError", "SnowInternalError",

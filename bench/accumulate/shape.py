@@ -1,0 +1,57 @@
+"""Shape measures of snow on the `post` scene (SPEC section 4, issue 4):
+cap width / post width, overhang voxels, cap fill fraction, snow on the top
+vs. on the ground. Used by fig6.py and the tests' expectations."""
+import numpy as np
+
+AIR, SNOW, OBJECT = 0, 1, 2
+
+
+def post_shape(material):
+    """(x0, x1, y0, y1, z_top) of the OBJECT voxels: the post's footprint and top."""
+    z, y, x = np.nonzero(material == OBJECT)
+    return x.min(), x.max() + 1, y.min(), y.max() + 1, z.max()
+
+
+def measures(material):
+    """Dict of shape measures of the snow above and around the post."""
+    m = np.asarray(material)
+    x0, x1, y0, y1, ztop = post_shape(m)
+    snow = m == SNOW
+    # The cap: snow above the post's mid-height (a wet crown droops below the top).
+    zmid = (ztop + int(np.nonzero((m == OBJECT).any(axis=(1, 2)))[0].min())) // 2
+    cap = snow.copy()
+    cap[:zmid + 1] = False
+    above_top = snow.copy()
+    above_top[:ztop + 1] = False
+    width = x1 - x0
+    # Cap width: widest extent along x of the cap over the post's middle rows.
+    mid = slice((y0 + y1) // 2 - 1, (y0 + y1) // 2 + 2)
+    xs = np.nonzero(cap[:, mid, :].any(axis=(0, 1)))[0]
+    cap_width = (xs.max() - xs.min() + 1) if xs.size else 0
+    below_air = np.zeros_like(cap)
+    below_air[1:] = m[:-1] == AIR
+    overhang = int((cap & below_air).sum())          # hanging snow (air directly below)
+    # Fill fraction: snow between the lowest and highest cap voxel of each column.
+    cols = cap.any(axis=0)
+    nz = m.shape[0]
+    z_index = np.arange(nz)[:, None, None]
+    lo = np.where(cap, z_index, nz).min(axis=0)
+    hi = np.where(cap, z_index, -1).max(axis=0)
+    span = (hi - lo + 1)[cols]
+    filled = cap.sum(axis=0)[cols]
+    fill = float(filled.sum() / span.sum()) if span.size else float("nan")
+    col_fill = filled / span if span.size else np.array([])
+    top_snow = int(above_top.sum())
+    ground_snow = int(snow.sum()) - top_snow
+    height = int(hi[cols].max() - ztop) if span.size else 0
+    foot = np.zeros(m.shape[1:], bool)
+    foot[y0:y1, x0:x1] = True
+    return {
+        "cap_width_ratio": cap_width / width,
+        "overhang": overhang,
+        "fill": fill,
+        "fill_columns_ok": float((col_fill >= 0.85).mean()) if col_fill.size else float("nan"),
+        "top_snow": top_snow,
+        "ground_snow": ground_snow,
+        "cap_height": height,
+    }

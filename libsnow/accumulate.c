@@ -1,0 +1,205 @@
+/* The accumulation stage (SPEC section 4): parameters, eqs. 4 and 6, the
+ * particle loop and its provenance. The particle rules are in
+ * accumulate_particle.c, the plain and fast queries in accumulate_world.c. */
+#include <math.h>
+#include <string.h>
+#include <time.h>
+
+#include "snow/accumulate.h"
+#include "accumulate_particle.h"
+#include "accumulate_world.h"
+
+enum { PARTICLES_MAX = 2147483647 };
+
+snow_accumulate_def snow_accumulate_def_default(void)
+{
+    snow_accumulate_def def;
+    memset(&def, 0, sizeof def);
+    def.tc = -10.0;
+    def.tg = 0.0;
+    def.particles = 100000;
+    def.seed = 1;
+    def.reference = 0;
+    /* Thesis section 3.5. */
+    def.ts = -5.0;
+    def.td = 5.0;
+    def.alpha = 0.1;
+    def.beta = 0.2;
+    def.ka = 30.0;
+    def.kb = 0.0;
+    def.slide_threshold = 0.3;
+    def.shelter_length = 16;
+    def.cookie = SNOW_COOKIE;
+    return def;
+}
+
+double snow_accumulate_migration_limit(const snow_accumulate_def *def)
+{
+    return pow(0.133 * def->ka, def->alpha * (def->ts - def->tc)); /* eq. 4 */
+}
+
+double snow_accumulate_adhesion_time(const snow_accumulate_def *def, int nx)
+{
+    double kb = def->kb > 0.0 ? def->kb : (double)nx;
+    return kb * kb * pow(3.0, def->beta * (def->td - def->tg)); /* eq. 6 */
+}
+
+static snow_status check_range(const char *name, double v, double lo, double hi, const char *unit)
+{
+    SNOW_RETURN_IF(!snow_is_finite(v) || v < lo || v > hi, SNOW_ERR_ARGUMENT,
+                   "accumulate: %s = %g is outside the allowed range %g..%g%s", name, v, lo, hi, unit);
+    return SNOW_OK;
+}
+
+static snow_status validate(const snow_accumulate_def *def, const snow_grid *g)
+{
+    SNOW_CHECK_DEF(def, "snow_accumulate_def");
+    const double tmin = SNOW_ACCUMULATE_TEMP_MIN, tmax = SNOW_ACCUMULATE_TEMP_MAX;
+    SNOW_FORWARD(check_range("tc", def->tc, tmin, tmax, " degrees C"));
+    SNOW_FORWARD(check_range("tg", def->tg, tmin, tmax, " degrees C"));
+    SNOW_FORWARD(check_range("ts", def->ts, tmin, tmax, " degrees C"));
+    SNOW_FORWARD(check_range("td", def->td, tmin, tmax, " degrees C"));
+    SNOW_FORWARD(check_range("alpha", def->alpha, -10, 10, " per degree C"));
+    SNOW_FORWARD(check_range("beta", def->beta, -10, 10, " per degree C"));
+    SNOW_FORWARD(check_range("ka", def->ka, 1, SNOW_ACCUMULATE_K_MAX, " voxels"));
+    SNOW_RETURN_IF(!snow_is_finite(def->kb) || !(def->kb == 0.0 || (def->kb >= 1 && def->kb <= SNOW_ACCUMULATE_K_MAX)),
+                   SNOW_ERR_ARGUMENT, "accumulate: kb = %g must be 0 (the grid's nx) or in 1..%d voxels", def->kb,
+                   SNOW_ACCUMULATE_K_MAX);
+    SNOW_FORWARD(check_range("slide_threshold", def->slide_threshold, 0, 10, " (units of |g|)"));
+    SNOW_RETURN_IF(def->shelter_length < 0 || def->shelter_length > SNOW_ACCUMULATE_SHELTER_MAX, SNOW_ERR_ARGUMENT,
+                   "accumulate: shelter_length = %d is outside the allowed range 0..%d voxels", def->shelter_length,
+                   SNOW_ACCUMULATE_SHELTER_MAX);
+    SNOW_RETURN_IF(def->particles < 0 || def->particles > PARTICLES_MAX, SNOW_ERR_ARGUMENT,
+                   "accumulate: particles = %lld is outside the allowed range 0..%d", (long long)def->particles,
+                   PARTICLES_MAX);
+    static const char *const wind_names[3] = {"wind[0] (east)", "wind[1] (north)", "wind[2] (up)"};
+    for (int a = 0; a < 3; ++a)
+        SNOW_FORWARD(check_range(wind_names[a], def->wind[a], -SNOW_ACCUMULATE_WIND_MAX,
+                                 a == 2 ? 0.9 : SNOW_ACCUMULATE_WIND_MAX, " (units of the fall speed)"));
+    SNOW_RETURN_IF(def->reference != 0 && def->reference != 1, SNOW_ERR_ARGUMENT,
+                   "accumulate: reference = %d must be 0 or 1", def->reference);
+    double d = snow_accumulate_migration_limit(def), a = snow_accumulate_adhesion_time(def, g->nx);
+    SNOW_RETURN_IF(!snow_is_finite(d), SNOW_ERR_ARGUMENT,
+                   "accumulate: the migration limit D = (0.133 ka)^(alpha (ts - tc)) overflows; "
+                   "choose ka, alpha, ts, tc that give a finite D");
+    SNOW_RETURN_IF(!snow_is_finite(a), SNOW_ERR_ARGUMENT,
+                   "accumulate: the adhesion time A = kb^2 3^(beta (td - tg)) overflows; "
+                   "choose kb, beta, td, tg that give a finite A");
+    SNOW_RETURN_IF(g->step < 0 || g->step + def->particles > (int64_t)UINT32_MAX - 1, SNOW_ERR_LIMIT,
+                   "accumulate: the grid is at step %lld and %lld more particles would pass step %lu, "
+                   "the largest a deposit_step (uint32) holds here", (long long)g->step,
+                   (long long)def->particles, (unsigned long)UINT32_MAX - 1);
+    return SNOW_OK;
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static snow_status record(snow_grid *g, const snow_accumulate_def *def, const snow_accumulate_result *r,
+                          int interrupted, double wall)
+{
+    snow_history_entry *e;
+    SNOW_FORWARD(snow_grid_history_append(g, "accumulate", &e));
+    SNOW_FORWARD(snow_history_set_double(e, "tc", def->tc));
+    SNOW_FORWARD(snow_history_set_double(e, "tg", def->tg));
+    SNOW_FORWARD(snow_history_set_int(e, "particles", def->particles));
+    SNOW_FORWARD(snow_history_set_doubles(e, "wind", 3, def->wind));
+    SNOW_FORWARD(snow_history_set_int(e, "seed", (int64_t)def->seed));
+    SNOW_FORWARD(snow_history_set_int(e, "reference", def->reference));
+    SNOW_FORWARD(snow_history_set_double(e, "ts", def->ts));
+    SNOW_FORWARD(snow_history_set_double(e, "td", def->td));
+    SNOW_FORWARD(snow_history_set_double(e, "alpha", def->alpha));
+    SNOW_FORWARD(snow_history_set_double(e, "beta", def->beta));
+    SNOW_FORWARD(snow_history_set_double(e, "ka", def->ka));
+    SNOW_FORWARD(snow_history_set_double(e, "kb", def->kb > 0.0 ? def->kb : (double)g->nx));
+    SNOW_FORWARD(snow_history_set_double(e, "slide_threshold", def->slide_threshold));
+    SNOW_FORWARD(snow_history_set_int(e, "shelter_length", def->shelter_length));
+    SNOW_FORWARD(snow_history_set_double(e, "migration_limit", r->migration_limit));
+    SNOW_FORWARD(snow_history_set_double(e, "adhesion_time", r->adhesion_time));
+    SNOW_FORWARD(snow_history_set_int(e, "first_step", r->first_step));
+    SNOW_FORWARD(snow_history_set_int(e, "last_step", r->last_step));
+    SNOW_FORWARD(snow_history_set_int(e, "particles_deposited", r->deposited));
+    SNOW_FORWARD(snow_history_set_int(e, "particles_lost", r->lost));
+    SNOW_FORWARD(snow_history_set_int(e, "interrupted", interrupted));
+    SNOW_FORWARD(snow_history_set_double(e, "wall_time_s", wall));
+    return SNOW_OK;
+}
+
+void acc_world_init(acc_world *w, snow_grid *g, const snow_accumulate_def *def)
+{
+    memset(w, 0, sizeof *w);
+    w->nx = g->nx;
+    w->ny = g->ny;
+    w->nz = g->nz;
+    w->sy = (size_t)g->nx;
+    w->sz = (size_t)g->nx * (size_t)g->ny;
+    w->mat = g->material;
+    w->dep = g->deposit_step;
+    for (int i = 0; i < 26; ++i)
+        w->offset[i] = ((ptrdiff_t)ACC_NEIGHBOURS[i].dz * (ptrdiff_t)g->ny + ACC_NEIGHBOURS[i].dy) * (ptrdiff_t)g->nx +
+                       ACC_NEIGHBOURS[i].dx;
+    w->migration_limit = snow_accumulate_migration_limit(def);
+    w->adhesion_time = snow_accumulate_adhesion_time(def, g->nx);
+    w->threshold = def->slide_threshold;
+    w->seed = def->seed;
+    w->fast = !def->reference;
+    /* The line stepper moves one voxel per step along the largest component. */
+    const double v[3] = {def->wind[0], def->wind[1], def->wind[2] - 1.0};
+    double vmax = fmax(fabs(v[0]), fmax(fabs(v[1]), fabs(v[2])));
+    for (int a = 0; a < 3; ++a) {
+        w->wind[a] = def->wind[a];
+        w->fall[a] = v[a] / vmax;
+    }
+    w->straight_down = v[0] == 0.0 && v[1] == 0.0;
+    w->calm = w->straight_down && v[2] == -1.0;
+    double hmax = fmax(fabs(v[0]), fabs(v[1]));
+    if (!w->straight_down && def->shelter_length > 0) {
+        w->shelter_length = def->shelter_length;
+        w->upwind[0] = v[0] / hmax;
+        w->upwind[1] = v[1] / hmax;
+    }
+}
+
+snow_status snow_accumulate(snow_grid *g, const snow_accumulate_def *def, snow_accumulate_result *result)
+{
+    SNOW_RETURN_IF(g == NULL, SNOW_ERR_ARGUMENT, "accumulate: grid is NULL");
+    SNOW_FORWARD(validate(def, g));
+    const double started = now_s();
+    SNOW_FORWARD(snow_grid_add_deposit_step(g));
+
+    acc_world w;
+    acc_world_init(&w, g, def);
+    SNOW_FORWARD(acc_world_prepare(&w));
+
+    snow_accumulate_result r;
+    memset(&r, 0, sizeof r);
+    r.migration_limit = w.migration_limit;
+    r.adhesion_time = w.adhesion_time;
+    r.first_step = g->step + 1;
+    r.last_step = g->step;
+    const int64_t report_every = def->particles / 200 > 0 ? def->particles / 200 : 1;
+    int interrupted = 0;
+    for (int64_t i = 0; i < def->particles; ++i) {
+        int64_t t = g->step + 1 + i;
+        if (acc_particle(&w, t)) ++r.deposited;
+        else ++r.lost;
+        r.last_step = t;
+        if (def->progress.fn != NULL && ((i + 1) % report_every == 0 || i + 1 == def->particles) &&
+            def->progress.fn(def->progress.user, "accumulate", i + 1, def->particles) != 0) {
+            interrupted = 1;
+            break;
+        }
+    }
+    acc_world_release(&w);
+    SNOW_FORWARD(snow_grid_set_clock(g, g->time, r.last_step));
+    SNOW_FORWARD(record(g, def, &r, interrupted, now_s() - started));
+    if (result != NULL) *result = r;
+    SNOW_RETURN_IF(interrupted, SNOW_ERR_STATE,
+                   "accumulate: interrupted after %lld of %lld particles (the grid keeps them; its history says so)",
+                   (long long)(r.deposited + r.lost), (long long)def->particles);
+    return SNOW_OK;
+}

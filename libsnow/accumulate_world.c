@@ -1,0 +1,394 @@
+/* Queries of the accumulation stage, plain and fast (accumulate_world.h).
+ *
+ * Fast structures: per voxel the count of solid 26-neighbours (contact in one
+ * look-up) and the earliest deposit step among the snow 26-neighbours (the
+ * oldest neighbour is the stickiest, so "touches sticky snow" is one
+ * comparison); per column the highest solid voxel and its 3x3 maximum (a
+ * particle above height3 + 1 cannot be in contact, so falls jump). All are
+ * exact integers, updated in O(27) per deposited voxel. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "accumulate_world.h"
+
+#define INV_SQRT2 0.70710678118654752440
+#define INV_SQRT3 0.57735026918962576451
+
+const acc_offset ACC_NEIGHBOURS[26] = {
+    {-1, -1, -1, {-INV_SQRT3, -INV_SQRT3, -INV_SQRT3}, {-1, -1, -1}},
+    {0, -1, -1, {0.0, -INV_SQRT2, -INV_SQRT2}, {0, -2, -2}},
+    {1, -1, -1, {INV_SQRT3, -INV_SQRT3, -INV_SQRT3}, {1, -1, -1}},
+    {-1, 0, -1, {-INV_SQRT2, 0.0, -INV_SQRT2}, {-2, 0, -2}},
+    {0, 0, -1, {0.0, 0.0, -1.0}, {0, 0, -4}},
+    {1, 0, -1, {INV_SQRT2, 0.0, -INV_SQRT2}, {2, 0, -2}},
+    {-1, 1, -1, {-INV_SQRT3, INV_SQRT3, -INV_SQRT3}, {-1, 1, -1}},
+    {0, 1, -1, {0.0, INV_SQRT2, -INV_SQRT2}, {0, 2, -2}},
+    {1, 1, -1, {INV_SQRT3, INV_SQRT3, -INV_SQRT3}, {1, 1, -1}},
+    {-1, -1, 0, {-INV_SQRT2, -INV_SQRT2, 0.0}, {-2, -2, 0}},
+    {0, -1, 0, {0.0, -1.0, 0.0}, {0, -4, 0}},
+    {1, -1, 0, {INV_SQRT2, -INV_SQRT2, 0.0}, {2, -2, 0}},
+    {-1, 0, 0, {-1.0, 0.0, 0.0}, {-4, 0, 0}},
+    {1, 0, 0, {1.0, 0.0, 0.0}, {4, 0, 0}},
+    {-1, 1, 0, {-INV_SQRT2, INV_SQRT2, 0.0}, {-2, 2, 0}},
+    {0, 1, 0, {0.0, 1.0, 0.0}, {0, 4, 0}},
+    {1, 1, 0, {INV_SQRT2, INV_SQRT2, 0.0}, {2, 2, 0}},
+    {-1, -1, 1, {-INV_SQRT3, -INV_SQRT3, INV_SQRT3}, {-1, -1, 1}},
+    {0, -1, 1, {0.0, -INV_SQRT2, INV_SQRT2}, {0, -2, 2}},
+    {1, -1, 1, {INV_SQRT3, -INV_SQRT3, INV_SQRT3}, {1, -1, 1}},
+    {-1, 0, 1, {-INV_SQRT2, 0.0, INV_SQRT2}, {-2, 0, 2}},
+    {0, 0, 1, {0.0, 0.0, 1.0}, {0, 0, 4}},
+    {1, 0, 1, {INV_SQRT2, 0.0, INV_SQRT2}, {2, 0, 2}},
+    {-1, 1, 1, {-INV_SQRT3, INV_SQRT3, INV_SQRT3}, {-1, 1, 1}},
+    {0, 1, 1, {0.0, INV_SQRT2, INV_SQRT2}, {0, 2, 2}},
+    {1, 1, 1, {INV_SQRT3, INV_SQRT3, INV_SQRT3}, {1, 1, 1}},
+};
+
+static inline int is_solid(uint8_t m) { return m != SNOW_AIR; }
+
+int acc_contact_plain(const acc_world *w, int x, int y, int z)
+{
+    for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                int qx = x + dx, qy = y + dy, qz = z + dz;
+                if ((dx | dy | dz) == 0 || !acc_inside(w, qx, qy, qz)) continue;
+                if (is_solid(w->mat[acc_at(w, qx, qy, qz)])) return 1;
+            }
+    return 0;
+}
+
+int acc_touches_sticky_plain(const acc_world *w, int x, int y, int z, int64_t t)
+{
+    for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                int qx = x + dx, qy = y + dy, qz = z + dz;
+                if ((dx | dy | dz) == 0 || !acc_inside(w, qx, qy, qz)) continue;
+                size_t q = acc_at(w, qx, qy, qz);
+                if (w->mat[q] == SNOW_SNOW && acc_sticky_at(w, w->dep[q], t)) return 1;
+            }
+    return 0;
+}
+
+void acc_deposit(acc_world *w, int x, int y, int z, int64_t t)
+{
+    size_t p = acc_at(w, x, y, z);
+    w->mat[p] = SNOW_SNOW;
+    w->dep[p] = (uint32_t)t;
+    if (!w->fast) return;
+    const uint32_t mark = UINT32_MAX - (uint32_t)t; /* the larger, the older */
+    if (x > 0 && y > 0 && z > 0 && x < w->nx - 1 && y < w->ny - 1 && z < w->nz - 1) {
+        /* Usually t is the newest step and only fills a "none", but a file
+         * may hold snow laid at later steps than the grid's clock. */
+        /* restrict: the byte stores must not make the compiler reload the
+         * table pointers and offsets on every neighbour. */
+        uint32_t *restrict oldest = w->oldest + p;
+        uint8_t *restrict contacts = w->contacts + p;
+        const ptrdiff_t *restrict offset = w->offset;
+        if (mark > oldest[0]) oldest[0] = mark;
+        for (int i = 0; i < 26; ++i) {
+            if (mark > oldest[offset[i]]) oldest[offset[i]] = mark;
+            ++contacts[offset[i]];
+        }
+    } else {
+        for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                int qx = x + dx, qy = y + dy, qz = z + dz;
+                if (!acc_inside(w, qx, qy, qz)) continue;
+                size_t q = acc_at(w, qx, qy, qz);
+                if (mark > w->oldest[q]) w->oldest[q] = mark;
+                if ((dx | dy | dz) != 0) ++w->contacts[q];
+            }
+    }
+    size_t c = (size_t)y * (size_t)w->nx + (size_t)x;
+    if (z <= w->height[c]) return;
+    w->height[c] = z;
+    if (z > w->height_max) w->height_max = z;
+    /* The columns this one shelters: those it lies upwind of. */
+    for (int k = 1; k <= w->shelter_length; ++k) {
+        int dx = x + (int)floor(k * w->upwind[0] + 0.5), dy = y + (int)floor(k * w->upwind[1] + 0.5);
+        if (dx < 0 || dy < 0 || dx >= w->nx || dy >= w->ny) break;
+        size_t d = (size_t)dy * (size_t)w->nx + (size_t)dx;
+        if (z > w->shelter[d]) w->shelter[d] = z;
+    }
+    for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+            int qx = x + dx, qy = y + dy;
+            if (qx < 0 || qy < 0 || qx >= w->nx || qy >= w->ny) continue;
+            size_t q = (size_t)qy * (size_t)w->nx + (size_t)qx;
+            if (z > w->height3[q]) w->height3[q] = z;
+        }
+}
+
+/* Position after k line steps from p0: p0 + round(k * fall), per axis. */
+static inline int line_at(int p0, double r, int64_t k)
+{
+    return p0 + (int)floor((double)k * r + 0.5);
+}
+
+/* Smallest k >= 0 with line_at(z0, rz, k) <= target (rz < 0, z0 > target). */
+static int64_t steps_down_to(int z0, double rz, int target)
+{
+    int64_t k = (int64_t)floor((double)(z0 - target) / -rz) - 1;
+    if (k < 0) k = 0;
+    while (k > 0 && line_at(z0, rz, k - 1) <= target) --k;
+    while (line_at(z0, rz, k) > target) ++k;
+    return k;
+}
+
+int acc_sheltered(const acc_world *w, int x, int y, int z)
+{
+    if (w->shelter_length == 0) return 0;
+    if (w->fast) return z <= w->shelter[(size_t)y * (size_t)w->nx + (size_t)x];
+    for (int k = 1; k <= w->shelter_length; ++k) {
+        int cx = x - (int)floor(k * w->upwind[0] + 0.5), cy = y - (int)floor(k * w->upwind[1] + 0.5);
+        if (cx < 0 || cy < 0 || cx >= w->nx || cy >= w->ny) return 0; /* the line has left the grid */
+        for (int cz = z; cz < w->nz; ++cz)
+            if (is_solid(w->mat[acc_at(w, cx, cy, cz)])) return 1;
+    }
+    return 0;
+}
+
+/* Straight down the column from z to the first voxel in contact (1), or out
+ * through the bottom (0). */
+static int drop_column(const acc_world *w, int x, int y, int *pz)
+{
+    int z = *pz;
+    if (w->fast) {
+        /* Nothing within reach above height3 + 1. */
+        int top = w->height3[(size_t)y * (size_t)w->nx + (size_t)x] + 1;
+        if (z > top) z = top;
+    }
+    for (; z >= 0; --z)
+        if (acc_contact(w, x, y, z)) {
+            *pz = z;
+            return 1;
+        }
+    return 0;
+}
+
+int acc_fall(const acc_world *w, int *px, int *py, int *pz)
+{
+    int x = *px, y = *py, z = *pz;
+    if (w->straight_down || acc_sheltered(w, x, y, z)) return drop_column(w, x, y, pz);
+    const int x0 = x, y0 = y, z0 = z;
+    int64_t k = 0;
+    if (w->fast && z0 > w->height_max + 1) {
+        /* Above every solid (and every shelter): jump to the first step that can touch one. */
+        k = steps_down_to(z0, w->fall[2], w->height_max + 1);
+        x = line_at(x0, w->fall[0], k);
+        y = line_at(y0, w->fall[1], k);
+        z = line_at(z0, w->fall[2], k);
+    }
+    for (;;) {
+        if (!acc_inside(w, x, y, z)) return 0;
+        if (acc_contact(w, x, y, z)) break;
+        if (acc_sheltered(w, x, y, z)) {
+            /* In the lee the wind is cut: straight down from here (it stays sheltered). */
+            *px = x;
+            *py = y;
+            *pz = z;
+            return drop_column(w, x, y, pz);
+        }
+        ++k;
+        x = line_at(x0, w->fall[0], k);
+        y = line_at(y0, w->fall[1], k);
+        z = line_at(z0, w->fall[2], k);
+    }
+    *px = x;
+    *py = y;
+    *pz = z;
+    return 1;
+}
+
+/* ---- building the fast structures ---- */
+
+/* The fast tables matter only at air voxels that can be reached: nothing
+ * above height_max + 1 has a solid neighbour, so the box filters below run
+ * over the slabs z <= height_max + 1 only (plus one slab of input above),
+ * and the snow table over the slabs around the snow. */
+
+/* The 3x3x3 filters run as three 1D passes; each pass reads one array and
+ * writes another, slab by slab (slabs are independent, so OpenMP splits them). */
+
+static inline uint8_t solid_u8(uint8_t m) { return (uint8_t)(m != SNOW_AIR); }
+
+static inline uint32_t oldest_mark(const acc_world *w, size_t i)
+{
+    return w->mat[i] == SNOW_SNOW ? UINT32_MAX - w->dep[i] : ACC_NO_STEP;
+}
+
+static void build_heights(acc_world *w)
+{
+    const size_t columns = (size_t)w->nx * (size_t)w->ny;
+    int32_t hmax = ACC_NO_HEIGHT;
+    for (size_t c = 0; c < columns; ++c) w->height[c] = ACC_NO_HEIGHT;
+    /* Top-down by slabs so the reads stay contiguous. */
+    size_t left = columns;
+    for (int z = w->nz - 1; z >= 0 && left > 0; --z) {
+        const uint8_t *slab = w->mat + (size_t)z * w->sz;
+        for (size_t c = 0; c < columns; ++c)
+            if (w->height[c] == ACC_NO_HEIGHT && is_solid(slab[c])) {
+                w->height[c] = z;
+                if (z > hmax) hmax = z;
+                --left;
+            }
+    }
+    w->height_max = hmax;
+    for (int y = 0; y < w->ny; ++y)
+        for (int x = 0; x < w->nx; ++x) {
+            int32_t h = ACC_NO_HEIGHT;
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                    int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= w->nx || qy >= w->ny) continue;
+                    int32_t hq = w->height[(size_t)qy * (size_t)w->nx + (size_t)qx];
+                    if (hq > h) h = hq;
+                }
+            w->height3[(size_t)y * (size_t)w->nx + (size_t)x] = h;
+        }
+    if (w->shelter_length == 0) return;
+    for (int y = 0; y < w->ny; ++y)
+        for (int x = 0; x < w->nx; ++x) {
+            int32_t h = ACC_NO_HEIGHT;
+            for (int k = 1; k <= w->shelter_length; ++k) {
+                int cx = x - (int)floor(k * w->upwind[0] + 0.5), cy = y - (int)floor(k * w->upwind[1] + 0.5);
+                if (cx < 0 || cy < 0 || cx >= w->nx || cy >= w->ny) break;
+                int32_t hc = w->height[(size_t)cy * (size_t)w->nx + (size_t)cx];
+                if (hc > h) h = hc;
+            }
+            w->shelter[(size_t)y * (size_t)w->nx + (size_t)x] = h;
+        }
+}
+
+/* contacts = in-grid solid 26-neighbours, for slabs 0..top; tmp holds
+ * slabs 0..top. */
+static void build_contacts(acc_world *w, uint8_t *tmp, int top)
+{
+    const int nz = w->nz, nx = w->nx, ny = w->ny;
+    const size_t sz = w->sz, sy = w->sy;
+#pragma omp parallel for schedule(static)
+    for (int z = 0; z <= top; ++z) {
+        /* along z, from the materials */
+        uint8_t *o = tmp + (size_t)z * sz;
+        const uint8_t *m = w->mat + (size_t)z * sz;
+        for (size_t c = 0; c < sz; ++c)
+            o[c] = (uint8_t)(solid_u8(m[c]) + (z > 0 ? solid_u8(m[c - sz]) : 0) +
+                             (z < nz - 1 ? solid_u8(m[c + sz]) : 0));
+        /* along x, into contacts */
+        uint8_t *q = w->contacts + (size_t)z * sz;
+        for (int y = 0; y < ny; ++y) {
+            const uint8_t *r = o + (size_t)y * sy;
+            uint8_t *d = q + (size_t)y * sy;
+            for (int x = 0; x < nx; ++x)
+                d[x] = (uint8_t)(r[x] + (x > 0 ? r[x - 1] : 0) + (x < nx - 1 ? r[x + 1] : 0));
+        }
+        /* along y, back into tmp, then minus the voxel itself */
+        for (int y = 0; y < ny; ++y) {
+            const uint8_t *r = q + (size_t)y * sy;
+            uint8_t *d = o + (size_t)y * sy;
+            for (int x = 0; x < nx; ++x)
+                d[x] = (uint8_t)(r[x] + (y > 0 ? r[(ptrdiff_t)x - (ptrdiff_t)sy] : 0) + (y < ny - 1 ? r[x + sy] : 0));
+        }
+        for (size_t c = 0; c < sz; ++c) q[c] = (uint8_t)(o[c] - solid_u8(m[c]));
+    }
+}
+
+/* oldest for slabs lo..hi (a 3x3x3 max of the snow's UINT32_MAX - step);
+ * tmp holds slabs lo..hi. */
+static void build_oldest(acc_world *w, uint32_t *tmp, int lo, int hi)
+{
+    const int nz = w->nz, nx = w->nx, ny = w->ny;
+    const size_t sz = w->sz, sy = w->sy;
+#pragma omp parallel for schedule(static)
+    for (int z = lo; z <= hi; ++z) {
+        uint32_t *o = tmp + (size_t)(z - lo) * sz;
+        for (size_t c = 0; c < sz; ++c) {
+            size_t i = (size_t)z * sz + c;
+            uint32_t m = oldest_mark(w, i);
+            if (z > 0 && oldest_mark(w, i - sz) > m) m = oldest_mark(w, i - sz);
+            if (z < nz - 1 && oldest_mark(w, i + sz) > m) m = oldest_mark(w, i + sz);
+            o[c] = m;
+        }
+        uint32_t *q = w->oldest + (size_t)z * sz;
+        for (int y = 0; y < ny; ++y) {
+            const uint32_t *r = o + (size_t)y * sy;
+            uint32_t *d = q + (size_t)y * sy;
+            for (int x = 0; x < nx; ++x) {
+                uint32_t m = r[x];
+                if (x > 0 && r[x - 1] > m) m = r[x - 1];
+                if (x < nx - 1 && r[x + 1] > m) m = r[x + 1];
+                d[x] = m;
+            }
+        }
+        for (int y = 0; y < ny; ++y) {
+            const uint32_t *r = q + (size_t)y * sy;
+            uint32_t *d = o + (size_t)y * sy;
+            for (int x = 0; x < nx; ++x) {
+                uint32_t m = r[x];
+                if (y > 0 && r[(ptrdiff_t)x - (ptrdiff_t)sy] > m) m = r[(ptrdiff_t)x - (ptrdiff_t)sy];
+                if (y < ny - 1 && r[x + sy] > m) m = r[x + sy];
+                d[x] = m;
+            }
+        }
+        memcpy(q, o, sz * sizeof *q);
+    }
+}
+
+snow_status acc_world_prepare(acc_world *w)
+{
+    if (!w->fast) return SNOW_OK;
+    const size_t count = (size_t)w->nz * w->sz, columns = (size_t)w->nx * (size_t)w->ny;
+    /* calloc: the all-zero pages far above the surface are never touched. */
+    w->contacts = calloc(count, 1);
+    w->oldest = calloc(count, sizeof *w->oldest);
+    w->height = malloc(columns * sizeof *w->height);
+    w->height3 = malloc(columns * sizeof *w->height3);
+    w->shelter = w->shelter_length > 0 ? malloc(columns * sizeof *w->shelter) : NULL;
+    if (!w->contacts || !w->oldest || !w->height || !w->height3 || (w->shelter_length > 0 && !w->shelter)) {
+        acc_world_release(w);
+        return snow_fail(SNOW_ERR_NOMEM, "accumulate: out of memory for the fast path's %zu-voxel tables "
+                                         "(use the reference path)", count);
+    }
+    build_heights(w);
+    if (w->height_max == ACC_NO_HEIGHT) return SNOW_OK;
+    const int top = w->height_max + 1 < w->nz ? w->height_max + 1 : w->nz - 1;
+    /* Snow slabs: only their neighbours can touch snow. */
+    int snow_lo = -1, snow_hi = -1;
+    for (int z = 0; z <= w->height_max; ++z) {
+        if (memchr(w->mat + (size_t)z * w->sz, SNOW_SNOW, w->sz) == NULL) continue;
+        if (snow_lo < 0) snow_lo = z;
+        snow_hi = z;
+    }
+    size_t bytes = (size_t)(top + 1) * w->sz;
+    if (snow_lo >= 0) {
+        size_t snow_bytes = (size_t)(snow_hi - snow_lo + 3) * w->sz * sizeof(uint32_t);
+        if (snow_bytes > bytes) bytes = snow_bytes;
+    }
+    void *tmp = malloc(bytes);
+    if (tmp == NULL) {
+        acc_world_release(w);
+        return snow_fail(SNOW_ERR_NOMEM, "accumulate: out of memory for %zu bytes of fast-path scratch", bytes);
+    }
+    build_contacts(w, tmp, top);
+    if (snow_lo >= 0)
+        build_oldest(w, tmp, snow_lo > 0 ? snow_lo - 1 : 0, snow_hi + 1 < w->nz ? snow_hi + 1 : w->nz - 1);
+    free(tmp);
+    return SNOW_OK;
+}
+
+void acc_world_release(acc_world *w)
+{
+    free(w->contacts);
+    free(w->oldest);
+    free(w->height);
+    free(w->height3);
+    free(w->shelter);
+    w->shelter = NULL;
+    w->contacts = NULL;
+    w->oldest = NULL;
+    w->height = NULL;
+    w->height3 = NULL;
+}

@@ -1,0 +1,40 @@
+"""Accumulation (SPEC section 4): virtual snow particles dropped on a scene."""
+from ._errors import SnowValueError, check
+from ._ffi import ffi, lib
+
+_DEFAULT = lib.snow_accumulate_def_default()
+
+
+def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.particles,
+               wind=tuple(_DEFAULT.wind), seed=_DEFAULT.seed, reference=bool(_DEFAULT.reference),
+               ts=_DEFAULT.ts, td=_DEFAULT.td, alpha=_DEFAULT.alpha, beta=_DEFAULT.beta,
+               ka=_DEFAULT.ka, kb=_DEFAULT.kb, slide_threshold=_DEFAULT.slide_threshold,
+               shelter_length=_DEFAULT.shelter_length):
+    """Drops `particles` virtual snow particles on `scene`, in place.
+
+    tc, tg: cloud and ground temperatures (degrees C) that set the migration
+    limit D (eq. 4) and the adhesion time A (eq. 6); ts, td, alpha, beta, ka,
+    kb: the constants of those equations (kb = 0: the grid's nx); wind:
+    (east, north, up) in units of the fall speed; shelter_length: columns
+    upwind within which a solid at or above a particle cuts its wind (the lee
+    eddy that makes a lee drift; 0 = off); reference: run the plain
+    algorithm instead of the fast path (same result). Returns a dict with
+    deposited, lost, migration_limit, adhesion_time, first_step, last_step.
+    """
+    if not 0 <= int(seed) < 2 ** 64:
+        raise SnowValueError(f"seed = {seed} is outside the allowed range 0..2^64-1")
+    if not -2 ** 63 <= int(particles) < 2 ** 63:
+        raise SnowValueError(f"particles = {particles} is outside the allowed range 0..2147483647")
+    d = lib.snow_accumulate_def_default()
+    d.tc, d.tg, d.particles, d.seed = tc, tg, int(particles), int(seed)
+    if len(wind) != 3:
+        raise ValueError(f"wind must have 3 components (east, north, up), got {len(wind)}")
+    d.wind = [float(w) for w in wind]
+    d.reference = 1 if reference else 0
+    d.ts, d.td, d.alpha, d.beta, d.ka, d.kb = ts, td, alpha, beta, ka, kb
+    d.slide_threshold = slide_threshold
+    d.shelter_length = shelter_length
+    r = ffi.new("snow_accumulate_result *")
+    check(lib.snow_accumulate(scene._ptr, ffi.new("snow_accumulate_def *", d), r))
+    return {"deposited": r.deposited, "lost": r.lost, "migration_limit": r.migration_limit,
+            "adhesion_time": r.adhesion_time, "first_step": r.first_step, "last_step": r.last_step}

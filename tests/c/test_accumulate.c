@@ -1,0 +1,477 @@
+/* Accumulation (SPEC section 4): eqs. 4 and 6, the Sobel force, stickiness
+ * timing, mass accounting, no overlap, fast == reference, determinism,
+ * appending, parameter validation. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <omp.h>
+
+#include "accumulate_particle.h"
+#include "accumulate_world.h"
+#include "check_suite.h"
+#include "internal.h"
+
+static snow_grid *build(const char *name, int size, int depth)
+{
+    snow_scene_def def = snow_scene_def_default();
+    def.name = name;
+    def.size = size;
+    def.snow_depth = depth;
+    snow_grid *g = NULL;
+    ck_assert_msg(snow_scene_build(&def, &g) == SNOW_OK, "%s", snow_last_error());
+    return g;
+}
+
+static snow_grid *empty(int nx, int ny, int nz)
+{
+    snow_grid_def def = snow_grid_def_default();
+    def.nx = nx;
+    def.ny = ny;
+    def.nz = nz;
+    snow_grid *g = NULL;
+    ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_OK);
+    ck_assert_int_eq(snow_grid_add_deposit_step(g), SNOW_OK);
+    return g;
+}
+
+static void set(snow_grid *g, int x, int y, int z, uint8_t m, uint32_t step)
+{
+    g->material[snow_index(g, x, y, z)] = m;
+    g->deposit_step[snow_index(g, x, y, z)] = step;
+}
+
+static int64_t count(const snow_grid *g, uint8_t m)
+{
+    int64_t c[4];
+    snow_grid_count_materials(g, c);
+    return c[m];
+}
+
+static void run(snow_grid *g, const snow_accumulate_def *def, snow_accumulate_result *r)
+{
+    ck_assert_msg(snow_accumulate(g, def, r) == SNOW_OK, "%s", snow_last_error());
+}
+
+/* ---- eqs. 4 and 6 against values worked by hand ---- */
+
+START_TEST(migration_limit_and_adhesion_time_by_hand)
+{
+    snow_accumulate_def d = snow_accumulate_def_default();
+    /* Ka = 30: 0.133 * 30 = 3.99; exponent 0.1 (-5 - Tc). */
+    d.tc = -5;
+    ck_assert_double_eq_tol(snow_accumulate_migration_limit(&d), 1.0, 1e-15);
+    d.tc = -15;
+    ck_assert_double_eq_tol(snow_accumulate_migration_limit(&d), 3.99, 1e-13);
+    d.tc = -10;
+    ck_assert_double_eq_tol(snow_accumulate_migration_limit(&d), 1.997498435543818, 1e-13); /* sqrt(3.99) */
+    d.tc = -20;
+    ck_assert_double_eq_tol(snow_accumulate_migration_limit(&d), 3.99 * 1.997498435543818, 1e-12);
+    /* Kb = nx = 100: 1e4 * 3^(0.2 (5 - Tg)). */
+    d.tg = 5;
+    ck_assert_double_eq_tol(snow_accumulate_adhesion_time(&d, 100), 10000.0, 1e-9);
+    d.tg = 0;
+    ck_assert_double_eq_tol(snow_accumulate_adhesion_time(&d, 100), 30000.0, 1e-8);
+    d.tg = -5;
+    ck_assert_double_eq_tol(snow_accumulate_adhesion_time(&d, 100), 90000.0, 1e-7);
+    d.kb = 20; /* an explicit Kb wins over nx */
+    ck_assert_double_eq_tol(snow_accumulate_adhesion_time(&d, 100), 3600.0, 1e-9);
+}
+END_TEST
+
+START_TEST(defaults_are_the_thesis_constants)
+{
+    snow_accumulate_def d = snow_accumulate_def_default();
+    ck_assert_double_eq(d.ts, -5);
+    ck_assert_double_eq(d.td, 5);
+    ck_assert_double_eq(d.alpha, 0.1);
+    ck_assert_double_eq(d.beta, 0.2);
+    ck_assert_double_eq(d.ka, 30);
+    ck_assert_double_eq(d.kb, 0);
+    ck_assert_double_eq(d.slide_threshold, 0.3);
+}
+END_TEST
+
+/* ---- the Sobel force ---- */
+
+static void world_for(acc_world *w, snow_grid *g, int reference)
+{
+    snow_accumulate_def d = snow_accumulate_def_default();
+    d.reference = reference;
+    acc_world_init(w, g, &d);
+    ck_assert_int_eq(acc_world_prepare(w), SNOW_OK);
+}
+
+START_TEST(sobel_normal_of_a_flat_floor_is_vertical)
+{
+    snow_grid *g = empty(8, 8, 8);
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) set(g, x, y, 0, SNOW_GROUND, 0);
+    acc_world w;
+    world_for(&w, g, 1);
+    double f[3];
+    /* Also at the border: the mirror boundary continues the floor. */
+    const int at[3][2] = {{4, 4}, {0, 3}, {7, 7}};
+    for (int i = 0; i < 3; ++i) {
+        acc_migration_force(&w, at[i][0], at[i][1], 1, f, NULL);
+        ck_assert_double_eq(f[0], 0.0); /* normal straight up: no tangential gravity */
+        ck_assert_double_eq(f[1], 0.0);
+        ck_assert_double_eq_tol(f[2], 0.0, 1e-15);
+    }
+    acc_world_release(&w);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(sobel_normal_of_a_45_degree_slope_is_at_45_degrees)
+{
+    /* Solid where z <= 10 - x: a staircase descending toward +x at 45 degrees. */
+    snow_grid *g = empty(12, 6, 12);
+    for (int z = 0; z < 12; ++z)
+        for (int y = 0; y < 6; ++y)
+            for (int x = 0; x < 12; ++x)
+                if (z <= 10 - x) set(g, x, y, z, SNOW_OBJECT, 0);
+    acc_world w;
+    world_for(&w, g, 1);
+    double f[3];
+    for (int x = 2; x <= 7; ++x) {
+        int z = 11 - x; /* the air voxel on the surface */
+        acc_migration_force(&w, x, 3, z, f, NULL);
+        /* n = (1, 0, 1)/sqrt 2, g_t = g - (g.n) n = (1/2, 0, -1/2): |g_t| = sin 45. */
+        ck_assert_double_eq_tol(f[0], 0.5, 1e-12);
+        ck_assert_double_eq_tol(f[1], 0.0, 1e-12);
+        ck_assert_double_eq_tol(f[2], -0.5, 1e-12);
+    }
+    acc_world_release(&w);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(edge_of_a_flat_top_slides_and_its_inside_does_not)
+{
+    /* A 6-wide block: the edge column's force is sqrt(0.1) > 0.3, inside 0. */
+    snow_grid *g = empty(16, 16, 10);
+    for (int z = 0; z < 4; ++z)
+        for (int y = 5; y < 11; ++y)
+            for (int x = 5; x < 11; ++x) set(g, x, y, z, SNOW_OBJECT, 0);
+    acc_world w;
+    world_for(&w, g, 1);
+    double f[3];
+    acc_migration_force(&w, 10, 8, 4, f, NULL);
+    ck_assert_double_eq_tol(sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]), sqrt(0.1), 1e-12);
+    ck_assert(f[0] > 0.0);
+    acc_migration_force(&w, 8, 8, 4, f, NULL);
+    ck_assert_double_eq_tol(sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]), 0.0, 1e-15);
+    acc_world_release(&w);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(a_particle_at_the_foot_of_a_wall_stays_there)
+{
+    /* Wall x = 0..1 (z = 1..6) on ground z = 0. A particle dropped beside it
+     * first touches the wall's top edge (z = 7), drops to the floor, and is
+     * not pushed along the level floor by the wall's tilt of the normal. */
+    for (int reference = 0; reference <= 1; ++reference) {
+        snow_grid *g = empty(10, 3, 10);
+        for (int y = 0; y < 3; ++y) {
+            for (int x = 0; x < 10; ++x) set(g, x, y, 0, SNOW_GROUND, 0);
+            for (int z = 1; z <= 6; ++z) {
+                set(g, 0, y, z, SNOW_OBJECT, 0);
+                set(g, 1, y, z, SNOW_OBJECT, 0);
+            }
+        }
+        acc_world w;
+        world_for(&w, g, reference);
+        double f[3];
+        acc_migration_force(&w, 2, 1, 1, f, NULL);
+        ck_assert(sqrt(f[0] * f[0] + f[2] * f[2]) > 0.3); /* the tilted normal alone would slide it */
+        ck_assert_int_eq(acc_particle_from(&w, 1, 2, 1, 9), 1);
+        ck_assert_uint_eq(g->material[snow_index(g, 2, 1, 1)], SNOW_SNOW);
+        acc_world_release(&w);
+        snow_grid_free(g);
+    }
+}
+END_TEST
+
+/* ---- stickiness timing ---- */
+
+/* A wall at x = 0 (object z = 1..7, snow laid at step 10 on top at z = 8);
+ * a particle dropped beside it at x = 1 from z = 11. */
+static snow_grid *sticky_wall(void)
+{
+    snow_grid *g = empty(5, 1, 12);
+    for (int x = 0; x < 5; ++x) set(g, x, 0, 0, SNOW_GROUND, 0);
+    for (int z = 1; z <= 7; ++z) set(g, 0, 0, z, SNOW_OBJECT, 0);
+    set(g, 0, 0, 8, SNOW_SNOW, 10);
+    return g;
+}
+
+START_TEST(snow_laid_A_steps_ago_is_not_sticky_and_A_plus_1_is)
+{
+    for (int reference = 0; reference <= 1; ++reference) {
+        snow_accumulate_def d = snow_accumulate_def_default();
+        d.reference = reference;
+        d.kb = 2; /* A = 4 * 3^(0.2 (5 - 0)) = 12 */
+        const double A = snow_accumulate_adhesion_time(&d, 5);
+        ck_assert_double_eq_tol(A, 12.0, 1e-12);
+        for (int extra = 0; extra <= 1; ++extra) {
+            snow_grid *g = sticky_wall();
+            acc_world w;
+            acc_world_init(&w, g, &d);
+            ck_assert_int_eq(acc_world_prepare(&w), SNOW_OK);
+            int64_t t = 10 + 12 + extra;
+            ck_assert_int_eq(acc_touches_sticky(&w, 1, 0, 9, t), extra);
+            ck_assert_int_eq(acc_touches_sticky(&w, 1, 0, 8, t), extra);
+            ck_assert_int_eq(acc_touches_sticky(&w, 2, 0, 8, t), 0); /* two voxels away */
+            acc_particle_from(&w, t, 1, 0, 11);
+            if (extra) {
+                /* Caught at first contact (z = 9, diagonally above the sticky
+                 * voxel), settled down to hang beside it (z = 8), not below it. */
+                ck_assert_uint_eq(g->material[snow_index(g, 1, 0, 8)], SNOW_SNOW);
+                ck_assert_uint_eq(g->deposit_step[snow_index(g, 1, 0, 8)], (uint32_t)t);
+                ck_assert_uint_eq(g->material[snow_index(g, 1, 0, 9)], SNOW_AIR);
+            } else {
+                /* Not held: it dropped to the ground and slid away from the wall. */
+                for (int z = 2; z < 12; ++z)
+                    ck_assert_uint_eq(g->material[snow_index(g, 1, 0, z)], SNOW_AIR);
+            }
+            acc_world_release(&w);
+            snow_grid_free(g);
+        }
+    }
+}
+END_TEST
+
+/* ---- whole runs ---- */
+
+START_TEST(mass_accounting_and_no_overlap)
+{
+    snow_grid *g = build("lantern", 40, 1);
+    snow_grid *before;
+    ck_assert_int_eq(snow_grid_clone(g, &before), SNOW_OK);
+    snow_accumulate_def d = snow_accumulate_def_default();
+    d.particles = 6000;
+    d.tg = 5;
+    snow_accumulate_result r;
+    run(g, &d, &r);
+    ck_assert_int_eq(r.deposited + r.lost, d.particles);
+    ck_assert_int_eq(count(g, SNOW_SNOW) - count(before, SNOW_SNOW), r.deposited);
+    ck_assert_int_gt(r.deposited, d.particles / 2);
+    int64_t fresh = 0;
+    for (int64_t i = 0; i < g->count; ++i) {
+        /* Solid voxels never change; snow only lands in air. */
+        if (before->material[i] != SNOW_AIR) ck_assert_uint_eq(g->material[i], before->material[i]);
+        if (before->material[i] == SNOW_AIR && g->material[i] == SNOW_SNOW) {
+            ++fresh;
+            ck_assert(g->deposit_step[i] >= 1 && g->deposit_step[i] <= (uint32_t)d.particles);
+        }
+    }
+    ck_assert_int_eq(fresh, r.deposited);
+    ck_assert_int_eq(snow_grid_step(g), d.particles);
+    const snow_history_entry *e = snow_grid_history_entry(g, snow_grid_history_count(g) - 1);
+    ck_assert_str_eq(snow_history_attr_string(e, snow_history_find(e, "stage")), "accumulate");
+    ck_assert_int_eq(snow_history_attr_int(e, snow_history_find(e, "particles_deposited")), r.deposited);
+    ck_assert_int_eq(snow_history_attr_int(e, snow_history_find(e, "particles_lost")), r.lost);
+    ck_assert_int_ge(snow_history_find(e, "wall_time_s"), 0);
+    ck_assert_int_ge(snow_history_find(e, "seed"), 0);
+    snow_grid_free(before);
+    snow_grid_free(g);
+}
+END_TEST
+
+static void assert_same_grid(const snow_grid *a, const snow_grid *b, const char *what)
+{
+    ck_assert_msg(memcmp(a->material, b->material, (size_t)a->count) == 0, "%s: materials differ", what);
+    ck_assert_msg(memcmp(a->deposit_step, b->deposit_step, (size_t)a->count * sizeof(uint32_t)) == 0,
+                  "%s: deposit steps differ", what);
+}
+
+START_TEST(fast_path_equals_reference_on_several_scenes)
+{
+    const struct {
+        const char *scene;
+        int size, depth;
+        double tc, tg, wind[3];
+    } cases[] = {
+        {"post", 40, 0, -10, 5, {0, 0, 0}},
+        {"post", 40, 0, -20, -5, {0, 0, 0}},
+        {"lantern", 40, 2, -5, 0, {0, 0, 0}},
+        {"cylinder", 32, 0, -15, 5, {0.6, -0.3, 0}},
+        {"post", 32, 1, -10, 5, {-1.5, 0.4, -0.2}},
+        {"ground", 24, 0, -20, 5, {0, 0, 0}},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        snow_grid *fast = build(cases[i].scene, cases[i].size, cases[i].depth), *ref;
+        ck_assert_int_eq(snow_grid_clone(fast, &ref), SNOW_OK);
+        snow_accumulate_def d = snow_accumulate_def_default();
+        d.particles = 5000;
+        d.tc = cases[i].tc;
+        d.tg = cases[i].tg;
+        d.kb = 12; /* A of a few hundred steps: stickiness matters within the run */
+        memcpy(d.wind, cases[i].wind, sizeof d.wind);
+        d.seed = 7 + i;
+        snow_accumulate_result rf, rr;
+        run(fast, &d, &rf);
+        d.reference = 1;
+        run(ref, &d, &rr);
+        char what[64];
+        snprintf(what, sizeof what, "case %zu (%s)", i, cases[i].scene);
+        assert_same_grid(fast, ref, what);
+        ck_assert_int_eq(rf.deposited, rr.deposited);
+        ck_assert_int_eq(rf.lost, rr.lost);
+        ck_assert_int_gt(rf.deposited, 0);
+        snow_grid_free(fast);
+        snow_grid_free(ref);
+    }
+}
+END_TEST
+
+START_TEST(same_grid_for_one_and_two_threads_and_any_rerun)
+{
+    snow_grid *runs[3];
+    const int threads[3] = {1, 2, 2};
+    for (int k = 0; k < 3; ++k) {
+        omp_set_num_threads(threads[k]);
+        runs[k] = build("post", 32, 0);
+        snow_accumulate_def d = snow_accumulate_def_default();
+        d.particles = 4000;
+        d.tg = 5;
+        d.kb = 10;
+        d.seed = k < 2 ? 42 : 43;
+        run(runs[k], &d, NULL);
+    }
+    omp_set_num_threads(2);
+    assert_same_grid(runs[0], runs[1], "1 vs 2 threads");
+    ck_assert_msg(memcmp(runs[0]->material, runs[2]->material, (size_t)runs[0]->count) != 0,
+                  "another seed should give another grid");
+    for (int k = 0; k < 3; ++k) snow_grid_free(runs[k]);
+}
+END_TEST
+
+START_TEST(a_second_run_appends_and_continues_the_steps)
+{
+    snow_grid *once = build("post", 32, 0), *twice = build("post", 32, 0);
+    snow_accumulate_def d = snow_accumulate_def_default();
+    d.particles = 3000;
+    snow_accumulate_result r1, r2;
+    run(twice, &d, &r1);
+    int64_t snow1 = count(twice, SNOW_SNOW);
+    run(twice, &d, &r2);
+    ck_assert_int_eq(r2.first_step, r1.last_step + 1);
+    ck_assert_int_eq(snow_grid_step(twice), 6000);
+    ck_assert_int_eq(count(twice, SNOW_SNOW), snow1 + r2.deposited);
+    ck_assert_int_eq(snow_grid_history_count(twice), 3); /* scene + two runs */
+    /* Two runs of 3000 are one run of 6000: the steps key the random numbers. */
+    d.particles = 6000;
+    run(once, &d, NULL);
+    assert_same_grid(once, twice, "3000 + 3000 vs 6000");
+    snow_grid_free(once);
+    snow_grid_free(twice);
+}
+END_TEST
+
+static int stop_at_half(void *user, const char *stage, int64_t done, int64_t total)
+{
+    (void)stage;
+    *(int *)user += 1;
+    return done * 2 >= total;
+}
+
+START_TEST(progress_is_reported_and_can_interrupt)
+{
+    snow_grid *g = build("post", 24, 0);
+    snow_accumulate_def d = snow_accumulate_def_default();
+    d.particles = 1000;
+    int calls = 0;
+    d.progress.fn = stop_at_half;
+    d.progress.user = &calls;
+    snow_accumulate_result r;
+    ck_assert_int_eq(snow_accumulate(g, &d, &r), SNOW_ERR_STATE);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "interrupted"));
+    ck_assert_int_gt(calls, 1);
+    ck_assert_int_eq(r.deposited + r.lost, 500);
+    ck_assert_int_eq(snow_grid_step(g), 500);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(bad_parameters_are_refused_with_their_name)
+{
+    snow_grid *g = build("post", 16, 0);
+    snow_accumulate_def d = snow_accumulate_def_default();
+    const struct {
+        const char *name;
+        double *field;
+        double bad;
+    } cases[] = {
+        {"tc", &d.tc, 150}, {"tg", &d.tg, NAN}, {"ts", &d.ts, -1e3}, {"td", &d.td, INFINITY},
+        {"alpha", &d.alpha, 11}, {"beta", &d.beta, -11}, {"ka", &d.ka, 0.5}, {"kb", &d.kb, 0.5},
+        {"slide_threshold", &d.slide_threshold, -0.1}, {"wind[2]", &d.wind[2], 1.0},
+        {"wind[0]", &d.wind[0], 11},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        d = snow_accumulate_def_default();
+        double *field = (double *)((char *)&d + ((char *)cases[i].field - (char *)&d));
+        *field = cases[i].bad;
+        ck_assert_int_eq(snow_accumulate(g, &d, NULL), SNOW_ERR_ARGUMENT);
+        ck_assert_msg(strstr(snow_last_error(), cases[i].name) != NULL, "%s: %s", cases[i].name, snow_last_error());
+    }
+    d = snow_accumulate_def_default();
+    d.particles = -1;
+    ck_assert_int_eq(snow_accumulate(g, &d, NULL), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "particles"));
+    d = snow_accumulate_def_default();
+    d.tc = -100;
+    d.alpha = 10; /* D = 3.99^950 overflows */
+    ck_assert_int_eq(snow_accumulate(g, &d, NULL), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "D ="));
+    d = snow_accumulate_def_default();
+    ck_assert_int_eq(snow_grid_set_clock(g, 0.0, (int64_t)UINT32_MAX - 10), SNOW_OK);
+    ck_assert_int_eq(snow_accumulate(g, &d, NULL), SNOW_ERR_LIMIT);
+    snow_accumulate_def raw;
+    memset(&raw, 0, sizeof raw);
+    ck_assert_int_eq(snow_accumulate(g, &raw, NULL), SNOW_ERR_DEF);
+    ck_assert_int_eq(count(g, SNOW_SNOW), 0); /* nothing was touched */
+    ck_assert_int_eq(snow_grid_history_count(g), 1);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(a_full_grid_loses_particles_instead_of_overlapping)
+{
+    snow_grid *g = empty(6, 6, 6);
+    for (int64_t i = 0; i < g->count; ++i) g->material[i] = SNOW_GROUND;
+    snow_accumulate_def d = snow_accumulate_def_default();
+    d.particles = 50;
+    snow_accumulate_result r;
+    run(g, &d, &r);
+    ck_assert_int_eq(r.lost, 50);
+    ck_assert_int_eq(count(g, SNOW_SNOW), 0);
+    snow_grid_free(g);
+}
+END_TEST
+
+Suite *make_suite(void)
+{
+    Suite *s = suite_create("accumulate");
+    TCase *c = tcase_create("accumulate");
+    tcase_set_timeout(c, 120);
+    tcase_add_test(c, migration_limit_and_adhesion_time_by_hand);
+    tcase_add_test(c, defaults_are_the_thesis_constants);
+    tcase_add_test(c, sobel_normal_of_a_flat_floor_is_vertical);
+    tcase_add_test(c, sobel_normal_of_a_45_degree_slope_is_at_45_degrees);
+    tcase_add_test(c, edge_of_a_flat_top_slides_and_its_inside_does_not);
+    tcase_add_test(c, a_particle_at_the_foot_of_a_wall_stays_there);
+    tcase_add_test(c, snow_laid_A_steps_ago_is_not_sticky_and_A_plus_1_is);
+    tcase_add_test(c, mass_accounting_and_no_overlap);
+    tcase_add_test(c, fast_path_equals_reference_on_several_scenes);
+    tcase_add_test(c, same_grid_for_one_and_two_threads_and_any_rerun);
+    tcase_add_test(c, a_second_run_appends_and_continues_the_steps);
+    tcase_add_test(c, progress_is_reported_and_can_interrupt);
+    tcase_add_test(c, bad_parameters_are_refused_with_their_name);
+    tcase_add_test(c, a_full_grid_loses_particles_instead_of_overlapping);
+    suite_add_tcase(s, c);
+    return s;
+}

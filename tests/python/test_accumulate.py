@@ -1,0 +1,155 @@
+"""libsnow.accumulate and `snowtool accumulate` (SPEC section 4)."""
+import h5py
+import numpy as np
+import pytest
+
+import libsnow
+from libsnow._ffi import lib
+
+
+def test_python_defaults_are_the_c_defaults():
+    import inspect
+    d = lib.snow_accumulate_def_default()
+    params = inspect.signature(libsnow.accumulate).parameters
+    for name in ("tc", "tg", "particles", "seed", "ts", "td", "alpha", "beta", "ka", "kb", "slide_threshold",
+                 "shelter_length"):
+        assert params[name].default == getattr(d, name), name
+    assert tuple(params["wind"].default) == tuple(d.wind)
+    assert params["reference"].default == bool(d.reference)
+    assert (d.ts, d.td, d.alpha, d.beta, d.ka, d.kb, d.slide_threshold) == (-5, 5, 0.1, 0.2, 30, 0, 0.3)
+
+
+def test_in_place_mass_accounting_and_no_overlap():
+    s = libsnow.Scene.builtin("lantern", size=40, snow_depth=1)
+    before = s.material.copy()
+    r = libsnow.accumulate(s, tg=5, particles=5000)
+    after = s.material
+    assert r["deposited"] + r["lost"] == 5000
+    added = (before == libsnow.AIR) & (after == libsnow.SNOW)
+    assert added.sum() == r["deposited"]
+    solid = before != libsnow.AIR
+    np.testing.assert_array_equal(after[solid], before[solid])     # nothing overwritten
+    assert s.step == 5000
+    steps = s.deposit_step[added]
+    assert steps.min() >= 1 and steps.max() <= 5000
+    name, h = s.history[-1]
+    assert name.endswith("_accumulate")
+    assert h["particles_deposited"] == r["deposited"] and h["particles_lost"] == r["lost"]
+    assert h["tg"] == 5 and h["kb"] == 40 and h["seed"] == 1 and "wall_time_s" in h
+
+
+def test_fast_and_reference_give_the_same_grid():
+    a = libsnow.Scene.builtin("post", size=32)
+    b = a.copy()
+    libsnow.accumulate(a, tg=5, particles=4000, kb=10, wind=(0.5, 0.2, 0))
+    libsnow.accumulate(b, tg=5, particles=4000, kb=10, wind=(0.5, 0.2, 0), reference=True)
+    np.testing.assert_array_equal(a.material, b.material)
+    np.testing.assert_array_equal(a.deposit_step, b.deposit_step)
+
+
+def test_wet_snow_overhangs_and_dry_snow_does_not():
+    """The Tg pattern of thesis Fig. 6 at a reduced scale: 40^3 post, Kb = 40."""
+    def hanging(tg):
+        s = libsnow.Scene.builtin("post", size=40)
+        libsnow.accumulate(s, tc=-10, tg=tg, particles=16000)
+        m = s.material
+        return int(((m[1:] == libsnow.SNOW) & (m[:-1] == libsnow.AIR)).sum())
+    wet, dry = hanging(5), hanging(-5)
+    assert wet > 40 and dry <= 5, (wet, dry)
+
+
+def test_bad_values_raise_value_error():
+    s = libsnow.Scene.builtin("post", size=16)
+    with pytest.raises(ValueError, match="tc"):
+        libsnow.accumulate(s, tc=500)
+    with pytest.raises(ValueError, match="wind"):
+        libsnow.accumulate(s, wind=(0, 0, 2))
+    with pytest.raises(ValueError, match="3 components"):
+        libsnow.accumulate(s, wind=(1, 0))
+    with pytest.raises(ValueError, match="seed"):
+        libsnow.accumulate(s, seed=-1)
+    with pytest.raises(ValueError, match="particles"):
+        libsnow.accumulate(s, particles=-3)
+    assert s.counts()["snow"] == 0
+
+
+def test_snowtool_accumulate_appends_and_records(snowtool, tmp_path):
+    scene, once, twice = tmp_path / "p.h5", tmp_path / "a.h5", tmp_path / "b.h5"
+    snowtool("scene", "post", "--size", 32, "--snow-depth", 1, "--quiet", "-o", scene, check=0)
+    proc = snowtool("accumulate", scene, once, "--tc", -15, "--tg", 5, "--particles", 3000, "--seed", 9, check=0)
+    assert "deposited" in proc.stdout
+    snowtool("accumulate", once, twice, "--particles", 2000, "--wind", "0.3,0,0", "--quiet", check=0)
+    with h5py.File(scene) as f0, h5py.File(once) as f1, h5py.File(twice) as f2:
+        m0, m1, m2 = (f["voxels/material"][...] for f in (f0, f1, f2))
+        h1 = f1["history/1_accumulate"].attrs
+        h2 = f2["history/2_accumulate"].attrs
+        assert (m1 == 1).sum() - (m0 == 1).sum() == h1["particles_deposited"]
+        assert (m2 == 1).sum() - (m1 == 1).sum() == h2["particles_deposited"]
+        assert h1["particles_deposited"] + h1["particles_lost"] == 3000
+        assert h1["tc"] == -15 and h1["tg"] == 5 and h1["seed"] == 9 and h1["reference"] == 0
+        assert list(h2["wind"]) == [0.3, 0, 0] and h2["first_step"] == 3001
+        assert f2.attrs["step"] == 5000
+        assert f2["voxels/deposit_step"][...].max() <= 5000
+    ref = tmp_path / "r.h5"
+    snowtool("accumulate", scene, ref, "--tc", -15, "--tg", 5, "--particles", 3000, "--seed", 9,
+             "--reference", "--quiet", check=0)
+    with h5py.File(once) as f1, h5py.File(ref) as fr:
+        np.testing.assert_array_equal(f1["voxels/material"][...], fr["voxels/material"][...])
+
+
+def test_snowtool_accumulate_bad_input(snowtool, tmp_path):
+    scene = tmp_path / "p.h5"
+    snowtool("scene", "post", "--size", 16, "--quiet", "-o", scene, check=0)
+    out = tmp_path / "o.h5"
+    for args, code, text in [
+        (("--tc", "abc"), 2, "--tc"),
+        (("--tg", "1000"), 2, "allowed range"),
+        (("--particles", "-5"), 2, "--particles"),
+        (("--wind", "1,2"), 2, "--wind"),
+        (("--wind", "0,0,3"), 2, "--wind"),
+        (("--kb", "0.5"), 2, "kb"),
+        (("--bogus",), 2, "unknown flag"),
+    ]:
+        proc = snowtool("accumulate", scene, out, *args)
+        assert proc.returncode == code, (args, proc.stderr)
+        assert text in proc.stderr, (args, proc.stderr)
+        assert not out.exists()
+    proc = snowtool("accumulate", tmp_path / "missing.h5", out)
+    assert proc.returncode == 3 and "missing.h5" in proc.stderr
+    proc = snowtool("accumulate", scene, tmp_path / "no" / "dir.h5")
+    assert proc.returncode == 2
+    proc = snowtool("accumulate", scene)
+    assert proc.returncode == 2
+    proc = snowtool("accumulate", "--help", check=0)
+    for flag in ("--tc", "--tg", "--particles", "--wind", "--seed", "--reference", "--ts", "--td",
+                 "--alpha", "--beta", "--ka", "--kb", "--slide-threshold", "--shelter"):
+        assert flag in proc.stdout
+
+
+def test_fast_equals_reference_on_random_scenes():
+    """Random blocks, roofs, pre-laid snow with deposit steps newer than the
+    clock, random wind, shelter, thresholds: both paths lay the same voxels."""
+    rng = np.random.default_rng(11)
+    for _ in range(25):
+        nx, ny, nz = rng.integers(3, 20, 3)
+        m = np.zeros((nz, ny, nx), np.uint8)
+        m[0] = libsnow.GROUND
+        for _ in range(rng.integers(0, 6)):
+            x0, y0, z0 = rng.integers(0, nx), rng.integers(0, ny), rng.integers(1, nz)
+            m[rng.integers(0, z0 + 1):z0, y0:y0 + rng.integers(1, 6), x0:x0 + rng.integers(1, 6)] = rng.choice([1, 2])
+        if rng.random() < 0.3:
+            m[nz - 3, : ny // 2, :] = libsnow.OBJECT
+        dep = (rng.integers(0, 50, m.shape) * (m == libsnow.SNOW)).astype(np.uint32)
+        windy = rng.random() < 0.6
+        kw = dict(tc=float(rng.uniform(-25, 0)), tg=float(rng.uniform(-5, 5)), particles=int(rng.integers(50, 1500)),
+                  kb=float(rng.integers(1, 12)), seed=int(rng.integers(0, 1000)),
+                  wind=(float(rng.uniform(-2, 2)), float(rng.uniform(-2, 2)), float(rng.uniform(-1, 0.5)))
+                  if windy else (0.0, 0.0, 0.0),
+                  shelter_length=int(rng.integers(0, 10)), slide_threshold=float(rng.uniform(0, 0.8)))
+        a = libsnow.Scene.from_arrays(m, deposit_step=dep)
+        b = a.copy()
+        assert libsnow.accumulate(a, **kw) == libsnow.accumulate(b, reference=True, **kw)
+        np.testing.assert_array_equal(a.material, b.material, err_msg=str(kw))
+        np.testing.assert_array_equal(a.deposit_step, b.deposit_step, err_msg=str(kw))
+        solid = m != libsnow.AIR
+        np.testing.assert_array_equal(a.material[solid], m[solid])
