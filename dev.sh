@@ -74,6 +74,9 @@ main_job() {
     --frames out/fall_frames --frame-every 20
   "$venv/bin/python" -m libsnow.fall_gif out/lantern.h5 out/fall_calm.gif --preset calm
   "$venv/bin/python" -m libsnow.fall_gif out/lantern.h5 out/fall_storm.gif --preset storm
+  log "accumulation (SPEC 4): 200k virtual snow particles on the lantern"
+  "$tool" accumulate out/lantern_fall.h5 out/lantern_acc.h5 --tc -10 --tg 2 --particles 200000 --seed 1
+  "$venv/bin/python" -m libsnow.preview out/lantern_acc.h5 out/lantern_acc.png --elevation 20
   log "done: pictures in out/"
 }
 
