@@ -3,4 +3,6 @@ install_headers(
   'snow/history.h', 'snow/scene.h', 'snow/io.h', 'snow/progress.h',
   'snow/accumulate.h',
   'snow/fall.h',
+  'snow/melt.h',
+  'snow/render.h',
   subdir: 'snow')

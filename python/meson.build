@@ -5,6 +5,8 @@ ffi_headers = files(
   '../include/snow/status.h', '../include/snow/rng.h', '../include/snow/grid.h',
   '../include/snow/history.h', '../include/snow/progress.h', '../include/snow/scene.h',
   '../include/snow/io.h',
+  '../include/snow/render.h',
+  '../include/snow/melt.h',
   '../include/snow/accumulate.h',
   '../include/snow/fall.h',
 )
@@ -26,7 +28,9 @@ py.install_sources(
   'libsnow/_errors.py',
   'libsnow/scene.py',
   'libsnow/preview.py',
+  'libsnow/melt.py',
   'libsnow/accumulate.py',
   'libsnow/fall.py',
   'libsnow/fall_gif.py',
+  'libsnow/render.py',
   subdir: 'libsnow')

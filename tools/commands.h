@@ -6,5 +6,7 @@ int cmd_scene(int argc, char **argv);
 int cmd_info(int argc, char **argv);
 int cmd_accumulate(int argc, char **argv);
 int cmd_fall(int argc, char **argv);
+int cmd_render(int argc, char **argv);
+int cmd_melt(int argc, char **argv);
 
 #endif

@@ -15,6 +15,8 @@ static const struct {
     {"info", cmd_info, "describe a scene file: snowtool info FILE.h5"},
     {"accumulate", cmd_accumulate, "drop virtual snow particles: snowtool accumulate IN.h5 OUT.h5"},
     {"fall", cmd_fall, "let snow fall through vortex wind: snowtool fall IN.h5 OUT.h5"},
+    {"melt", cmd_melt, "melt the snow under sun, sky and warm objects: snowtool melt IN.h5 OUT.h5"},
+    {"render", cmd_render, "render the snow cover to a PNG: snowtool render IN.h5 OUT.png"},
 };
 
 enum { COMMAND_COUNT = sizeof commands / sizeof commands[0] };

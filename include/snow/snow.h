@@ -12,5 +12,7 @@
 #include "snow/progress.h"
 #include "snow/accumulate.h"
 #include "snow/fall.h"
+#include "snow/melt.h"
+#include "snow/render.h"
 
 #endif

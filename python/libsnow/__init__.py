@@ -12,6 +12,8 @@ from ._ffi import lib as _lib
 from .scene import AIR, GROUND, OBJECT, SNOW, Scene
 from .accumulate import accumulate
 from .fall import FallResult, Snowfall, fall, fall_animation, fall_preset
+from .melt import melt
+from .render import render, render_image, render_montage
 
 __version__ = _ffi.string(_lib.snow_version()).decode()
 
@@ -25,8 +27,9 @@ def builtin_scenes():
 
 
 __all__ = [
-    "AIR", "SNOW", "OBJECT", "GROUND", "Scene", "builtin_scenes", "accumulate",
+    "AIR", "SNOW", "OBJECT", "GROUND", "Scene", "builtin_scenes", "accumulate", "melt",
     "fall", "fall_animation", "fall_preset", "Snowfall", "FallResult",
+    "render", "render_image", "render_montage",
     "SnowError", "SnowValueError", "SnowFormatError", "SnowLimitError", "SnowUnstableError",
     "SnowIOError", "SnowMemoryError", "SnowStateError", "SnowInternalError",
 ]

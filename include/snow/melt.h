@@ -1,0 +1,143 @@
+/* Melt (SPEC section 5, thesis chapter 4): heat in the snow voxels from the
+ * sun, the sky, warm objects, the air and conduction; snow at 0 C becomes
+ * air and floating clumps fall.
+ *
+ * One step: rays (sun, sky and object view of every surface voxel), heat
+ * (relaxation eq. 10-11 and conduction eq. 12-13), melting, collapse. The
+ * default numerics are stable for any dt (docs/melt.md); `explicit_update`
+ * selects the thesis's forward-Euler update, refused beyond its limit.
+ *
+ *   snow_melt_def def = snow_melt_def_default();
+ *   snow_melt_preset(&def, "sun");
+ *   snow_melt_run(grid, &def, &profile);
+ *
+ * Units: temperatures in degrees C, times in seconds, lengths in metres
+ * unless a field says voxels. */
+#ifndef SNOW_MELT_H
+#define SNOW_MELT_H
+
+#include <stdint.h>
+#include "snow/export.h"
+#include "snow/grid.h"
+#include "snow/progress.h"
+#include "snow/status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+enum snow_melt_limits {
+    SNOW_MELT_STEPS_MAX = 10000000,
+    SNOW_MELT_RAYS_MAX = 1024,        /* sky_rays, object_rays */
+    SNOW_MELT_SAMPLES_MAX = 4096,     /* samples */
+    SNOW_MELT_SUBSTEPS_MAX = 10000000 /* max_substeps */
+};
+
+typedef struct snow_melt_def {
+    int steps;                 /* steps to run, 0..SNOW_MELT_STEPS_MAX */
+    double dt;                 /* step, s, (0, 1e7] */
+    double start_hour;         /* local solar time at melt clock 0, hours, [0, 24) */
+    double latitude;           /* degrees north, [-90, 90] */
+    int day;                   /* day of the year, 1..366 */
+    int sky_rays;              /* n of eq. 8: sky weight n/(n+1) against the sun's 1/(n+1),
+                                  and the sky sample count with fresh_rays; 1..SNOW_MELT_RAYS_MAX */
+    int object_rays;           /* m of eq. 9: object sample count with fresh_rays (eq. 9 is a
+                                  mean, so m sets no weight); 1..SNOW_MELT_RAYS_MAX */
+    int samples;               /* hemisphere rays per surface voxel of the cached, stratified
+                                  estimator (sky and objects share them); 1..SNOW_MELT_SAMPLES_MAX */
+    double t_sun;              /* direct sun temperature T_sun, C, [-100, 1000] */
+    double t_sky;              /* diffuse sky temperature T_sky, C, [-100, 1000] */
+    double t_ground;           /* ground temperature where the grid has none, C, [-100, 1000] */
+    double t_object;           /* object temperature where the grid has none, C, [-100, 1000] */
+    double t_air;              /* air temperature T_air, C, [-100, 1000] */
+    double t_snow_initial;     /* snow temperature where the grid has none, C, [-100, 0) */
+    double snow_conductivity;  /* lambda_v of snow, W/(m K), (0, 1e4] */
+    double snow_density;       /* rho, kg/m^3, (0, 1e5] */
+    double snow_heat_capacity; /* c_p, J/(kg K), (0, 1e7] */
+    double object_conductivity; /* lambda of objects, W/(m K), [0, 1e4] */
+    double ground_conductivity; /* lambda of ground, W/(m K), [0, 1e4] */
+    double air_transfer;       /* h of eq. 11, W/(m K): an air face conducts h*A/d = h*d W/K; [0, 1e4] */
+    double nu;                 /* sun/sky coefficient nu of eq. 10, W/K per surface voxel, [0, 1e4] */
+    double xi;                 /* object coefficient xi of eq. 10, W/K per surface voxel, [0, 1e4] */
+    double c;                  /* distance constant c of eq. 9, voxels^2, (0, 1e12] */
+    int sun;                   /* 1: direct sun term on; 0 or 1 */
+    int sky;                   /* 1: diffuse sky term on; 0 or 1 */
+    int objects;               /* 1: object term (xi) on; 0 or 1 */
+    int air;                   /* 1: air exchange (eq. 11) on; 0 or 1 */
+    int collapse;              /* 1: floating clumps fall; 0 or 1 */
+    int explicit_update;       /* 1: the thesis's forward Euler (refused beyond its limit); 0 or 1 */
+    int fresh_rays;            /* 1: new random rays every step, sky_rays and object_rays of them
+                                  (the thesis); 0: cached stratified samples; 0 or 1 */
+    int full_work;             /* 1: no shortcuts (recast every ray every step, object rays always,
+                                  full relabel every step); same result, for tests; 0 or 1 */
+    int latent_heat;           /* 1: a voxel melts only after absorbing L*m above 0 C; 0 or 1 */
+    double latent_heat_value;  /* L, J/kg, (0, 1e8] */
+    int max_substeps;          /* refuse a dt needing more conduction sub-steps, 1..SNOW_MELT_SUBSTEPS_MAX */
+    double substep;            /* longest sub-step of the default scheme, s, (0, 1e7]; the conduction
+                                  limit caps it further (accuracy: the splitting error) */
+    uint64_t seed;             /* random rays: keyed by (seed, voxel, ray, step) */
+    snow_progress progress;    /* called after every step, calling thread only */
+    uint32_t cookie;           /* set by snow_melt_def_default; do not touch */
+} snow_melt_def;
+
+/* Where the time went and what happened, summed over the steps of a run. */
+typedef struct snow_melt_profile {
+    double rays_s;         /* surface detection, sun/sky/object rays, s */
+    double conduction_s;   /* relaxation and conduction, s */
+    double melting_s;      /* melting and latent heat, s */
+    double collapse_s;     /* labelling and drops, s */
+    double total_s;        /* whole steps, s */
+    int64_t steps;         /* steps taken */
+    int64_t substeps;      /* conduction sub-steps taken */
+    int64_t rays;          /* rays traced (sun + hemisphere) */
+    int64_t initial_snow;  /* snow voxels when the run began */
+    int64_t melted;        /* snow voxels melted */
+    int64_t lost;          /* snow voxels that fell out through the grid bottom */
+    int64_t remaining;     /* snow voxels now */
+    int64_t drops;         /* clump drops made */
+    int64_t labelled;      /* voxels visited by the labelling */
+} snow_melt_profile;
+
+/* Defaults: the "sun" preset of Table 1 with the constants of docs/melt.md. */
+SNOW_API snow_melt_def snow_melt_def_default(void);
+
+/* Sets the Table 1 values of preset "sun" (Fig. 12) or "radiation" (Fig. 13):
+ * steps, dt, rays and temperatures; other fields are left as they are. */
+SNOW_API snow_status snow_melt_preset(snow_melt_def *def, const char *name);
+
+/* Checks every field; the message names the first bad one and its range. */
+SNOW_API snow_status snow_melt_def_validate(const snow_melt_def *def);
+
+/* Stability limits of the thesis's explicit update, s, for voxels of edge
+ * `voxel_size` m: conduction alone (rho c_p d^2 / (6 lambda_max)) and the
+ * whole update (Gershgorin bound with the relaxation terms). */
+SNOW_API snow_status snow_melt_explicit_limits(const snow_melt_def *def, double voxel_size,
+                                               double *conduction_s, double *update_s);
+
+/* Unit vector (east, north, up) toward the sun at local solar time `hour`
+ * (Spencer 1971 declination, docs/melt.md). Below the horizon when up <= 0. */
+SNOW_API snow_status snow_sun_direction(double latitude, int day, double hour, double dir[3]);
+
+/* A melt in progress on `grid` (borrowed: the grid must outlive it). */
+typedef struct snow_melt snow_melt;
+
+/* Validates, fills missing temperatures (t_* fields) and resumes the melt
+ * clock and state stored in the grid (/melt/clock, /melt/melt_fraction). */
+SNOW_API snow_status snow_melt_create(snow_grid *grid, const snow_melt_def *def, snow_melt **out);
+/* One step; advances the grid clock by dt. */
+SNOW_API snow_status snow_melt_step(snow_melt *melt);
+/* Writes the melt state into the grid (before saving a frame). */
+SNOW_API snow_status snow_melt_sync(snow_melt *melt);
+/* Syncs and appends the history entry (every parameter, seed, wall time). */
+SNOW_API snow_status snow_melt_record(snow_melt *melt);
+SNOW_API void snow_melt_get_profile(const snow_melt *melt, snow_melt_profile *out);
+SNOW_API void snow_melt_free(snow_melt *melt); /* accepts NULL */
+
+/* create + def->steps steps with progress + record + free. `profile` may be NULL. */
+SNOW_API snow_status snow_melt_run(snow_grid *grid, const snow_melt_def *def, snow_melt_profile *profile);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,135 @@
+/* Private to the melt stage: the state of a melt in progress and the phases
+ * that work on it (melt_rays.c, melt_heat.c, melt_collapse.c). */
+#ifndef SNOW_MELT_INTERNAL_H
+#define SNOW_MELT_INTERNAL_H
+
+#include "internal.h"
+#include "snow/melt.h"
+
+/* Ray results stored per hemisphere sample. */
+enum { MELT_RAY_SKY = -1,    /* left through the top or a side: reached the dome */
+       MELT_RAY_BOTTOM = -2  /* left through the bottom: blocked */
+};
+
+/* A row segment of snow voxels [x0, x1) at (y, z): conduction runs over these. */
+typedef struct melt_run {
+    int32_t x0, x1, y, z;
+    int64_t start;   /* position of (x0, y, z) in the packed snow order */
+} melt_run;
+
+/* A surface snow voxel of the current step. */
+typedef struct melt_surface {
+    int64_t idx;       /* voxel index */
+    int64_t pos;       /* position in the packed snow order */
+    int32_t slot;      /* its ray cache slot */
+    uint8_t air_mask;  /* bit k: 6-neighbour k is air (k = -x,+x,-y,+y,-z,+z) */
+    uint8_t n_air;     /* air 6-neighbours, 1..6 */
+    double t_s, t_b;   /* eq. 8 and eq. 9 of this step, C */
+    double k_relax;    /* relaxation rate (nu + xi + n_air h d) / C, 1/s */
+    double t_eq;       /* the temperature it relaxes toward, C */
+    double decay;      /* exp(-k_relax * half a sub-step) */
+} melt_surface;
+
+/* Where solids can be: none at z >= za outside the box [lo, hi) (voxel
+ * units), so a rising ray above za that has left the box has escaped.
+ * Snow only melts or falls, so bounds taken at the start stay true. */
+typedef struct melt_bounds {
+    int za;
+    double lo[3], hi[3];
+} melt_bounds;
+
+/* Cached hemisphere samples of one surface voxel. */
+typedef struct melt_slot {
+    int64_t idx;       /* voxel it belongs to, -1 if free */
+    uint8_t air_mask;  /* neighbourhood the rays were cast for */
+    double sky;        /* mean over samples of cos(theta) for rays reaching the dome */
+    double obj_sum;    /* sum over object rays hitting OBJECT/GROUND of weight * U */
+    float obj_min;     /* coldest U among those hits (INFINITY: none); all count while T < obj_min */
+} melt_slot;
+
+struct snow_melt {
+    snow_grid *grid;
+    snow_melt_def def;
+    int nx, ny, nz;
+    melt_bounds bounds;       /* where rays can still hit something */
+    int64_t count, plane;     /* voxels, nx*ny */
+    double d, heat_cap;       /* voxel edge m, c_p rho d^3 J/K */
+    double g[SNOW_MATERIAL_COUNT]; /* conductance snow <-> material, W/K (0 for air) */
+    double elapsed;           /* melt clock, s */
+    int64_t melt_step;        /* melt steps taken (also the ray counter) */
+    int first_step;           /* the next step relabels everything */
+    double created;           /* wall clock at create, s */
+
+    /* Packed snow voxels: runs, and a buffer of new temperatures. */
+    melt_run *runs;
+    int64_t run_count, run_cap;
+    int64_t snow_count;
+    float *t_new;
+    float *fix_g, *fix_t;     /* per packed snow voxel: fixed-neighbour conductance and inflow of a sub-step */
+    int64_t t_new_cap;
+    int snow_dirty;           /* the snow set changed: rebuild the runs */
+
+    /* Surface voxels and their ray cache. */
+    melt_surface *surf;
+    int64_t surf_count, surf_cap;
+    int32_t *slot_of;         /* [count]: cache slot of a voxel, -1 none */
+    melt_slot *slots;
+    int32_t *ray_hit;         /* [slot * samples + j]: hit voxel or MELT_RAY_* */
+    float *ray_weight;        /* [slot * samples + j]: cos(theta) (sky) or c/(c+l^2) cos(theta) (object) */
+    int32_t slot_count, slot_cap;
+    int32_t *free_slots;
+    int32_t free_count;
+    int samples;              /* rays per slot */
+
+    /* Change tracking of this step (for the cache and the labelling). */
+    uint32_t *changed;        /* [count]: melt_step + 1 of the step that last changed the voxel */
+    int64_t *changed_list;    /* voxels changed this step */
+    int64_t changed_count, changed_cap;
+    int filled_box[6];        /* bounds of voxels that became snow this step (x0,y0,z0,x1,y1,z1) */
+    int filled_any;
+
+    /* Labelling scratch. */
+    uint32_t *stamp;          /* [count] */
+    uint32_t stamp_value;
+    int64_t *queue, *members;
+    int64_t queue_cap, members_cap, members_count;
+
+    float *melt_fraction;     /* [count] latent heat absorbed / (L m); NULL without latent heat */
+    float object_max_t;       /* warmest object/ground voxel: object rays only when above the coldest surface snow */
+
+    snow_status failed;       /* an allocation failure inside melt_mark_changed */
+    snow_melt_profile profile;
+};
+
+/* melt_rays.c */
+snow_status melt_rays_init(snow_melt *m);
+/* Finds the surface voxels and fills t_s, t_b (eq. 8, 9) for the sun at
+ * `sun[3]` (unit, toward the sun; sun[2] <= 0: below the horizon). */
+snow_status melt_rays_update(snow_melt *m, const double sun[3]);
+
+/* Amanatides-Woo traversal from `o` (voxel units) along unit `dir`, skipping
+ * the voxel that holds `o`; returns the first solid voxel or MELT_RAY_*,
+ * and in *dist the ray length to its entry (voxels). */
+int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
+                   const double dir[3], double *dist);
+void melt_bounds_init(snow_melt *m);
+void melt_free_slot(snow_melt *m, int64_t idx);
+
+/* melt_heat.c */
+snow_status melt_rebuild_runs(snow_melt *m);
+/* Relaxation and conduction over dt; returns the sub-steps used. */
+snow_status melt_heat(snow_melt *m, int64_t *substeps);
+/* Melts snow at 0 C (after latent heat): returns the count. */
+int64_t melt_melting(snow_melt *m);
+int melt_substeps(const snow_melt *m, double dt);
+
+/* melt_collapse.c */
+/* Lets floating clumps fall; `full` labels every snow voxel, otherwise only
+ * the clumps touching a voxel changed this step. */
+snow_status melt_collapse(snow_melt *m, int full);
+
+/* melt.c: records a voxel changed this step (for the cache and the
+ * labelling); an allocation failure is kept in m->failed. */
+void melt_mark_changed(snow_melt *m, int64_t idx);
+
+#endif

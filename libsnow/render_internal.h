@@ -1,0 +1,119 @@
+/* Private to the renderer (SPEC section 7): the prepared context and the
+ * pieces the files render_*.c share. Everything works in voxel units: a
+ * position p has voxel (i,j,k) centred at (i+0.5, j+0.5, k+0.5) and the grid
+ * box is [0,nx] x [0,ny] x [0,nz]. */
+#ifndef SNOW_RENDER_INTERNAL_H
+#define SNOW_RENDER_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "internal.h"
+#include "snow/render.h"
+
+/* Philox stream tags (high bits) of the renderer's random numbers. */
+#define RENDER_TAG_NOISE 0x52440000ull   /* "RD": noise lattice values */
+#define RENDER_TAG_PIXEL 0x52500000ull   /* "RP": per-pixel jitter */
+
+enum {
+    RENDER_BLOCK = 8,        /* edge of an empty-space-skipping block, voxels */
+    RENDER_NOISE_N = 64      /* edge of the periodic noise lattice (power of 2) */
+};
+
+/* Optical depth an opaque voxel adds to a light sweep: e^-20 ~ 2e-9, so a
+ * fully covered path is black, while a path that grazes an object's voxel
+ * with interpolation weight w keeps e^(-20 w) (a one-voxel penumbra). */
+#define RENDER_OPAQUE_TAU 20.0f
+
+/* The surface band: smoothstep over these values of the blurred occupancy
+ * (render_field.c); at or below the foot the density is 0. */
+#define RENDER_BAND_LO 0.2f
+#define RENDER_BAND_HI 0.8f
+
+/* Early ray termination (SPEC section 7). */
+#define RENDER_MIN_TRANSMITTANCE 1e-3
+
+/* The slicing of one light sweep (render_light.c). */
+typedef struct render_sweep_geom {
+    int m, u, w;             /* slice axis and the two in-slice axes */
+    int sgn;                 /* +1: the light is toward +m */
+    double eu, ew, ds;       /* in-slice offset and path length per slice */
+    int nm, nu, nw;
+    long long sm, su, sw;    /* strides */
+} render_sweep_geom;
+
+struct snow_render_ctx {
+    snow_render_def def;     /* light and medium parameters of the prepare call */
+    int nx, ny, nz;
+    int64_t count;
+    double voxel_size, origin[3];
+    uint8_t *material;       /* copy of the grid's materials */
+    float *field;            /* per voxel: blurred occupancy and n_b, interleaved */
+    /* sigma below: smoothstep of the blurred occupancy at the centre, times
+     * the bulk noise and optical_depth; 0 in opaque voxels. */
+    float *sigma;            /* voxel-centre extinction per voxel length (no grain) */
+    float *tau_sun;          /* optical depth from each voxel centre toward the sun (render_sweep) */
+    render_sweep_geom sun_geom; /* its slicing, for render_sun_depth */
+    float *sky;              /* cosine-weighted sky visibility, 0..1 */
+    float *solid;            /* blurred OBJECT/GROUND indicator, for smooth surface normals */
+    uint8_t *block;          /* per 8^3 block: 1 if any sample in it can see snow */
+    uint8_t *opaque_block;   /* per 8^3 block: 1 if it holds an OBJECT or GROUND voxel */
+    int bx, by, bz;          /* blocks per axis */
+    int snow_lo[3], snow_hi[3]; /* box holding every voxel with density (hi exclusive), or lo > hi */
+    float *noise;            /* RENDER_NOISE_N^3 lattice values in [-1, 1] */
+    double sun_dir[3];       /* unit vector toward the sun (voxel frame = scene frame axes) */
+    int sun_up;              /* sun above the horizon */
+    double exposure_scale;   /* radiance -> tone-mapper input */
+    int threads;             /* OpenMP threads of every parallel loop, >= 1 */
+};
+
+/* Index of voxel (x, y, z). */
+static inline size_t render_index(const snow_render_ctx *c, int x, int y, int z)
+{
+    return ((size_t)z * (size_t)c->ny + (size_t)y) * (size_t)c->nx + (size_t)x;
+}
+
+/* render_field.c: density field, noise, empty-space blocks, solid field. */
+snow_status render_build_field(snow_render_ctx *c, const snow_grid *grid, int threads);
+double render_noise(const float *lattice, double x, double y, double z);
+/* Density rho in [0, ~2] at voxel-frame point p (0 outside the grid). */
+double render_density(const snow_render_ctx *c, const double p[3]);
+/* Extinction per voxel length at p without the grain (whose mean is 0):
+ * what the light sweeps integrate. */
+double render_sigma_smooth(const snow_render_ctx *c, const double p[3]);
+/* Trilinear value of a per-voxel float volume (clamped at the grid faces). */
+double render_sample(const snow_render_ctx *c, const float *vol, const double p[3]);
+
+/* render_light.c: light pre-pass. `toward` is a unit vector toward the
+ * light; tau receives the optical depth from each voxel centre toward it
+ * (opaque voxels: the depth arriving at them + RENDER_OPAQUE_TAU). */
+void render_sweep_setup(const snow_render_ctx *c, const double toward[3], render_sweep_geom *g);
+/* exact: Simpson on the marcher's density (the sun) instead of the
+ * trapezoid on voxel-centre values (the sky, where softness is welcome). */
+void render_sweep(const snow_render_ctx *c, const double toward[3], float *tau, int exact);
+/* Optical depth toward the sun at p; sigma_p is the extinction at p. */
+double render_sun_depth(const snow_render_ctx *c, const double p[3], double sigma_p);
+snow_status render_build_light(snow_render_ctx *c, int threads);
+/* The i-th of n cosine-distributed upper-hemisphere directions. */
+void render_sky_direction(int i, int n, double out[3]);
+
+/* render_march.c: the per-pixel renderer and the tone curve. */
+double render_phase_hg(double g, double cos_theta);
+void render_background(const snow_render_ctx *c, const double dir[3], double out[3]);
+double render_tone(double x);
+uint8_t render_encode_srgb(double linear);
+
+/* A pinhole camera in the voxel frame. */
+typedef struct render_view {
+    double origin[3];              /* pinhole, voxel frame */
+    double forward[3], right[3], up[3];
+    double tan_half;               /* tan(fov / 2) */
+    int width, height;
+} render_view;
+
+/* render_camera.c: camera checks and rays. */
+snow_status render_view_setup(const snow_render_ctx *c, const snow_render_camera *cam, render_view *v);
+/* Unit direction of the ray through image point (px + sx, py + sy). */
+void render_view_ray(const render_view *v, int px, int py, double sx, double sy, double dir[3]);
+
+#endif

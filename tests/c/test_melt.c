@@ -1,0 +1,747 @@
+/* Melt (SPEC 5): the Fourier mode of the heat equation (accuracy, 1000x the
+ * explicit limit, observed order 2), eq. 8's expected value in full sun,
+ * an enclosed voxel, exact traversal, solar position, collapse (exact free
+ * drop, stacked clumps, loss through the bottom, never into an object),
+ * every shortcut against the full work, resume, threads, mass, latent heat
+ * and parameter checks. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <omp.h>
+
+#include "check_suite.h"
+#include "melt_internal.h"
+
+static const double PI = 3.14159265358979323846;
+
+static snow_grid *grid_of(int nx, int ny, int nz, double d)
+{
+    snow_grid_def def = snow_grid_def_default();
+    def.nx = nx;
+    def.ny = ny;
+    def.nz = nz;
+    def.voxel_size = d;
+    snow_grid *g = NULL;
+    ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_OK);
+    return g;
+}
+
+static snow_grid *lantern(const char *name, int size, int depth)
+{
+    snow_scene_def def = snow_scene_def_default();
+    def.name = name;
+    def.size = size;
+    def.snow_depth = depth;
+    snow_grid *g = NULL;
+    ck_assert_msg(snow_scene_build(&def, &g) == SNOW_OK, "%s", snow_last_error());
+    return g;
+}
+
+/* Only conduction: every radiative and air term off, nothing falls. */
+static snow_melt_def conduction_only(void)
+{
+    snow_melt_def d = snow_melt_def_default();
+    d.sun = d.sky = d.objects = d.air = d.collapse = 0;
+    return d;
+}
+
+static void run_steps(snow_grid *g, const snow_melt_def *d)
+{
+    ck_assert_msg(snow_melt_run(g, d, NULL) == SNOW_OK, "%s", snow_last_error());
+}
+
+/* ---- Heat equation: a snow cube inside object walls at T_W. */
+static const double T_W = -10.0, AMP = -5.0, BOX = 0.62; /* m between the wall centres */
+
+/* n^3 grid, walls at i = 0 and n-1, snow between with T_W + AMP * mode. */
+static snow_grid *fourier_box(int n)
+{
+    snow_grid *g = grid_of(n, n, n, BOX / (n - 1));
+    ck_assert_int_eq(snow_grid_add_temperature(g, (float)T_W), SNOW_OK);
+    for (int z = 0; z < n; ++z)
+        for (int y = 0; y < n; ++y)
+            for (int x = 0; x < n; ++x) {
+                size_t i = snow_index(g, x, y, z);
+                int wall = x == 0 || y == 0 || z == 0 || x == n - 1 || y == n - 1 || z == n - 1;
+                g->material[i] = wall ? SNOW_OBJECT : SNOW_SNOW;
+                double mode = sin(PI * x / (n - 1)) * sin(PI * y / (n - 1)) * sin(PI * z / (n - 1));
+                g->temperature[i] = (float)(wall ? T_W : T_W + AMP * mode);
+            }
+    return g;
+}
+
+/* Amplitude of the mode (projection), and the extremes of the snow. */
+static double amplitude(const snow_grid *g, int n, double *lo, double *hi)
+{
+    double num = 0, den = 0;
+    *lo = INFINITY;
+    *hi = -INFINITY;
+    for (int z = 1; z < n - 1; ++z)
+        for (int y = 1; y < n - 1; ++y)
+            for (int x = 1; x < n - 1; ++x) {
+                double t = g->temperature[snow_index(g, x, y, z)];
+                double mode = sin(PI * x / (n - 1)) * sin(PI * y / (n - 1)) * sin(PI * z / (n - 1));
+                num += (t - T_W) * mode;
+                den += mode * mode;
+                if (t < *lo) *lo = t;
+                if (t > *hi) *hi = t;
+            }
+    return num / den;
+}
+
+/* Relative error of the mode's decay against the continuum heat equation,
+ * exp(-3 alpha (pi/L)^2 t), after `steps` steps of `dt`. */
+static double decay_error(int n, double dt, int steps, int explicit_update, double *lo, double *hi)
+{
+    snow_grid *g = fourier_box(n);
+    snow_melt_def d = conduction_only();
+    d.substep = 1e7; /* sub-steps from the conduction limit only */
+    d.dt = dt;
+    d.steps = steps;
+    d.explicit_update = explicit_update;
+    d.max_substeps = SNOW_MELT_SUBSTEPS_MAX;
+    run_steps(g, &d);
+    double alpha = d.snow_conductivity / (d.snow_density * d.snow_heat_capacity);
+    double exact = exp(-3.0 * alpha * PI * PI / (BOX * BOX) * dt * steps);
+    double a = amplitude(g, n, lo, hi) / AMP;
+    snow_grid_free(g);
+    return fabs(a - exact) / exact;
+}
+
+START_TEST(fourier_mode_decays_like_the_heat_equation)
+{
+    double lo, hi;
+    /* 300 six-minute steps: the mode decays to about e^-1. */
+    double err = decay_error(32, 360.0, 300, 0, &lo, &hi);
+    ck_assert_msg(err < 0.01, "32^3 decay error %g", err);
+    ck_assert(lo >= T_W + AMP - 1e-4 && hi <= T_W + 1e-4);
+    /* The thesis's explicit update below its limit gives the same. */
+    double err_explicit = decay_error(32, 360.0, 300, 1, &lo, &hi);
+    ck_assert_msg(fabs(err_explicit - err) < 1e-6, "explicit %g vs default %g", err_explicit, err);
+}
+END_TEST
+
+START_TEST(thousand_times_the_explicit_limit)
+{
+    snow_melt_def d = conduction_only();
+    double cond, update;
+    ck_assert_int_eq(snow_melt_explicit_limits(&d, BOX / 31, &cond, &update), SNOW_OK);
+    double lo, hi;
+    /* One step of 1000 limits: sub-steps keep it bounded and accurate. */
+    double err = decay_error(32, 1000.0 * cond, 1, 0, &lo, &hi);
+    ck_assert_msg(isfinite(lo) && isfinite(hi), "not finite");
+    ck_assert_msg(lo >= T_W + AMP - 1e-4 && hi <= T_W + 1e-4, "maximum principle broken: [%g, %g]", lo, hi);
+    ck_assert_msg(err < 0.015, "decay error %g at 1000x the limit", err);
+    /* The explicit update refuses it instead of blowing up. */
+    snow_grid *g = fourier_box(32);
+    d.explicit_update = 1;
+    d.dt = 1000.0 * cond;
+    snow_melt *m = NULL;
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_ERR_UNSTABLE);
+    ck_assert_ptr_null(m);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "unstable"));
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(observed_spatial_order_is_two)
+{
+    snow_melt_def d = conduction_only();
+    double t_end = 9.0e4, err[3];
+    const int sizes[3] = {10, 19, 37};
+    for (int k = 0; k < 3; ++k) {
+        double cond;
+        ck_assert_int_eq(snow_melt_explicit_limits(&d, BOX / (sizes[k] - 1), &cond, NULL), SNOW_OK);
+        int steps = (int)ceil(t_end / (0.25 * cond));
+        double lo, hi;
+        err[k] = decay_error(sizes[k], t_end / steps, steps, 0, &lo, &hi);
+    }
+    /* d halves from one size to the next. */
+    double p1 = log(err[0] / err[1]) / log(2.0), p2 = log(err[1] / err[2]) / log(2.0);
+    ck_assert_msg(p1 > 1.8 && p1 < 2.2 && p2 > 1.8 && p2 < 2.2, "orders %g %g (errors %g %g %g)", p1, p2, err[0],
+                  err[1], err[2]);
+}
+END_TEST
+
+/* ---- Rays. */
+
+/* Flat open field: ground z = 0, one snow layer z = 1. */
+static snow_grid *field(void)
+{
+    snow_grid *g = grid_of(16, 16, 8, 0.02);
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 16; ++x) {
+            g->material[snow_index(g, x, y, 0)] = SNOW_GROUND;
+            g->material[snow_index(g, x, y, 1)] = SNOW_SNOW;
+        }
+    return g;
+}
+
+static const melt_surface *surface_at(const snow_melt *m, int64_t idx)
+{
+    for (int64_t i = 0; i < m->surf_count; ++i)
+        if (m->surf[i].idx == idx) return &m->surf[i];
+    return NULL;
+}
+
+/* Mean and standard error of t_s at the field's centre over many seeds. */
+static void sun_statistics(int fresh, const double sun[3], double *mean, double *se)
+{
+    const int seeds = 250;
+    double s1 = 0, s2 = 0;
+    for (int seed = 0; seed < seeds; ++seed) {
+        snow_grid *g = field();
+        snow_melt_def d = snow_melt_def_default();
+        d.seed = (uint64_t)seed + 1;
+        d.fresh_rays = fresh;
+        snow_melt *m = NULL;
+        ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
+        ck_assert_int_eq(melt_rays_update(m, sun), SNOW_OK);
+        const melt_surface *sv = surface_at(m, (int64_t)snow_index(g, 8, 8, 1));
+        ck_assert_ptr_nonnull(sv);
+        s1 += sv->t_s;
+        s2 += sv->t_s * sv->t_s;
+        snow_melt_free(m);
+        snow_grid_free(g);
+    }
+    *mean = s1 / seeds;
+    double var = (s2 - s1 * s1 / seeds) / (seeds - 1);
+    *se = sqrt(var > 0 ? var / seeds : 0);
+}
+
+START_TEST(full_sun_on_an_open_field_matches_eq8)
+{
+    snow_melt_def d = snow_melt_def_default();
+    const double el = 0.5, az = 2.4;
+    const double sun[3] = {cos(el) * sin(az), cos(el) * cos(az), sin(el)};
+    /* B = 1, normal up, every ray reaches the dome: E[cos] over a uniform hemisphere is 1/2. */
+    double expected = (d.t_sun * sun[2] + d.sky_rays * d.t_sky * 0.5) / (d.sky_rays + 1);
+    for (int fresh = 0; fresh <= 1; ++fresh) {
+        double mean, se;
+        sun_statistics(fresh, sun, &mean, &se);
+        double tol = 3 * se > 1e-6 ? 3 * se : 1e-6;
+        ck_assert_msg(fabs(mean - expected) <= tol, "fresh %d: mean %.7f expected %.7f (3 SE %.2g)", fresh, mean,
+                      expected, 3 * se);
+    }
+}
+END_TEST
+
+START_TEST(mirror_sides_are_not_walls)
+{
+    /* A snow layer reaching the grid's sides: the scene continues there
+     * (SPEC 1), so border voxels face up like the others and keep pace. */
+    snow_grid *g = field();
+    snow_melt_def d = snow_melt_def_default();
+    d.steps = 20;
+    d.collapse = 0;
+    snow_melt *m = NULL;
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
+    const double sun[3] = {0.3, -0.5, 0.81};
+    ck_assert_int_eq(melt_rays_update(m, sun), SNOW_OK);
+    ck_assert_int_eq(m->surf_count, 16 * 16);
+    for (int64_t i = 0; i < m->surf_count; ++i) {
+        ck_assert_int_eq(m->surf[i].air_mask, 1 << 5);
+        ck_assert_int_eq(m->surf[i].n_air, 1);
+    }
+    snow_melt_free(m);
+    d.sky = 0; /* the sun alone is the same everywhere: so is every temperature */
+    run_steps(g, &d);
+    float corner = g->temperature[snow_index(g, 0, 0, 1)], centre = g->temperature[snow_index(g, 8, 8, 1)];
+    ck_assert_float_eq(corner, centre);
+    ck_assert(centre > (float)d.t_snow_initial);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(enclosed_voxel_sees_no_sky)
+{
+    /* A hollow object box with one snow voxel on its cavity floor. */
+    snow_grid *g = grid_of(9, 9, 9, 0.02);
+    for (int z = 1; z <= 7; ++z)
+        for (int y = 1; y <= 7; ++y)
+            for (int x = 1; x <= 7; ++x) {
+                int inside = x > 1 && x < 7 && y > 1 && y < 7 && z > 1 && z < 7;
+                g->material[snow_index(g, x, y, z)] = inside ? SNOW_AIR : SNOW_OBJECT;
+            }
+    int64_t idx = (int64_t)snow_index(g, 4, 4, 2);
+    g->material[idx] = SNOW_SNOW;
+    snow_melt_def d = snow_melt_def_default();
+    snow_melt *m = NULL;
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
+    const double sun[3] = {0, 0, 1};
+    ck_assert_int_eq(melt_rays_update(m, sun), SNOW_OK);
+    const melt_surface *sv = surface_at(m, idx);
+    ck_assert_ptr_nonnull(sv);
+    ck_assert(sv->t_s == 0.0);
+    ck_assert(m->slots[sv->slot].sky == 0.0);
+    /* The warm walls (2 C) are what it sees instead. */
+    ck_assert(sv->t_b > 0.0);
+    snow_melt_free(m);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(traversal_is_exact)
+{
+    /* Against fine stepping along random rays in a random grid. */
+    snow_grid *g = grid_of(12, 10, 9, 1.0);
+    for (int64_t i = 0; i < g->count; ++i) {
+        uint32_t w[4];
+        snow_rng_u32x4(7, 1, (uint64_t)i, w);
+        g->material[i] = w[0] % 9 == 0 ? SNOW_OBJECT : SNOW_AIR;
+    }
+    int mismatches = 0;
+    for (int r = 0; r < 400; ++r) {
+        double u[2], v[2];
+        snow_rng_uniform2(3, 2, (uint64_t)r, u);
+        snow_rng_uniform2(3, 3, (uint64_t)r, v);
+        double o[3] = {1 + 10 * u[0], 1 + 8 * u[1], 1 + 7 * v[0]};
+        double ct = 2 * v[1] - 1, st = sqrt(1 - ct * ct), phi = 2 * PI * u[0] * 7.3;
+        double dir[3] = {st * cos(phi), st * sin(phi), ct};
+        double dist;
+        melt_bounds b = {9, {0, 0, 9}, {0, 0, 9}};
+        int64_t hit = melt_trace(g->material, 12, 10, 9, &b, o, dir, &dist);
+        int64_t start = (int64_t)snow_index(g, (int)o[0], (int)o[1], (int)o[2]), ref = MELT_RAY_SKY;
+        for (double t = 0; t < 40; t += 1e-4) {
+            double p[3] = {o[0] + t * dir[0], o[1] + t * dir[1], o[2] + t * dir[2]};
+            if (p[2] < 0) { ref = MELT_RAY_BOTTOM; break; }
+            if (p[0] < 0 || p[1] < 0 || p[0] >= 12 || p[1] >= 10 || p[2] >= 9) break;
+            int64_t i = (int64_t)snow_index(g, (int)p[0], (int)p[1], (int)p[2]);
+            if (i != start && g->material[i] != SNOW_AIR) { ref = i; break; }
+        }
+        mismatches += hit != ref;
+    }
+    /* Fine stepping can only miss a corner cut shorter than its step. */
+    ck_assert_msg(mismatches <= 1, "%d of 400 rays differ from fine stepping", mismatches);
+    snow_grid_free(g);
+    /* The early exit above the scene's bounds changes no hit. */
+    g = lantern("lantern", 40, 2);
+    snow_melt_def d = snow_melt_def_default();
+    snow_melt *m = NULL;
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
+    ck_assert(m->bounds.za < 10 && m->bounds.hi[2] > 30 && m->bounds.hi[0] - m->bounds.lo[0] < 30);
+    melt_bounds none = {40, {0, 0, 40}, {0, 0, 40}};
+    for (int r = 0; r < 4000; ++r) {
+        double u[2], v[2];
+        snow_rng_uniform2(5, 2, (uint64_t)r, u);
+        snow_rng_uniform2(5, 3, (uint64_t)r, v);
+        double o[3] = {40 * u[0], 40 * u[1], 3 + 36 * v[0]};
+        double ct = 2 * v[1] - 1, st = sqrt(1 - ct * ct), phi = 2 * PI * u[1] * 5.1;
+        double dir[3] = {st * cos(phi), st * sin(phi), ct}, d1, d2;
+        int64_t a = melt_trace(g->material, 40, 40, 40, &m->bounds, o, dir, &d1);
+        int64_t b = melt_trace(g->material, 40, 40, 40, &none, o, dir, &d2);
+        ck_assert_int_eq(a, b);
+        if (a >= 0) ck_assert(d1 == d2);
+    }
+    snow_melt_free(m);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(solar_position)
+{
+    double s[3];
+    /* Equinox-ish noon on the equator: overhead within the declination. */
+    ck_assert_int_eq(snow_sun_direction(0.0, 80, 12.0, s), SNOW_OK);
+    ck_assert(s[2] > 0.999);
+    /* Latitude 40 N, 21 June noon: elevation 90 - 40 + 23.44, due south. */
+    ck_assert_int_eq(snow_sun_direction(40.0, 172, 12.0, s), SNOW_OK);
+    ck_assert_msg(fabs(asin(s[2]) * 180 / PI - 73.44) < 0.1, "elevation %g", asin(s[2]) * 180 / PI);
+    ck_assert(fabs(s[0]) < 1e-12 && s[1] < 0);
+    /* Morning in the east, afternoon in the west, symmetric about noon. */
+    double a[3], b[3];
+    snow_sun_direction(39.7, 15, 9.0, a);
+    snow_sun_direction(39.7, 15, 15.0, b);
+    ck_assert(a[0] > 0 && b[0] < 0 && fabs(a[0] + b[0]) < 1e-12 && fabs(a[2] - b[2]) < 1e-12);
+    ck_assert(fabs(a[0] * a[0] + a[1] * a[1] + a[2] * a[2] - 1) < 1e-12);
+    /* Midnight: below the horizon. */
+    snow_sun_direction(39.7, 15, 0.0, a);
+    ck_assert(a[2] < 0);
+    ck_assert_int_eq(snow_sun_direction(91.0, 15, 9.0, a), SNOW_ERR_ARGUMENT);
+    ck_assert_int_eq(snow_sun_direction(10.0, 0, 9.0, a), SNOW_ERR_ARGUMENT);
+}
+END_TEST
+
+/* ---- Collapse. */
+
+static void put_box(snow_grid *g, int x0, int y0, int z0, int x1, int y1, int z1, uint8_t mat, float t)
+{
+    for (int z = z0; z <= z1; ++z)
+        for (int y = y0; y <= y1; ++y)
+            for (int x = x0; x <= x1; ++x) {
+                g->material[snow_index(g, x, y, z)] = mat;
+                if (g->temperature) g->temperature[snow_index(g, x, y, z)] = t;
+            }
+}
+
+static snow_melt_def cold_collapse(void)
+{
+    snow_melt_def d = conduction_only();
+    d.collapse = 1;
+    d.steps = 1;
+    d.snow_conductivity = 1e-9; /* temperatures stay as laid, to follow them */
+    d.object_conductivity = d.ground_conductivity = 0;
+    return d;
+}
+
+START_TEST(clump_falls_exactly_its_free_distance)
+{
+    snow_grid *g = grid_of(10, 10, 20, 0.02);
+    ck_assert_int_eq(snow_grid_add_temperature(g, 0.0f), SNOW_OK);
+    ck_assert_int_eq(snow_grid_add_deposit_step(g), SNOW_OK);
+    put_box(g, 0, 0, 0, 9, 9, 1, SNOW_GROUND, 1.0f);
+    put_box(g, 3, 3, 10, 4, 5, 12, SNOW_SNOW, -5.0f);
+    /* Mark each voxel to follow it. */
+    for (int z = 10; z <= 12; ++z) {
+        g->temperature[snow_index(g, 3, 3, z)] = (float)(-10 - z);
+        g->deposit_step[snow_index(g, 4, 5, z)] = (uint32_t)z;
+    }
+    snow_melt_def d = cold_collapse();
+    snow_melt_profile p;
+    ck_assert_int_eq(snow_melt_run(g, &d, &p), SNOW_OK);
+    /* Lowest voxel at z = 10 over ground top z = 1: it falls 8. */
+    for (int z = 2; z <= 4; ++z) {
+        for (int y = 3; y <= 5; ++y)
+            for (int x = 3; x <= 4; ++x) ck_assert_uint_eq(g->material[snow_index(g, x, y, z)], SNOW_SNOW);
+        ck_assert_float_eq(g->temperature[snow_index(g, 3, 3, z)], (float)(-10 - (z + 8)));
+        ck_assert_uint_eq(g->deposit_step[snow_index(g, 4, 5, z)], (uint32_t)(z + 8));
+    }
+    int64_t c[4];
+    snow_grid_count_materials(g, c);
+    ck_assert_int_eq(c[SNOW_SNOW], 18);
+    ck_assert_int_eq(p.drops, 1);
+    ck_assert_int_eq(p.lost, 0);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(stacked_clumps_both_land)
+{
+    snow_grid *g = grid_of(10, 10, 24, 0.02);
+    ck_assert_int_eq(snow_grid_add_temperature(g, 0.0f), SNOW_OK);
+    put_box(g, 0, 0, 0, 9, 9, 0, SNOW_GROUND, 1.0f);
+    put_box(g, 2, 2, 6, 6, 6, 7, SNOW_SNOW, -5.0f);    /* lower, wide */
+    put_box(g, 3, 3, 12, 4, 4, 14, SNOW_SNOW, -7.0f);  /* upper, narrow, over the lower one */
+    put_box(g, 8, 8, 18, 8, 8, 18, SNOW_SNOW, -9.0f);  /* a lone voxel beside them */
+    snow_melt_def d = cold_collapse();
+    snow_melt_profile p;
+    ck_assert_int_eq(snow_melt_run(g, &d, &p), SNOW_OK);
+    ck_assert_uint_eq(g->material[snow_index(g, 2, 2, 1)], SNOW_SNOW);
+    ck_assert_uint_eq(g->material[snow_index(g, 6, 6, 2)], SNOW_SNOW);
+    ck_assert_uint_eq(g->material[snow_index(g, 2, 2, 3)], SNOW_AIR);
+    for (int z = 3; z <= 5; ++z) {
+        ck_assert_uint_eq(g->material[snow_index(g, 3, 3, z)], SNOW_SNOW);
+        ck_assert_float_eq(g->temperature[snow_index(g, 4, 4, z)], -7.0f);
+    }
+    ck_assert_uint_eq(g->material[snow_index(g, 3, 3, 6)], SNOW_AIR);
+    ck_assert_uint_eq(g->material[snow_index(g, 8, 8, 1)], SNOW_SNOW);
+    int64_t c[4];
+    snow_grid_count_materials(g, c);
+    ck_assert_int_eq(c[SNOW_SNOW], 50 + 12 + 1);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(clump_without_support_is_lost)
+{
+    snow_grid *g = grid_of(6, 6, 10, 0.02);
+    put_box(g, 1, 1, 4, 2, 2, 5, SNOW_SNOW, 0.0f);
+    put_box(g, 4, 4, 0, 4, 4, 2, SNOW_OBJECT, 0.0f);
+    put_box(g, 4, 4, 6, 4, 4, 6, SNOW_SNOW, 0.0f);
+    snow_melt_def d = cold_collapse();
+    snow_melt_profile p;
+    ck_assert_int_eq(snow_melt_run(g, &d, &p), SNOW_OK);
+    ck_assert_int_eq(p.lost, 8);
+    ck_assert_int_eq(p.remaining, 1);
+    ck_assert_uint_eq(g->material[snow_index(g, 4, 4, 3)], SNOW_SNOW);
+    ck_assert_int_eq(p.initial_snow, p.melted + p.lost + p.remaining);
+    snow_grid_free(g);
+}
+END_TEST
+
+/* Random objects and snow under a hot sun: objects never change, no snow
+ * ends inside one, mass adds up, and nothing is left floating. */
+/* Ground, random blocks and shelves (some floating), half the air snow. */
+static snow_grid *random_scene(int trial)
+{
+    snow_grid *g = grid_of(20, 20, 24, 0.02);
+    put_box(g, 0, 0, 0, 19, 19, 0, SNOW_GROUND, 0.0f);
+    for (int b = 0; b < 6; ++b) {
+        uint32_t w[4];
+        snow_rng_u32x4(11, (uint64_t)trial, (uint64_t)b, w);
+        int x = (int)(w[0] % 16), y = (int)(w[1] % 16), z = 1 + (int)(w[2] % 16), h = 1 + (int)(w[3] % 4);
+        put_box(g, x, y, z, x + 3, y + 3, z + h, SNOW_OBJECT, 0.0f);
+    }
+    for (int64_t i = g->nx * (int64_t)g->ny; i < g->count; ++i) {
+        uint32_t w[4];
+        snow_rng_u32x4(12, (uint64_t)trial, (uint64_t)i, w);
+        if (g->material[i] == SNOW_AIR && w[0] % 10 < 5) g->material[i] = SNOW_SNOW;
+    }
+    return g;
+}
+
+static snow_melt_def hot_sun(void)
+{
+    snow_melt_def d = snow_melt_def_default();
+    d.t_sun = 60.0;
+    d.t_snow_initial = -2.0;
+    return d;
+}
+
+START_TEST(nothing_ends_inside_an_object)
+{
+    for (int trial = 0; trial < 3; ++trial) {
+        snow_grid *g = random_scene(trial);
+        uint8_t objects[20 * 20 * 24];
+        for (int64_t i = 0; i < g->count; ++i) objects[i] = g->material[i] == SNOW_OBJECT;
+        snow_melt_def d = hot_sun();
+        snow_melt *m = NULL;
+        ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
+        for (int step = 0; step < 12; ++step) {
+            ck_assert_int_eq(snow_melt_step(m), SNOW_OK);
+            for (int64_t i = 0; i < g->count; ++i) ck_assert_int_eq(objects[i], g->material[i] == SNOW_OBJECT);
+            snow_melt_profile p;
+            snow_melt_get_profile(m, &p);
+            int64_t c[4];
+            snow_grid_count_materials(g, c);
+            ck_assert_int_eq(c[SNOW_SNOW], p.remaining);
+            ck_assert_int_eq(p.initial_snow, p.melted + p.lost + p.remaining);
+            /* A full relabel finds nothing left to drop. */
+            int64_t drops = p.drops;
+            m->changed_count = 0;
+            ck_assert_int_eq(melt_collapse(m, 1), SNOW_OK);
+            snow_melt_get_profile(m, &p);
+            ck_assert_int_eq(p.drops, drops);
+        }
+        snow_melt_profile p;
+        snow_melt_get_profile(m, &p);
+        ck_assert_msg(p.melted > 0 && p.drops > 0, "trial %d: melted %lld, drops %lld", trial, (long long)p.melted,
+                      (long long)p.drops);
+        snow_melt_free(m);
+        snow_grid_free(g);
+    }
+}
+END_TEST
+
+/* ---- Shortcuts, resume, threads: bitwise equality. */
+
+static int same_state(const snow_grid *a, const snow_grid *b)
+{
+    return memcmp(a->material, b->material, (size_t)a->count) == 0 &&
+           memcmp(a->temperature, b->temperature, (size_t)a->count * sizeof(float)) == 0;
+}
+
+/* Runs `steps` steps on two copies, the second with full_work, comparing every step. */
+static void compare_full_work(snow_grid *g, snow_melt_def d, int steps, int64_t *melted, int64_t *drops)
+{
+    snow_grid *h = NULL;
+    ck_assert_int_eq(snow_grid_clone(g, &h), SNOW_OK);
+    snow_melt_def full = d;
+    full.full_work = 1;
+    snow_melt *a = NULL, *b = NULL;
+    ck_assert_int_eq(snow_melt_create(g, &d, &a), SNOW_OK);
+    ck_assert_int_eq(snow_melt_create(h, &full, &b), SNOW_OK);
+    for (int s = 0; s < steps; ++s) {
+        ck_assert_int_eq(snow_melt_step(a), SNOW_OK);
+        ck_assert_int_eq(snow_melt_step(b), SNOW_OK);
+        ck_assert_msg(same_state(g, h), "shortcut and full work differ at step %d", s + 1);
+    }
+    snow_melt_profile pa, pb;
+    snow_melt_get_profile(a, &pa);
+    snow_melt_get_profile(b, &pb);
+    ck_assert_int_lt(pa.rays, pb.rays);
+    ck_assert_int_le(pa.labelled, pb.labelled);
+    *melted = pa.melted;
+    *drops = pa.drops;
+    snow_melt_free(a);
+    snow_melt_free(b);
+    snow_grid_free(h);
+}
+
+START_TEST(shortcuts_equal_the_full_work)
+{
+    int64_t melted, drops;
+    /* Sun on the lantern: cached rays and incremental labelling. */
+    snow_grid *g = lantern("lantern", 40, 3);
+    snow_melt_def d = snow_melt_def_default();
+    compare_full_work(g, d, 45, &melted, &drops);
+    ck_assert_msg(melted > 1000, "melted %lld", (long long)melted);
+    snow_grid_free(g);
+    /* Random shelves under a hot sun: clumps break off and fall. */
+    g = random_scene(0);
+    compare_full_work(g, hot_sun(), 12, &melted, &drops);
+    ck_assert_msg(melted > 0 && drops > 0, "melted %lld drops %lld", (long long)melted, (long long)drops);
+    snow_grid_free(g);
+    /* A warm cylinder: object rays in use. */
+    g = lantern("cylinder", 32, 3);
+    ck_assert_int_eq(snow_melt_preset(&d, "radiation"), SNOW_OK);
+    compare_full_work(g, d, 20, &melted, &drops);
+    ck_assert(melted > 0);
+    snow_grid_free(g);
+    /* Objects colder than the snow: no object rays (and no sky: no hemisphere rays). */
+    g = lantern("cylinder", 32, 3);
+    d.t_object = d.t_ground = -30.0;
+    d.sky = 0;
+    d.t_sun = 40.0;
+    compare_full_work(g, d, 20, &melted, &drops);
+    ck_assert(melted > 0);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(resume_equals_one_run)
+{
+    snow_grid *once = lantern("lantern", 32, 3), *twice = NULL;
+    ck_assert_int_eq(snow_grid_clone(once, &twice), SNOW_OK);
+    snow_melt_def d = snow_melt_def_default();
+    d.steps = 81;
+    run_steps(once, &d);
+    d.steps = 40;
+    run_steps(twice, &d);
+    d.steps = 41;
+    run_steps(twice, &d);
+    ck_assert(same_state(once, twice));
+    ck_assert(snow_grid_time(once) == snow_grid_time(twice) && snow_grid_step(once) == snow_grid_step(twice));
+    ck_assert_int_eq(snow_grid_step(once), 81);
+    snow_grid_free(once);
+    snow_grid_free(twice);
+}
+END_TEST
+
+START_TEST(same_result_on_one_and_two_threads)
+{
+    snow_grid *one = lantern("lantern", 40, 3), *two = NULL;
+    ck_assert_int_eq(snow_grid_clone(one, &two), SNOW_OK);
+    snow_melt_def d = snow_melt_def_default();
+    d.steps = 50;
+    int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
+    run_steps(one, &d);
+    omp_set_num_threads(2);
+    run_steps(two, &d);
+    omp_set_num_threads(threads);
+    ck_assert(same_state(one, two));
+    snow_grid_free(one);
+    snow_grid_free(two);
+}
+END_TEST
+
+START_TEST(mass_and_latent_heat)
+{
+    snow_grid *plain = lantern("lantern", 32, 3), *latent = NULL;
+    ck_assert_int_eq(snow_grid_clone(plain, &latent), SNOW_OK);
+    snow_melt_def d = snow_melt_def_default();
+    snow_melt_profile pp, pl;
+    ck_assert_int_eq(snow_melt_run(plain, &d, &pp), SNOW_OK);
+    d.latent_heat = 1;
+    ck_assert_int_eq(snow_melt_run(latent, &d, &pl), SNOW_OK);
+    ck_assert_int_eq(pp.initial_snow, pp.melted + pp.lost + pp.remaining);
+    ck_assert_int_eq(pl.initial_snow, pl.melted + pl.lost + pl.remaining);
+    /* Latent heat (334 kJ/kg, 160 K of sensible heat) holds the snow back. */
+    ck_assert_msg(pl.melted < pp.melted / 2, "latent %lld plain %lld", (long long)pl.melted, (long long)pp.melted);
+    snow_dtype t;
+    int ndim;
+    int64_t shape[4];
+    const float *frac = snow_grid_array(latent, "melt/melt_fraction", &t, &ndim, shape);
+    ck_assert_ptr_nonnull(frac);
+    double most = 0;
+    for (int64_t i = 0; i < latent->count; ++i) {
+        ck_assert(frac[i] >= 0 && frac[i] < 1);
+        if (latent->material[i] != SNOW_SNOW) ck_assert(frac[i] == 0);
+        if (frac[i] > most) most = frac[i];
+    }
+    ck_assert(most > 0.05);
+    snow_grid_free(plain);
+    snow_grid_free(latent);
+}
+END_TEST
+
+START_TEST(temperatures_from_the_grid_are_used)
+{
+    snow_grid *g = lantern("cylinder", 24, 2);
+    ck_assert_int_eq(snow_grid_add_temperature(g, 7.0f), SNOW_OK);
+    for (int64_t i = 0; i < g->count; ++i)
+        if (g->material[i] == SNOW_SNOW) g->temperature[i] = -3.0f;
+    snow_melt_def d = snow_melt_def_default();
+    snow_melt *m = NULL;
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
+    ck_assert_float_eq(m->object_max_t, 7.0f);
+    snow_melt_free(m);
+    snow_grid_drop_temperature(g);
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
+    for (int64_t i = 0; i < g->count; ++i) {
+        float want = g->material[i] == SNOW_SNOW     ? (float)d.t_snow_initial
+                     : g->material[i] == SNOW_OBJECT ? (float)d.t_object
+                     : g->material[i] == SNOW_GROUND ? (float)d.t_ground
+                                                     : (float)d.t_air;
+        ck_assert_float_eq(g->temperature[i], want);
+    }
+    snow_melt_free(m);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(parameters_are_checked)
+{
+    snow_grid *g = lantern("ground", 16, 1);
+    snow_melt_def d = snow_melt_def_default();
+    d.dt = 0;
+    snow_melt *m = NULL;
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "dt"));
+    d = snow_melt_def_default();
+    d.samples = 0;
+    ck_assert_int_eq(snow_melt_def_validate(&d), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "samples"));
+    d = snow_melt_def_default();
+    d.t_snow_initial = 0.0;
+    ck_assert_int_eq(snow_melt_def_validate(&d), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "t_snow_initial"));
+    ck_assert_int_eq(snow_melt_preset(&d, "moon"), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "sun, radiation"));
+    d = snow_melt_def_default();
+    d.max_substeps = 3;
+    d.dt = 1e6;
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
+    ck_assert_int_eq(snow_melt_step(m), SNOW_ERR_UNSTABLE);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "max_substeps"));
+    snow_melt_free(m);
+    memset(&d, 0, sizeof d);
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_ERR_DEF);
+    /* The presets' limits: 6-minute steps need no sub-step, 10-minute steps two. */
+    d = snow_melt_def_default();
+    double cond, update;
+    ck_assert_int_eq(snow_melt_explicit_limits(&d, 0.02, &cond, &update), SNOW_OK);
+    ck_assert_msg(fabs(cond - 560.0) < 1e-9, "conduction limit %g", cond);
+    ck_assert(update > 360.0 && update < 560.0);
+    snow_grid_free(g);
+}
+END_TEST
+
+Suite *make_suite(void)
+{
+    Suite *s = suite_create("melt");
+    TCase *tc = tcase_create("melt");
+    tcase_add_test(tc, fourier_mode_decays_like_the_heat_equation);
+    tcase_add_test(tc, thousand_times_the_explicit_limit);
+    tcase_add_test(tc, observed_spatial_order_is_two);
+    tcase_add_test(tc, full_sun_on_an_open_field_matches_eq8);
+    tcase_add_test(tc, mirror_sides_are_not_walls);
+    tcase_add_test(tc, enclosed_voxel_sees_no_sky);
+    tcase_add_test(tc, traversal_is_exact);
+    tcase_add_test(tc, solar_position);
+    tcase_add_test(tc, clump_falls_exactly_its_free_distance);
+    tcase_add_test(tc, stacked_clumps_both_land);
+    tcase_add_test(tc, clump_without_support_is_lost);
+    tcase_add_test(tc, nothing_ends_inside_an_object);
+    tcase_add_test(tc, shortcuts_equal_the_full_work);
+    tcase_add_test(tc, resume_equals_one_run);
+    tcase_add_test(tc, same_result_on_one_and_two_threads);
+    tcase_add_test(tc, mass_and_latent_heat);
+    tcase_add_test(tc, temperatures_from_the_grid_are_used);
+    tcase_add_test(tc, parameters_are_checked);
+    tcase_set_timeout(tc, 600);
+    suite_add_tcase(s, tc);
+    return s;
+}

@@ -1,0 +1,478 @@
+/* The snow-cover renderer (SPEC section 7): background-only empty scenes,
+ * the single-scattering closed form for a slab lit head-on, exp(-tau)
+ * transmittance through the light volume and along view rays, determinism
+ * across thread counts, empty-space skipping that changes nothing, the
+ * phase normalisation, the solar position, and clear errors. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "check_suite.h"
+#include "render_internal.h"
+
+static const double PI = 3.14159265358979323846;
+
+static snow_grid *grid_of(int nx, int ny, int nz)
+{
+    snow_grid_def def = snow_grid_def_default();
+    def.nx = nx;
+    def.ny = ny;
+    def.nz = nz;
+    def.voxel_size = 1.0;
+    snow_grid *g = NULL;
+    ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_OK);
+    return g;
+}
+
+/* Snow in layers z0..z1-1 over the whole footprint. */
+static snow_grid *slab(int n, int nz, int z0, int z1)
+{
+    snow_grid *g = grid_of(n, n, nz);
+    for (int z = z0; z < z1; ++z)
+        for (int y = 0; y < n; ++y)
+            for (int x = 0; x < n; ++x) g->material[snow_index(g, x, y, z)] = SNOW_SNOW;
+    return g;
+}
+
+/* A plain medium: no noise, one octave, white light. */
+static snow_render_def plain_def(void)
+{
+    snow_render_def d = snow_render_def_default();
+    d.bulk_amplitude = 0.0;
+    d.grain_amplitude = 0.0;
+    for (int k = 0; k < 3; ++k) d.sun_color[k] = 1.0;
+    for (int k = 0; k < 3; ++k) d.sky_color[k] = 0.0;
+    return d;
+}
+
+/* Camera straight above the grid centre looking down, a narrow view. */
+static void look_down(snow_render_def *d, const snow_grid *g, int size)
+{
+    d->camera.position[0] = g->nx / 2.0;
+    d->camera.position[1] = g->ny / 2.0;
+    d->camera.position[2] = g->nz + 40.0;
+    d->camera.look_at[0] = g->nx / 2.0;
+    d->camera.look_at[1] = g->ny / 2.0;
+    d->camera.look_at[2] = 0.0;
+    d->camera.fov = 2.0;
+    d->camera.width = d->camera.height = size;
+}
+
+static snow_grid *small_lantern(void)
+{
+    snow_scene_def sd = snow_scene_def_default();
+    sd.size = 32;
+    sd.snow_depth = 2;
+    snow_grid *g = NULL;
+    ck_assert_msg(snow_scene_build(&sd, &g) == SNOW_OK, "%s", snow_last_error());
+    return g;
+}
+
+START_TEST(empty_scene_is_background)
+{
+    snow_grid *g = grid_of(16, 16, 16);
+    snow_render_def d = snow_render_def_default();
+    d.camera.position[0] = 8.0;
+    d.camera.position[1] = -30.0;
+    d.camera.position[2] = 12.0;
+    d.camera.look_at[0] = d.camera.look_at[1] = d.camera.look_at[2] = 8.0;
+    d.camera.width = 64;
+    d.camera.height = 48;
+    d.spp = 2;
+    uint8_t *img = malloc(64 * 48 * 3);
+    ck_assert_msg(snow_render_image(g, &d, img) == SNOW_OK, "%s", snow_last_error());
+    snow_render_ctx *c;
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_OK);
+    render_view v;
+    ck_assert_int_eq(render_view_setup(c, &d.camera, &v), SNOW_OK);
+    int differ = 0;
+    for (int py = 0; py < 48; ++py)
+        for (int px = 0; px < 64; ++px) {
+            /* Every sample of a pixel sees the sky; the mean of the samples'
+             * backgrounds is what the pixel holds. */
+            double sum[3] = {0, 0, 0};
+            for (int s = 0; s < d.spp; ++s) {
+                uint32_t r[4];
+                snow_rng_u32x4(d.seed, (RENDER_TAG_PIXEL << 32) | (uint64_t)(py * 64 + px), (uint64_t)s, r);
+                double dir[3], bg[3];
+                render_view_ray(&v, px, py, r[0] / 4294967296.0, r[1] / 4294967296.0, dir);
+                render_background(c, dir, bg);
+                for (int k = 0; k < 3; ++k) sum[k] += bg[k];
+            }
+            for (int k = 0; k < 3; ++k)
+                differ += img[3 * (py * 64 + px) + k] !=
+                          render_encode_srgb(render_tone(c->exposure_scale * sum[k] / d.spp));
+        }
+    ck_assert_int_eq(differ, 0);
+    /* The sky is paler at the horizon than up high. */
+    ck_assert_int_gt(img[3 * (47 * 64 + 32)], img[3 * (0 * 64 + 32)] - 1);
+    snow_render_free(c);
+    free(img);
+    snow_grid_free(g);
+}
+END_TEST
+
+/* Head-on light: sun and view paths coincide, so for ANY density profile
+ * along the ray  L = 2 w E p(-1) * integral sigma e^(-2 tau) ds
+ *                  = w E p(-1) (1 - e^(-2 tau_total)). */
+static void check_slab(double sigma, int thickness, double g_phase, double step, int spp)
+{
+    snow_grid *g = slab(16, 40, 10, 10 + thickness);
+    snow_render_def d = plain_def();
+    d.optical_depth = sigma;
+    d.albedo = 0.9;
+    d.g = g_phase;
+    d.sun_azimuth = 0.0;
+    d.sun_elevation = 90.0;
+    d.step = step;
+    d.spp = spp;
+    look_down(&d, g, 3);
+    snow_render_ctx *c;
+    ck_assert_msg(snow_render_prepare(g, &d, &c) == SNOW_OK, "%s", snow_last_error());
+    float rad[3 * 3 * 3];
+    ck_assert_msg(snow_render_draw_radiance(c, &d.camera, rad) == SNOW_OK, "%s", snow_last_error());
+    double tau = sigma * thickness;
+    double expected = d.albedo * render_phase_hg(g_phase, -1.0) * (1.0 - exp(-2.0 * tau));
+    double got = rad[3 * 4];   /* centre pixel, red */
+    ck_assert_msg(fabs(got / expected - 1.0) < 0.02, "sigma %g x %d voxels: L = %g, closed form %g (%.2f%%)",
+                  sigma, thickness, got, expected, 100.0 * (got / expected - 1.0));
+    snow_render_free(c);
+    snow_grid_free(g);
+}
+
+START_TEST(slab_matches_single_scattering_closed_form)
+{
+    check_slab(0.25, 12, 0.25, 0.1, 4);   /* tau 3: nearly semi-infinite */
+    check_slab(0.1, 6, 0.25, 0.1, 4);     /* tau 0.6: a thin, translucent slab */
+    check_slab(0.25, 12, 0.0, 0.5, 1);
+    check_slab(0.5, 8, -0.3, 0.25, 2);
+    /* The default snow (optical depth 3 per voxel) at both presets' steps. */
+    check_slab(3.0, 8, 0.25, 0.5, 1);
+    check_slab(3.0, 8, 0.25, 0.25, 8);
+    check_slab(1.0, 8, 0.85, 0.5, 1);
+}
+END_TEST
+
+START_TEST(light_volume_transmittance_is_exp_minus_tau)
+{
+    /* A laterally uniform slab; the sun 60 degrees up, so slices run along
+     * z and the sweep is exact: tau below = sigma * thickness / sin(60). */
+    snow_grid *g = slab(48, 32, 12, 24);
+    snow_render_def d = plain_def();
+    d.optical_depth = 0.25;
+    d.sun_azimuth = 30.0;
+    d.sun_elevation = 60.0;
+    snow_render_ctx *c;
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_OK);
+    double expected = 0.25 * 12 / sin(60.0 * PI / 180.0);
+    /* Far from the faces the sun enters through (it is in the north-east). */
+    for (int z = 2; z < 10; z += 3) {
+        double tau = c->tau_sun[render_index(c, 8, 8, z)];
+        ck_assert_msg(fabs(tau - expected) < 1e-4 * expected, "tau %g, expected %g", tau, expected);
+        double T = exp(-render_sun_depth(c, (double[3]){8.3, 8.6, z + 0.7}, 0.0));
+        ck_assert_msg(fabs(T - exp(-expected)) < 1e-4, "T %g, expected %g", T, exp(-expected));
+    }
+    /* Above the slab the sun is unobstructed. */
+    ck_assert_float_eq_tol(c->tau_sun[render_index(c, 8, 8, 30)], 0.0, 1e-6);
+    snow_render_free(c);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(view_transmittance_is_exp_minus_tau)
+{
+    /* A black absorbing slab (albedo 0) in front of the sky: the pixel is
+     * the background times exp(-tau). */
+    snow_grid *g = slab(16, 40, 10, 22);
+    snow_render_def d = plain_def();
+    d.albedo = 0.0;
+    d.optical_depth = 0.1;
+    d.sun_elevation = -10.0;
+    for (int k = 0; k < 3; ++k) d.sky_color[k] = 0.5;
+    d.step = 0.1;
+    d.spp = 4;
+    look_down(&d, g, 3);
+    snow_render_ctx *c;
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_OK);
+    float rad[27];
+    ck_assert_int_eq(snow_render_draw_radiance(c, &d.camera, rad), SNOW_OK);
+    double expected = 1.25 * 0.5 * exp(-0.1 * 12);
+    ck_assert_msg(fabs(rad[12] / expected - 1.0) < 0.01, "L %g, expected %g", rad[12], expected);
+    snow_render_free(c);
+    snow_grid_free(g);
+}
+END_TEST
+
+static uint8_t *render_lantern(int threads, int skipping, int spp)
+{
+    snow_grid *g = small_lantern();
+    snow_render_def d = snow_render_def_default();
+    ck_assert_int_eq(snow_render_view(g, SNOW_RENDER_VIEW_ISO, &d), SNOW_OK);
+    d.camera.width = 64;
+    d.camera.height = 48;
+    d.threads = threads;
+    d.empty_space_skipping = skipping;
+    d.spp = spp;
+    uint8_t *img = malloc(64 * 48 * 3);
+    ck_assert_msg(snow_render_image(g, &d, img) == SNOW_OK, "%s", snow_last_error());
+    snow_grid_free(g);
+    return img;
+}
+
+START_TEST(same_picture_for_any_thread_count)
+{
+    uint8_t *one = render_lantern(1, 1, 2), *two = render_lantern(2, 1, 2);
+    ck_assert_int_eq(memcmp(one, two, 64 * 48 * 3), 0);
+    /* Not a blank picture: the lantern's snow is bright, the stone darker. */
+    int bright = 0, dark = 0;
+    for (int i = 0; i < 64 * 48; ++i) {
+        int sum = one[3 * i] + one[3 * i + 1] + one[3 * i + 2];
+        bright += sum > 600;
+        dark += sum < 200;
+    }
+    ck_assert_int_gt(bright, 50);
+    ck_assert_int_gt(dark, 5);
+    free(one);
+    free(two);
+}
+END_TEST
+
+START_TEST(empty_space_skipping_changes_nothing)
+{
+    uint8_t *on = render_lantern(2, 1, 1), *off = render_lantern(2, 0, 1);
+    ck_assert_int_eq(memcmp(on, off, 64 * 48 * 3), 0);
+    free(on);
+    free(off);
+}
+END_TEST
+
+START_TEST(octaves_only_add_light)
+{
+    snow_grid *g = small_lantern();
+    snow_render_def d = snow_render_def_default();
+    ck_assert_int_eq(snow_render_view(g, SNOW_RENDER_VIEW_FRONT, &d), SNOW_OK);
+    d.camera.width = 32;
+    d.camera.height = 24;
+    d.g = 0.85;
+    float one[32 * 24 * 3], three[32 * 24 * 3];
+    snow_render_ctx *c;
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_OK);
+    ck_assert_int_eq(snow_render_draw_radiance(c, &d.camera, one), SNOW_OK);
+    snow_render_free(c);
+    d.octaves = 3;
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_OK);
+    ck_assert_int_eq(snow_render_draw_radiance(c, &d.camera, three), SNOW_OK);
+    snow_render_free(c);
+    double gain = 0.0;
+    for (int i = 0; i < 32 * 24 * 3; ++i) {
+        ck_assert_msg(three[i] >= one[i], "pixel %d: %g < %g", i, three[i], one[i]);
+        gain += three[i] - one[i];
+    }
+    ck_assert(gain > 0.0);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(phase_is_normalised)
+{
+    const double gs[] = {-0.5, 0.0, 0.25, 0.85};
+    for (int k = 0; k < 4; ++k) {
+        /* (1/2) integral over mu in [-1, 1] of p: Simpson, 2e5 intervals. */
+        const int n = 200000;
+        double s = 0.0;
+        for (int i = 0; i <= n; ++i) {
+            double mu = -1.0 + 2.0 * i / n;
+            double w = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
+            s += w * render_phase_hg(gs[k], mu);
+        }
+        s *= (2.0 / n) / 3.0 * 0.5;
+        ck_assert_msg(fabs(s - 1.0) < 1e-6, "g %g: integral %g", gs[k], s);
+    }
+}
+END_TEST
+
+START_TEST(sky_directions_are_in_the_upper_hemisphere)
+{
+    double mean_z = 0.0;
+    for (int i = 0; i < 64; ++i) {
+        double d[3];
+        render_sky_direction(i, 64, d);
+        ck_assert(d[2] > 0.0);
+        ck_assert(fabs(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - 1.0) < 1e-12);
+        mean_z += d[2] / 64;
+    }
+    /* Cosine-distributed: E[cos] = 2/3. */
+    ck_assert_msg(fabs(mean_z - 2.0 / 3.0) < 0.01, "mean cos %g", mean_z);
+}
+END_TEST
+
+START_TEST(noise_is_bounded_and_centred)
+{
+    snow_grid *g = grid_of(8, 8, 8);
+    snow_render_def d = snow_render_def_default();
+    d.camera.position[0] = d.camera.position[1] = 4.0;
+    d.camera.position[2] = 20.0;
+    d.camera.look_at[0] = d.camera.look_at[1] = 4.0;
+    d.camera.look_at[2] = 0.0;
+    snow_render_ctx *c;
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_OK);
+    double mean = 0.0;
+    const int n = 20000;
+    for (int i = 0; i < n; ++i) {
+        double v = render_noise(c->noise, 0.37 * i, 0.61 * i + 3.1, 0.13 * i + 7.7);
+        ck_assert(v >= -1.0 && v <= 1.0);
+        mean += v / n;
+    }
+    ck_assert_msg(fabs(mean) < 0.02, "mean %g", mean);
+    snow_render_free(c);
+    snow_grid_free(g);
+}
+END_TEST
+
+static void sun_angles(double lat, int day, double hour, double *az, double *el)
+{
+    double dir[3];
+    ck_assert_int_eq(snow_sun_direction(lat, day, hour, dir), SNOW_OK);
+    *az = atan2(dir[0], dir[1]) * 180.0 / PI;
+    if (*az < 0.0) *az += 360.0;
+    *el = asin(dir[2]) * 180.0 / PI;
+}
+
+START_TEST(sun_from_the_melt_history)
+{
+    snow_grid *g = grid_of(8, 8, 8);
+    double az = -1, el = -1;
+    ck_assert_int_eq(snow_render_sun_from_history(g, &az, &el), 0);
+    ck_assert(az == -1 && el == -1);
+    snow_history_entry *e;
+    ck_assert_int_eq(snow_grid_history_append(g, "melt", &e), SNOW_OK);
+    snow_history_set_double(e, "latitude", 39.7);
+    snow_history_set_int(e, "day", 15);
+    snow_history_set_double(e, "start_hour", 9.0);
+    /* Without a melt clock the grid clock counts: 09:00 + 3 h. */
+    snow_grid_set_clock(g, 3.0 * 3600.0, 30);
+    double az12, el12;
+    sun_angles(39.7, 15, 12.0, &az12, &el12);
+    ck_assert_int_eq(snow_render_sun_from_history(g, &az, &el), 1);
+    ck_assert_double_eq_tol(az, az12, 1e-9);
+    ck_assert_double_eq_tol(el, el12, 1e-9);
+    ck_assert(fabs(az - 180.0) < 1.0);   /* solar noon: due south */
+    /* The melt clock wins over the grid clock: 09:00 + 1 h. */
+    const double clock[2] = {3600.0, 10.0};
+    const int64_t two = 2;
+    ck_assert_int_eq(snow_grid_set_array(g, "melt/clock", SNOW_DTYPE_F64, 1, &two, clock), SNOW_OK);
+    double az10, el10;
+    sun_angles(39.7, 15, 10.0, &az10, &el10);
+    ck_assert_int_eq(snow_render_sun_from_history(g, &az, &el), 1);
+    ck_assert_double_eq_tol(az, az10, 1e-9);
+    ck_assert(az < 180.0 && el < el12);   /* morning: south-east and lower */
+    /* Angles the melt stage stored win over the clock. */
+    snow_history_set_double(e, "sun_azimuth", 100.0);
+    snow_history_set_double(e, "sun_elevation", 20.0);
+    ck_assert_int_eq(snow_render_sun_from_history(g, &az, &el), 1);
+    ck_assert(az == 100.0 && el == 20.0);
+    snow_grid_free(g);
+}
+END_TEST
+
+static void expect_error(const snow_grid *g, const snow_render_def *d, snow_status code, const char *text)
+{
+    uint8_t img[3 * 16];
+    snow_status rc = snow_render_image(g, d, img);
+    ck_assert_int_eq(rc, code);
+    ck_assert_msg(strstr(snow_last_error(), text) != NULL, "message '%s' lacks '%s'", snow_last_error(), text);
+}
+
+START_TEST(bad_cameras_and_parameters_fail_clearly)
+{
+    snow_grid *g = small_lantern();
+    snow_render_def d = snow_render_def_default();
+    ck_assert_int_eq(snow_render_view(g, SNOW_RENDER_VIEW_ISO, &d), SNOW_OK);
+    d.camera.width = 4;
+    d.camera.height = 4;
+    snow_render_def bad = d;
+    /* The lantern's shaft: the grid centre, a quarter up. */
+    bad.camera.position[0] = bad.camera.position[1] = 0.32;
+    bad.camera.position[2] = 0.16;
+    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "inside an OBJECT voxel");
+    bad = d;
+    bad.camera.position[2] = 0.01;
+    bad.camera.position[0] = bad.camera.position[1] = 0.05;
+    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "inside a GROUND voxel");
+    bad = d;
+    bad.camera.width = 0;
+    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "width = 0 pixels is outside the allowed range 1..16384");
+    bad = d;
+    bad.camera.height = 0;
+    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "height = 0");
+    bad = d;
+    memcpy(bad.camera.look_at, bad.camera.position, sizeof bad.camera.look_at);
+    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "must differ from its position");
+    bad = d;
+    bad.camera.fov = 0.0;
+    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "fov = 0 degrees");
+    bad = d;
+    bad.albedo = 1.5;
+    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "albedo = 1.5 is outside the allowed range 0..1");
+    bad = d;
+    bad.spp = 0;
+    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "spp = 0");
+    bad = d;
+    bad.step = 2.0;
+    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "step = 2");
+    bad = d;
+    bad.cookie = 0;
+    expect_error(g, &bad, SNOW_ERR_DEF, "not initialised");
+    /* Inside snow is allowed: the camera then sees the snow around it. */
+    uint8_t img[3 * 16];
+    bad = d;
+    bad.camera.position[0] = bad.camera.position[1] = 0.05;
+    bad.camera.position[2] = 0.045;   /* the 2-voxel layer on the 1-voxel ground */
+    ck_assert_msg(snow_render_image(g, &bad, img) == SNOW_OK, "%s", snow_last_error());
+    ck_assert_int_eq(snow_render_set_quality(&bad, (snow_render_quality)5), SNOW_ERR_ARGUMENT);
+    ck_assert_int_eq(snow_render_view(g, (snow_render_view_kind)7, &bad), SNOW_ERR_ARGUMENT);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(png_is_written_atomically)
+{
+    uint8_t rgb[2 * 3 * 3];
+    for (int i = 0; i < 18; ++i) rgb[i] = (uint8_t)(i * 14);
+    const char *path = SNOW_TEST_PATH("render.png");
+    ck_assert_msg(snow_png_save(path, 3, 2, rgb, "k=v") == SNOW_OK, "%s", snow_last_error());
+    FILE *f = fopen(path, "rb");
+    ck_assert_ptr_nonnull(f);
+    unsigned char sig[8];
+    ck_assert_int_eq(fread(sig, 1, 8, f), 8);
+    fclose(f);
+    ck_assert_int_eq(memcmp(sig, "\x89PNG\r\n\x1a\n", 8), 0);
+    unlink(path);
+    ck_assert_int_eq(snow_png_save(SNOW_TEST_PATH("no_such_dir/x.png"), 3, 2, rgb, NULL), SNOW_ERR_IO);
+    ck_assert_int_eq(snow_png_save(path, 0, 2, rgb, NULL), SNOW_ERR_ARGUMENT);
+}
+END_TEST
+
+Suite *make_suite(void)
+{
+    Suite *s = suite_create("render");
+    TCase *t = tcase_create("render");
+    tcase_set_timeout(t, 120);
+    tcase_add_test(t, empty_scene_is_background);
+    tcase_add_test(t, slab_matches_single_scattering_closed_form);
+    tcase_add_test(t, light_volume_transmittance_is_exp_minus_tau);
+    tcase_add_test(t, view_transmittance_is_exp_minus_tau);
+    tcase_add_test(t, same_picture_for_any_thread_count);
+    tcase_add_test(t, empty_space_skipping_changes_nothing);
+    tcase_add_test(t, octaves_only_add_light);
+    tcase_add_test(t, phase_is_normalised);
+    tcase_add_test(t, sky_directions_are_in_the_upper_hemisphere);
+    tcase_add_test(t, noise_is_bounded_and_centred);
+    tcase_add_test(t, sun_from_the_melt_history);
+    tcase_add_test(t, bad_cameras_and_parameters_fail_clearly);
+    tcase_add_test(t, png_is_written_atomically);
+    suite_add_tcase(s, t);
+    return s;
+}

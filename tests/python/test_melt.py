@@ -1,0 +1,136 @@
+"""Melt from Python and snowtool: defaults from C, presets, profile, CLI
+flags and exit codes, resume through files, input temperatures, frames."""
+import inspect
+
+import h5py
+import numpy as np
+import pytest
+
+import libsnow
+from libsnow.melt import PARAMETERS, defaults, explicit_limits, sun_direction
+
+
+def small(name="lantern", size=32, depth=3):
+    return libsnow.Scene.builtin(name, size=size, snow_depth=depth)
+
+
+def test_python_defaults_are_the_c_defaults():
+    sig = inspect.signature(libsnow.melt)
+    c = defaults()
+    for name in PARAMETERS:
+        assert sig.parameters[name].default == c[name], name
+    assert c["steps"] == 81 and c["dt"] == 360.0 and c["sky_rays"] == 5 and c["object_rays"] == 5
+
+
+def test_presets_follow_table_1():
+    r = defaults("radiation")
+    assert (r["steps"], r["dt"], r["object_rays"], r["t_sun"], r["t_object"]) == (41, 600.0, 10, 10.0, 50.0)
+    s = defaults("sun")
+    assert (s["t_sun"], s["t_sky"], s["t_ground"], s["t_object"], s["t_air"], s["t_snow_initial"]) == \
+        (18.0, 1.0, 1.0, 2.0, 0.0, -20.0)
+    with pytest.raises(libsnow.SnowValueError, match="sun, radiation"):
+        defaults("moon")
+
+
+def test_explicit_limits_in_parameter_units():
+    cond, update = explicit_limits(0.02)
+    c = defaults()
+    assert cond == pytest.approx(c["snow_density"] * c["snow_heat_capacity"] * 0.02 ** 2 / (6 * c["snow_conductivity"]))
+    assert cond == pytest.approx(560.0)
+    assert 360.0 < update < cond
+
+
+def test_sun_rises_in_the_east():
+    e, n, u = sun_direction(39.7, 15, 9.0)
+    assert e > 0 and n < 0 and 0 < u < 0.5
+
+
+def test_melt_profile_and_mass():
+    scene = small()
+    p = libsnow.melt(scene, steps=15)
+    for key in ("rays_s", "conduction_s", "melting_s", "collapse_s"):
+        assert p[key] >= 0.0
+    assert p["total_s"] >= p["rays_s"]
+    assert p["steps"] == 15 and p["melted"] > 0 and p["remaining"] > 0
+    assert p["initial_snow"] == p["melted"] + p["lost"] + p["remaining"]
+    assert p["remaining"] == scene.counts()["snow"]
+    assert scene.step == 15 and scene.time == pytest.approx(15 * 360.0)
+    name, attrs = scene.history[-1]
+    assert name.endswith("_melt") and attrs["steps"] == 15 and attrs["seed"] == 1 and "wall_time_s" in attrs
+    assert scene.temperature[scene.material == libsnow.SNOW].max() < 0
+
+
+def test_on_step_can_stop_and_errors_name_the_parameter():
+    scene = small()
+    seen = []
+    libsnow.melt(scene, on_step=lambda step, sc: seen.append(step) or step == 3)
+    assert seen == [1, 2, 3] and scene.step == 3
+    with pytest.raises(libsnow.SnowValueError, match="samples"):
+        libsnow.melt(small(), samples=0)
+    with pytest.raises(libsnow.SnowValueError, match="unknown parameter"):
+        libsnow.melt(small(), sunshine=1)
+    with pytest.raises(libsnow.SnowUnstableError, match="explicit"):
+        libsnow.melt(small(), preset="radiation", explicit_update=1)
+    bad = small()
+    bad.add_temperature(-5.0)[3, 4, 5] = np.nan
+    with pytest.raises(libsnow.SnowValueError, match="not finite"):
+        libsnow.melt(bad, steps=1)
+    assert bad.step == 0
+
+
+def test_snowtool_help_and_exit_codes(snowtool, tmp_path):
+    src = tmp_path / "in.h5"
+    small().save(src)
+    out = tmp_path / "out.h5"
+    h = snowtool("melt", "--help", check=0).stdout
+    for flag in ("--preset", "--steps", "--dt", "--start", "--latitude", "--day", "--sky-rays", "--object-rays",
+                 "--t-sun", "--t-sky", "--t-ground", "--t-object", "--t-air", "--t-snow-initial",
+                 "--snow-conductivity", "--snow-density", "--snow-heat-capacity", "--object-conductivity",
+                 "--ground-conductivity", "--air-transfer", "--nu", "--xi", "--c", "--no-sun", "--no-sky",
+                 "--no-objects", "--no-air", "--no-collapse", "--explicit", "--seed", "--frames"):
+        assert flag in h, flag
+    assert "explicit limits" in h
+    assert "range" in snowtool("melt", src, out, "--dt", "-1", check=2).stderr
+    assert "HH:MM" in snowtool("melt", src, out, "--start", "25:00", check=2).stderr
+    assert "sun, radiation" in snowtool("melt", src, out, "--preset", "moon", check=2).stderr
+    assert "unstable" in snowtool("melt", src, out, "--preset", "radiation", "--explicit", check=2).stderr
+    snowtool("melt", tmp_path / "missing.h5", out, check=3)
+    snowtool("melt", src, tmp_path / "no" / "out.h5", check=2)
+    assert not out.exists()
+
+
+def read(path):
+    with h5py.File(path, "r") as f:
+        return (f["voxels/material"][...], f["voxels/temperature"][...], f.attrs["time"], f.attrs["step"],
+                f["melt/clock"][...])
+
+
+def test_resume_through_files_is_bitwise(snowtool, tmp_path):
+    src = tmp_path / "in.h5"
+    small().save(src)
+    snowtool("melt", src, tmp_path / "all.h5", "--steps", "81", "--quiet", check=0)
+    snowtool("melt", src, tmp_path / "half.h5", "--steps", "40", "--quiet", check=0)
+    snowtool("melt", tmp_path / "half.h5", tmp_path / "rest.h5", "--steps", "41", "--quiet", check=0)
+    a, b = read(tmp_path / "all.h5"), read(tmp_path / "rest.h5")
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert a[2:4] == b[2:4] and np.array_equal(a[4], b[4]) and a[3] == 81
+    # The same through Python, preset first and flags over it.
+    scene = small()
+    libsnow.melt(scene, preset="sun", steps=81)
+    assert np.array_equal(scene.material, a[0]) and np.array_equal(scene.temperature, a[1])
+
+
+def test_file_temperatures_win_and_frames(snowtool, tmp_path):
+    scene = small("cylinder", 24, 2)
+    t = np.where(scene.material == libsnow.OBJECT, 30.0, -5.0).astype(np.float32)
+    warm = libsnow.Scene.from_arrays(scene.material, temperature=t)
+    src = tmp_path / "warm.h5"
+    warm.save(src)
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    run = snowtool("melt", src, tmp_path / "out.h5", "--steps", "3", "--t-object", "80", "--frames", frames, check=0)
+    assert "rays" in run.stderr and "conduction" in run.stderr and "collapse" in run.stderr
+    m, temp, *_ = read(tmp_path / "out.h5")
+    assert np.all(temp[m == libsnow.OBJECT] == 30.0)
+    assert sorted(p.name for p in frames.iterdir()) == ["melt_00001.h5", "melt_00002.h5", "melt_00003.h5"]
+    assert read(frames / "melt_00003.h5")[3] == 3

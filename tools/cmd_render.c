@@ -1,0 +1,251 @@
+/* snowtool render IN.h5 OUT.png [flags]
+ * snowtool render --sequence IN_DIR OUT_DIR [flags]   (every .h5, sorted by name,
+ *                                                    -> OUT_DIR/frame_0000.png, ...)
+ * Renders snow cover (SPEC section 7) to an 8-bit sRGB PNG; the parameters
+ * go into the PNG's Comment chunk. */
+#include <dirent.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "commands.h"
+
+enum { COMMENT_MAX = 4096 };
+
+/* "a,b[,c]": exactly `count` finite numbers. */
+static int parse_list(const char *text, int count, double *out)
+{
+    const char *p = text;
+    for (int k = 0; k < count; ++k) {
+        char *end;
+        errno = 0;
+        double v = strtod(p, &end);
+        if (end == p || errno == ERANGE || !isfinite(v)) return 0;
+        out[k] = v;
+        p = end;
+        if (k + 1 < count) {
+            if (*p != ',') return 0;
+            ++p;
+        }
+    }
+    return *p == '\0';
+}
+
+static int name_index(const char *value, const char *const *names, int count)
+{
+    for (int i = 0; i < count; ++i)
+        if (strcmp(value, names[i]) == 0) return i;
+    return -1;
+}
+
+typedef struct options {
+    const char *camera, *look_at, *sun, *quality, *view, *sequence;
+    int spp, no_skip;
+} options;
+
+static int compare_names(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+/* The .h5 files of `dir`, sorted; NULL with *count = 0 if none. */
+static char **list_frames(const char *dir, int *count)
+{
+    *count = 0;
+    DIR *d = opendir(dir);
+    if (d == NULL) return NULL;
+    char **names = NULL;
+    int cap = 0;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        size_t n = strlen(e->d_name);
+        if (n < 4 || strcmp(e->d_name + n - 3, ".h5") != 0) continue;
+        if (*count == cap) {
+            cap = cap ? 2 * cap : 64;
+            char **grown = realloc(names, (size_t)cap * sizeof *names);
+            if (grown == NULL) break;
+            names = grown;
+        }
+        size_t len = strlen(dir) + n + 2;
+        names[*count] = malloc(len);
+        if (names[*count] == NULL) break;
+        snprintf(names[*count], len, "%s/%s", dir, e->d_name);
+        ++*count;
+    }
+    closedir(d);
+    if (*count > 0) qsort(names, (size_t)*count, sizeof *names, compare_names);
+    return names;
+}
+
+/* Renders one scene file to one PNG; `camera_fixed` keeps the camera of the
+ * first frame of a sequence. */
+static int render_one(const char *input, const char *output, snow_render_def *def, const options *opt,
+                      int *camera_fixed, const cli_common *common)
+{
+    snow_grid *grid = NULL;
+    int rc = cli_load("render", input, &grid);
+    if (rc != EXIT_OK) return rc;
+    static const char *const views[] = {"front", "iso", "top"};
+    if (!*camera_fixed) {
+        snow_status st = snow_render_view(grid, (snow_render_view_kind)name_index(opt->view, views, 3), def);
+        if (st != SNOW_OK) {
+            snow_grid_free(grid);
+            return cli_report("render", st);
+        }
+        if (opt->camera) parse_list(opt->camera, 3, def->camera.position);
+        if (opt->look_at) parse_list(opt->look_at, 3, def->camera.look_at);
+        *camera_fixed = opt->sequence != NULL;
+    }
+    const char *sun_source = "--sun";
+    if (opt->sun == NULL) {
+        snow_render_def fresh = snow_render_def_default();
+        def->sun_azimuth = fresh.sun_azimuth;
+        def->sun_elevation = fresh.sun_elevation;
+        sun_source = snow_render_sun_from_history(grid, &def->sun_azimuth, &def->sun_elevation)
+                         ? "the melt clock"
+                         : "the default morning sun";
+    }
+    cli_progress progress;
+    cli_progress_init(&progress, common);
+    def->progress = cli_progress_hook(&progress);
+    size_t bytes = (size_t)def->camera.width * (size_t)def->camera.height * 3;
+    uint8_t *rgb = malloc(bytes);
+    if (rgb == NULL) {
+        snow_grid_free(grid);
+        fprintf(stderr, "snowtool render: out of memory for a %d x %d image\n", def->camera.width,
+                def->camera.height);
+        return EXIT_RUNTIME;
+    }
+    double started = cli_now();
+    snow_status st = snow_render_image(grid, def, rgb);
+    cli_progress_done(&progress);
+    snow_grid_free(grid);
+    if (st != SNOW_OK) {
+        free(rgb);
+        return cli_report("render", st);
+    }
+    double seconds = cli_now() - started;
+    char comment[COMMENT_MAX];
+    int used = snprintf(comment, sizeof comment, "source=%s\nwall_time_s=%.3f\n", input, seconds);
+    if (used > 0 && (size_t)used < sizeof comment)
+        snow_render_describe(def, comment + used, sizeof comment - (size_t)used);
+    st = snow_png_save(output, def->camera.width, def->camera.height, rgb, comment);
+    free(rgb);
+    if (st != SNOW_OK) {
+        fprintf(stderr, "snowtool render: %s\n", snow_last_error());
+        return EXIT_RUNTIME;
+    }
+    if (!common->quiet)
+        printf("%s: %d x %d, sun azimuth %.1f elevation %.1f (%s), %d spp, %.2f s\n", output, def->camera.width,
+               def->camera.height, def->sun_azimuth, def->sun_elevation, sun_source, def->spp, seconds);
+    return EXIT_OK;
+}
+
+static int run_sequence(const char *in_dir, const char *out_dir, snow_render_def *def, const options *opt,
+                        const cli_common *common)
+{
+    int count = 0;
+    char **frames = list_frames(in_dir, &count);
+    if (count == 0) {
+        fprintf(stderr, "snowtool render: --sequence %s: no .h5 files in that folder\n", in_dir);
+        free(frames);
+        return EXIT_BAD_INPUT;
+    }
+    int rc = EXIT_OK, camera_fixed = 0;
+    for (int i = 0; i < count && rc == EXIT_OK; ++i) {
+        char out[4096];
+        snprintf(out, sizeof out, "%s/frame_%04d.png", out_dir, i);
+        rc = render_one(frames[i], out, def, opt, &camera_fixed, common);
+    }
+    for (int i = 0; i < count; ++i) free(frames[i]);
+    free(frames);
+    return rc;
+}
+
+int cmd_render(int argc, char **argv)
+{
+    snow_render_def def = snow_render_def_default();
+    options opt = {NULL, NULL, NULL, "draft", "iso", NULL, 0, 0};
+    const cli_flag flags[] = {
+        {"--width", CLI_INT, &def.camera.width, 1, SNOW_RENDER_SIZE_MAX, "N", "image width, pixels"},
+        {"--height", CLI_INT, &def.camera.height, 1, SNOW_RENDER_SIZE_MAX, "N", "image height, pixels"},
+        {"--camera", CLI_STRING, &opt.camera, 0, 0, "X,Y,Z", "camera position, m (default: from --view)"},
+        {"--look-at", CLI_STRING, &opt.look_at, 0, 0, "X,Y,Z", "point looked at, m (default: from --view)"},
+        {"--fov", CLI_DOUBLE, &def.camera.fov, 1, 170, "DEG", "vertical field of view, degrees"},
+        {"--view", CLI_STRING, &opt.view, 0, 0, "NAME", "camera preset framing the objects: front, iso, top"},
+        {"--sun", CLI_STRING, &opt.sun, 0, 0, "AZ,EL",
+         "sun azimuth (clockwise from north) and elevation, degrees (default: the melt clock, else 130,30)"},
+        {"--quality", CLI_STRING, &opt.quality, 0, 0, "NAME", "draft (step 0.5, 1 spp) or final (step 0.25, 8 spp)"},
+        {"--spp", CLI_INT, &opt.spp, 1, SNOW_RENDER_SPP_MAX, "N", "samples per pixel (0 = from --quality)"},
+        {"--g", CLI_DOUBLE, &def.g, -0.99, 0.99, "G", "Henyey-Greenstein asymmetry"},
+        {"--octaves", CLI_INT, &def.octaves, 1, SNOW_RENDER_OCTAVES_MAX, "N", "multiple-scattering octaves"},
+        {"--exposure", CLI_DOUBLE, &def.exposure, -16, 16, "STOPS", "exposure above the automatic one"},
+        {"--no-skip", CLI_SWITCH, &opt.no_skip, 0, 0, NULL, "march empty space too (same picture, slower)"},
+        {"--sequence", CLI_STRING, &opt.sequence, 0, 0, "IN_DIR",
+         "render every .h5 of IN_DIR; the positional argument is then OUT_DIR"},
+    };
+    const cli_command cmd = {"render", "IN.h5 OUT.png [flags]  |  --sequence IN_DIR OUT_DIR [flags]",
+                             "Renders the snow cover of a scene (single-scattering volume rendering) to a PNG.",
+                             1, 2, flags, (int)(sizeof flags / sizeof flags[0])};
+    cli_common common;
+    int rc = cli_parse(&cmd, argc, argv, &common);
+    if (rc != EXIT_OK) return rc;
+    if (common.help) {
+        cli_print_help(&cmd);
+        return EXIT_OK;
+    }
+    int want = opt.sequence ? 1 : 2;
+    if (common.positional_count != want) {
+        fprintf(stderr, "snowtool render: %s (usage: snowtool render %s)\n",
+                opt.sequence ? "--sequence takes one positional argument, OUT_DIR" : "needs IN.h5 and OUT.png",
+                cmd.usage);
+        return EXIT_USAGE;
+    }
+    static const char *const views[] = {"front", "iso", "top"};
+    static const char *const qualities[] = {"draft", "final"};
+    if (name_index(opt.view, views, 3) < 0) {
+        fprintf(stderr, "snowtool render: --view '%s' is not one of front, iso, top\n", opt.view);
+        return EXIT_USAGE;
+    }
+    int quality = name_index(opt.quality, qualities, 2);
+    if (quality < 0) {
+        fprintf(stderr, "snowtool render: --quality '%s' is not one of draft, final\n", opt.quality);
+        return EXIT_USAGE;
+    }
+    double v[3];
+    if (opt.camera && !parse_list(opt.camera, 3, v)) {
+        fprintf(stderr, "snowtool render: --camera '%s' must be three finite numbers x,y,z (m)\n", opt.camera);
+        return EXIT_USAGE;
+    }
+    if (opt.look_at && !parse_list(opt.look_at, 3, v)) {
+        fprintf(stderr, "snowtool render: --look-at '%s' must be three finite numbers x,y,z (m)\n", opt.look_at);
+        return EXIT_USAGE;
+    }
+    if (opt.sun) {
+        if (!parse_list(opt.sun, 2, v) || v[0] < -360 || v[0] > 360 || v[1] < -90 || v[1] > 90) {
+            fprintf(stderr,
+                    "snowtool render: --sun '%s' must be azimuth,elevation in degrees (allowed -360..360, -90..90)\n",
+                    opt.sun);
+            return EXIT_USAGE;
+        }
+        def.sun_azimuth = v[0];
+        def.sun_elevation = v[1];
+    }
+    snow_render_set_quality(&def, (snow_render_quality)quality);
+    if (opt.spp > 0) def.spp = opt.spp;
+    def.empty_space_skipping = !opt.no_skip;
+    def.threads = common.threads;
+    cli_apply_threads(&common);
+
+    const char *out = common.positional[opt.sequence ? 0 : 1];
+    char first[4096];
+    snprintf(first, sizeof first, "%s/frame_0000.png", out);
+    rc = cli_check_output("render", opt.sequence ? first : out);
+    if (rc != EXIT_OK) return rc;
+    if (opt.sequence) return run_sequence(opt.sequence, out, &def, &opt, &common);
+    int camera_fixed = 0;
+    return render_one(common.positional[0], out, &def, &opt, &camera_fixed, &common);
+}
