@@ -77,6 +77,20 @@ main_job() {
   log "accumulation (SPEC 4): 200k virtual snow particles on the lantern"
   "$tool" accumulate out/lantern_fall.h5 out/lantern_acc.h5 --tc -10 --tg 2 --particles 200000 --seed 1
   "$venv/bin/python" -m libsnow.preview out/lantern_acc.h5 out/lantern_acc.png --elevation 20
+  log "melt (SPEC 5): the sun preset (thesis Table 1) on the accumulated lantern, 81 steps"
+  "$tool" melt out/lantern_acc.h5 out/lantern_melt.h5 --preset sun --frames out/melt_frames
+  log "render (SPEC 7): the snow cover before and after the melt, and the melt sequence"
+  "$tool" render out/lantern_acc.h5 out/lantern_acc_render.png --width 1280 --height 720 --quality final
+  "$tool" render out/lantern_melt.h5 out/lantern_melt_render.png --width 1280 --height 720 --quality final
+  mkdir -p out/melt_png
+  "$tool" render --sequence out/melt_frames out/melt_png --width 480 --height 360 --quiet
+  log "thesis Fig. 12 and Fig. 13: the sun and radiation presets on their own scenes"
+  "$tool" scene lantern --size 128 --snow-depth 10 -o out/fig12_lantern.h5 --quiet
+  "$tool" melt out/fig12_lantern.h5 out/fig12_sun.h5 --preset sun
+  "$tool" scene cylinder --size 64 --snow-depth 10 -o out/fig13_cylinder.h5 --quiet
+  "$tool" melt out/fig13_cylinder.h5 out/fig13_radiation.h5 --preset radiation
+  "$tool" render out/fig12_sun.h5 out/fig12_sun.png --width 960 --height 720 --quality final --quiet
+  "$tool" render out/fig13_radiation.h5 out/fig13_radiation.png --width 960 --height 720 --quality final --quiet
   log "done: pictures in out/"
 }
 

@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -221,6 +222,20 @@ int cli_check_output(const char *cmd, const char *path)
     if (rc == SNOW_OK) return EXIT_OK;
     fprintf(stderr, "snowtool %s: %s\n", cmd, snow_last_error());
     return EXIT_USAGE;
+}
+
+int cli_prepare_dir(const char *cmd, const char *flag, const char *dir)
+{
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "snowtool %s: %s %s: cannot create the folder (%s)\n", cmd, flag, dir, strerror(errno));
+        return EXIT_USAGE;
+    }
+    struct stat st;
+    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "snowtool %s: %s %s is not a folder\n", cmd, flag, dir);
+        return EXIT_USAGE;
+    }
+    return EXIT_OK;
 }
 
 double cli_now(void)

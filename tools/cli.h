@@ -60,6 +60,10 @@ int cli_load(const char *cmd, const char *path, snow_grid **out);
 /* Checks an output path before any work (exit 2 if it cannot be written). */
 int cli_check_output(const char *cmd, const char *path);
 
+/* Makes the output folder `dir` of `flag` (e.g. "--frames") if it does not
+ * exist yet (its parent must); exit 2 if it cannot be made or is a file. */
+int cli_prepare_dir(const char *cmd, const char *flag, const char *dir);
+
 /* Progress on stderr when it is a terminal and not --quiet:
  * "stage: done/total (rate/s, ETA)". */
 typedef struct cli_progress {

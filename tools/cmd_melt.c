@@ -131,6 +131,7 @@ int cmd_melt(int argc, char **argv)
     const char *input = common.positional[0], *output = common.positional[1];
     rc = cli_check_output("melt", output);
     if (rc != EXIT_OK) return rc;
+    if (frames != NULL && (rc = cli_prepare_dir("melt", "--frames", frames)) != EXIT_OK) return rc;
     if (frames != NULL) {
         char probe[4096];
         snprintf(probe, sizeof probe, "%s/melt_00000.h5", frames);
