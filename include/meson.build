@@ -5,4 +5,5 @@ install_headers(
   'snow/fall.h',
   'snow/melt.h',
   'snow/render.h',
+  'snow/flake.h',
   subdir: 'snow')

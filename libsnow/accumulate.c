@@ -28,6 +28,7 @@ snow_accumulate_def snow_accumulate_def_default(void)
     def.ka = 30.0;
     def.kb = 0.0;
     def.slide_threshold = 0.3;
+    def.catch_factor = 2.0;
     def.shelter_length = 16;
     def.cookie = SNOW_COOKIE;
     return def;
@@ -66,6 +67,7 @@ static snow_status validate(const snow_accumulate_def *def, const snow_grid *g)
                    SNOW_ERR_ARGUMENT, "accumulate: kb = %g must be 0 (the grid's nx) or in 1..%d voxels", def->kb,
                    SNOW_ACCUMULATE_K_MAX);
     SNOW_FORWARD(check_range("slide_threshold", def->slide_threshold, 0, 10, " (units of |g|)"));
+    SNOW_FORWARD(check_range("catch_factor", def->catch_factor, 1, SNOW_ACCUMULATE_CATCH_MAX, " (units of A)"));
     SNOW_RETURN_IF(def->shelter_length < 0 || def->shelter_length > SNOW_ACCUMULATE_SHELTER_MAX, SNOW_ERR_ARGUMENT,
                    "accumulate: shelter_length = %d is outside the allowed range 0..%d voxels", def->shelter_length,
                    SNOW_ACCUMULATE_SHELTER_MAX);
@@ -85,6 +87,8 @@ static snow_status validate(const snow_accumulate_def *def, const snow_grid *g)
     SNOW_RETURN_IF(!snow_is_finite(a), SNOW_ERR_ARGUMENT,
                    "accumulate: the adhesion time A = kb^2 3^(beta (td - tg)) overflows; "
                    "choose kb, beta, td, tg that give a finite A");
+    SNOW_RETURN_IF(!snow_is_finite(def->catch_factor * a), SNOW_ERR_ARGUMENT,
+                   "accumulate: catch_factor * A overflows; choose a smaller A");
     SNOW_RETURN_IF(g->step < 0 || g->step + def->particles > (int64_t)UINT32_MAX - 1, SNOW_ERR_LIMIT,
                    "accumulate: the grid is at step %lld and %lld more particles would pass step %lu, "
                    "the largest a deposit_step (uint32) holds here", (long long)g->step,
@@ -117,6 +121,8 @@ static snow_status record(snow_grid *g, const snow_accumulate_def *def, const sn
     SNOW_FORWARD(snow_history_set_double(e, "ka", def->ka));
     SNOW_FORWARD(snow_history_set_double(e, "kb", def->kb > 0.0 ? def->kb : (double)g->nx));
     SNOW_FORWARD(snow_history_set_double(e, "slide_threshold", def->slide_threshold));
+    SNOW_FORWARD(snow_history_set_double(e, "catch_factor", def->catch_factor));
+    SNOW_FORWARD(snow_history_set_double(e, "catch_time", r->catch_time));
     SNOW_FORWARD(snow_history_set_int(e, "shelter_length", def->shelter_length));
     SNOW_FORWARD(snow_history_set_double(e, "migration_limit", r->migration_limit));
     SNOW_FORWARD(snow_history_set_double(e, "adhesion_time", r->adhesion_time));
@@ -144,6 +150,9 @@ void acc_world_init(acc_world *w, snow_grid *g, const snow_accumulate_def *def)
                        ACC_NEIGHBOURS[i].dx;
     w->migration_limit = snow_accumulate_migration_limit(def);
     w->adhesion_time = snow_accumulate_adhesion_time(def, g->nx);
+    w->catch_time = def->catch_factor * w->adhesion_time;
+    w->adhesion_steps = acc_age_steps(w->adhesion_time);
+    w->catch_steps = acc_age_steps(w->catch_time);
     w->threshold = def->slide_threshold;
     w->seed = def->seed;
     w->fast = !def->reference;
@@ -179,6 +188,7 @@ snow_status snow_accumulate(snow_grid *g, const snow_accumulate_def *def, snow_a
     memset(&r, 0, sizeof r);
     r.migration_limit = w.migration_limit;
     r.adhesion_time = w.adhesion_time;
+    r.catch_time = w.catch_time;
     r.first_step = g->step + 1;
     r.last_step = g->step;
     const int64_t report_every = def->particles / 200 > 0 ? def->particles / 200 : 1;

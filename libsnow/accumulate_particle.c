@@ -35,7 +35,7 @@ static inline int free_at(const acc_world *w, int x, int y, int z)
 
 /* 3D Sobel gradient of the solid indicator at (x, y, z), mirror boundary
  * (SPEC section 1); the voxel itself is air and adds nothing. */
-static void sobel(const acc_world *w, int x, int y, int z, double grad[3])
+static void sobel(const acc_world *w, int x, int y, int z, int grad[3])
 {
     int gx = 0, gy = 0, gz = 0;
     if (w->fast && x > 0 && y > 0 && z > 0 && x < w->nx - 1 && y < w->ny - 1 && z < w->nz - 1) {
@@ -69,13 +69,12 @@ static void sobel(const acc_world *w, int x, int y, int z, double grad[3])
     grad[2] = gz;
 }
 
-void acc_migration_force(const acc_world *w, int x, int y, int z, double force[3], int *wind_drives)
+/* F from an integer Sobel gradient; `lee`: the wind is cut (shelter). */
+static void force_from_gradient(const acc_world *w, const int igrad[3], int lee, double force[3], int *wind_drives)
 {
-    double grad[3];
-    sobel(w, x, y, z, grad);
+    const double grad[3] = {igrad[0], igrad[1], igrad[2]};
     const double g[3] = {0.0, 0.0, -1.0};
     double len = sqrt(grad[0] * grad[0] + grad[1] * grad[1] + grad[2] * grad[2]);
-    const int lee = w->shelter_length > 0 && acc_sheltered(w, x, y, z);
     double wind[3], n[3] = {0.0, 0.0, 0.0};
     for (int a = 0; a < 3; ++a) wind[a] = lee ? 0.0 : w->wind[a];
     /* n = -grad/|grad|; keep only the parts of gravity and wind along the
@@ -93,6 +92,13 @@ void acc_migration_force(const acc_world *w, int x, int y, int z, double force[3
         w_t2 += wt * wt;
     }
     if (wind_drives != NULL) *wind_drives = sqrt(w_t2) > w->threshold;
+}
+
+void acc_migration_force(const acc_world *w, int x, int y, int z, double force[3], int *wind_drives)
+{
+    int grad[3];
+    sobel(w, x, y, z, grad);
+    force_from_gradient(w, grad, w->shelter_length > 0 && acc_sheltered(w, x, y, z), force, wind_drives);
 }
 
 /* The free neighbour whose direction best matches `force` (F . o/|o| above
@@ -118,6 +124,57 @@ static int best_move(const acc_world *w, int x, int y, int z, const double force
         best_score = score;
     }
     return best;
+}
+
+/* The plan of the gradient at (x, y, z) (fast path), computed on first use
+ * from the same force_from_gradient() the plain path calls. */
+static const acc_plan *plan_at(acc_world *w, int x, int y, int z)
+{
+    int grad[3];
+    sobel(w, x, y, z, grad);
+    const int lee = w->shelter_length > 0 && acc_sheltered(w, x, y, z);
+    size_t key = (((size_t)lee * ACC_GRAD_SPAN + (size_t)(grad[0] + ACC_GRAD_MAX)) * ACC_GRAD_SPAN +
+                  (size_t)(grad[1] + ACC_GRAD_MAX)) * ACC_GRAD_SPAN + (size_t)(grad[2] + ACC_GRAD_MAX);
+    if (w->plan_index[key] != 0) return &w->plans[w->plan_index[key] - 1];
+    acc_plan *p = &w->plans[w->plan_count++];
+    w->plan_index[key] = w->plan_count;
+    double f[3], score[26];
+    int wind_drives;
+    force_from_gradient(w, grad, lee, f, &wind_drives);
+    p->above = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) > w->threshold;
+    p->wind_drives = (uint8_t)wind_drives;
+    int n = 0;
+    for (int i = 0; i < 26; ++i) {
+        const acc_offset *o = &ACC_NEIGHBOURS[i];
+        double s = f[0] * o->unit[0] + f[1] * o->unit[1] + f[2] * o->unit[2];
+        if (!(s > ACC_MIN_SCORE)) continue;
+        /* Insertion by descending score; an equal score stays behind the
+         * lower index, as best_move's strict comparison keeps the first. */
+        int k = n++;
+        while (k > 0 && s > score[k - 1]) {
+            score[k] = score[k - 1];
+            p->order[k] = p->order[k - 1];
+            --k;
+        }
+        score[k] = s;
+        p->order[k] = (uint8_t)i;
+    }
+    p->n = (uint8_t)n;
+    return p;
+}
+
+/* best_move() from a plan: the first free admissible move in score order. */
+static int planned_move(const acc_world *w, int x, int y, int z, const acc_plan *p)
+{
+    const acc_offset *o = ACC_NEIGHBOURS;
+    for (int k = 0; k < p->n; ++k) {
+        int i = p->order[k];
+        int qx = x + o[i].dx, qy = y + o[i].dy, qz = z + o[i].dz;
+        if (!free_at(w, qx, qy, qz)) continue;
+        if (!p->wind_drives && o[i].dz >= 0 && acc_inside(w, qx, qy, qz) && solid_below(w, qx, qy, qz)) continue;
+        return i;
+    }
+    return -1;
 }
 
 static int support_count(const acc_world *w, int x, int y, int z)
@@ -213,7 +270,14 @@ int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z)
     double L = 0.0;
     /* 3. migrate while not held by sticky snow, force above threshold, L <= D */
     for (;;) {
-        if (acc_touches_sticky(w, x, y, z, t)) {
+        /* Stop (1), read with two ages (docs/accumulate.md, "the Tc cut-off"):
+         * a particle that still has moves left is in motion and is caught
+         * only by snow older than catch_factor * A; once its moves are used
+         * up (L > D) it rests against any sticky snow (older than A). A cold
+         * cloud's particles (large D) stay in motion longer, so they pass a
+         * young sticky rim and slide off. */
+        const int64_t hold_age = L > w->migration_limit ? w->adhesion_steps : w->catch_steps;
+        if (acc_touches_older(w, x, y, z, t, hold_age)) {
             /* Held: it settles down the sticky face it touches, as long as the
              * voxel below is free and it still touches sticky snow there, so
              * caught particles pack instead of hanging where they first
@@ -226,7 +290,7 @@ int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z)
              * contact with air below drops straight down first (L unchanged). */
             do {
                 if (--z < 0) return 0;
-            } while (!solid_below(w, x, y, z) && !acc_touches_sticky(w, x, y, z, t));
+            } while (!solid_below(w, x, y, z) && !acc_touches_older(w, x, y, z, t, hold_age));
             continue;
         }
         if (L > w->migration_limit) break;
@@ -234,13 +298,19 @@ int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z)
          * around, the Sobel normal is straight up, F = 0 and it is no tip:
          * the particle stops, as the full computation would decide. */
         if (w->fast && w->calm && w->contacts[acc_at(w, x, y, z)] == 9 && support_count(w, x, y, z) == 9) break;
-        double f[3];
-        int wind_drives;
-        acc_migration_force(w, x, y, z, f, &wind_drives);
-        int move = -1;
-        if (sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) > w->threshold)
-            move = best_move(w, x, y, z, f, wind_drives);
-        else if (L < w->migration_limit && support_count(w, x, y, z) <= ACC_TIP_SUPPORT_MAX)
+        int move = -1, above;
+        if (w->fast) {
+            const acc_plan *plan = plan_at(w, x, y, z);
+            above = plan->above;
+            if (above) move = planned_move(w, x, y, z, plan);
+        } else {
+            double f[3];
+            int wind_drives;
+            acc_migration_force(w, x, y, z, f, &wind_drives);
+            above = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) > w->threshold;
+            if (above) move = best_move(w, x, y, z, f, wind_drives);
+        }
+        if (!above && L < w->migration_limit && support_count(w, x, y, z) <= ACC_TIP_SUPPORT_MAX)
             move = random_horizontal(w, x, y, z, t, &draw);
         if (move < 0) break;
         L += 1.0;

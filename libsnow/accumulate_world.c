@@ -58,7 +58,12 @@ int acc_contact_plain(const acc_world *w, int x, int y, int z)
     return 0;
 }
 
-int acc_touches_sticky_plain(const acc_world *w, int x, int y, int z, int64_t t)
+int64_t acc_age_steps(double age)
+{
+    return age < 9.0e18 ? (int64_t)floor(age) : INT64_MAX;
+}
+
+int acc_touches_older_plain(const acc_world *w, int x, int y, int z, int64_t t, int64_t age_steps)
 {
     for (int dz = -1; dz <= 1; ++dz)
         for (int dy = -1; dy <= 1; ++dy)
@@ -66,7 +71,7 @@ int acc_touches_sticky_plain(const acc_world *w, int x, int y, int z, int64_t t)
                 int qx = x + dx, qy = y + dy, qz = z + dz;
                 if ((dx | dy | dz) == 0 || !acc_inside(w, qx, qy, qz)) continue;
                 size_t q = acc_at(w, qx, qy, qz);
-                if (w->mat[q] == SNOW_SNOW && acc_sticky_at(w, w->dep[q], t)) return 1;
+                if (w->mat[q] == SNOW_SNOW && acc_older(w->dep[q], t, age_steps)) return 1;
             }
     return 0;
 }
@@ -86,9 +91,12 @@ void acc_deposit(acc_world *w, int x, int y, int z, int64_t t)
         uint32_t *restrict oldest = w->oldest + p;
         uint8_t *restrict contacts = w->contacts + p;
         const ptrdiff_t *restrict offset = w->offset;
-        if (mark > oldest[0]) oldest[0] = mark;
+        /* Branch-free max: whether a neighbour already has an older snow
+         * neighbour is a coin toss, a branch on it mispredicts. */
+        oldest[0] = mark > oldest[0] ? mark : oldest[0];
         for (int i = 0; i < 26; ++i) {
-            if (mark > oldest[offset[i]]) oldest[offset[i]] = mark;
+            const uint32_t o = oldest[offset[i]];
+            oldest[offset[i]] = mark > o ? mark : o;
             ++contacts[offset[i]];
         }
     } else {
@@ -210,8 +218,8 @@ int acc_fall(const acc_world *w, int *px, int *py, int *pz)
  * over the slabs z <= height_max + 1 only (plus one slab of input above),
  * and the snow table over the slabs around the snow. */
 
-/* The 3x3x3 filters run as three 1D passes; each pass reads one array and
- * writes another, slab by slab (slabs are independent, so OpenMP splits them). */
+/* The 3x3x3 filters run slab by slab (slabs are independent, so OpenMP
+ * splits them; the results are integers, the same for any thread count). */
 
 static inline uint8_t solid_u8(uint8_t m) { return (uint8_t)(m != SNOW_AIR); }
 
@@ -220,22 +228,25 @@ static inline uint32_t oldest_mark(const acc_world *w, size_t i)
     return w->mat[i] == SNOW_SNOW ? UINT32_MAX - w->dep[i] : ACC_NO_STEP;
 }
 
-static void build_heights(acc_world *w)
+static void build_heights(acc_world *w, const uint8_t *rows)
 {
     const size_t columns = (size_t)w->nx * (size_t)w->ny;
     int32_t hmax = ACC_NO_HEIGHT;
     for (size_t c = 0; c < columns; ++c) w->height[c] = ACC_NO_HEIGHT;
     /* Top-down by slabs so the reads stay contiguous. */
     size_t left = columns;
-    for (int z = w->nz - 1; z >= 0 && left > 0; --z) {
-        const uint8_t *slab = w->mat + (size_t)z * w->sz;
-        for (size_t c = 0; c < columns; ++c)
-            if (w->height[c] == ACC_NO_HEIGHT && is_solid(slab[c])) {
-                w->height[c] = z;
-                if (z > hmax) hmax = z;
-                --left;
-            }
-    }
+    for (int z = w->nz - 1; z >= 0 && left > 0; --z)
+        for (int y = 0; y < w->ny; ++y) {
+            if (!rows[(size_t)z * (size_t)w->ny + (size_t)y]) continue;
+            const uint8_t *row = w->mat + (size_t)z * w->sz + (size_t)y * w->sy;
+            int32_t *h = w->height + (size_t)y * w->sy;
+            for (int x = 0; x < w->nx; ++x)
+                if (h[x] == ACC_NO_HEIGHT && is_solid(row[x])) {
+                    h[x] = z;
+                    if (z > hmax) hmax = z;
+                    --left;
+                }
+        }
     w->height_max = hmax;
     for (int y = 0; y < w->ny; ++y)
         for (int x = 0; x < w->nx; ++x) {
@@ -263,36 +274,54 @@ static void build_heights(acc_world *w)
         }
 }
 
-/* contacts = in-grid solid 26-neighbours, for slabs 0..top; tmp holds
- * slabs 0..top. */
-static void build_contacts(acc_world *w, uint8_t *tmp, int top)
+/* rows[z * ny + y] = 1 if row (y, z) holds a solid voxel: most rows of a
+ * scene are all air, and the tables below are zero around them. */
+static void build_rows(const acc_world *w, uint8_t *rows)
+{
+    const int nz = w->nz, ny = w->ny, nx = w->nx;
+#pragma omp parallel for schedule(static)
+    for (int z = 0; z < nz; ++z)
+        for (int y = 0; y < ny; ++y) {
+            const uint8_t *r = w->mat + (size_t)z * w->sz + (size_t)y * w->sy;
+            uint8_t any = 0;
+            for (int x = 0; x < nx; ++x) any |= r[x]; /* AIR is 0; no early exit, so it vectorises */
+            rows[(size_t)z * (size_t)ny + (size_t)y] = any != 0;
+        }
+}
+
+/* contacts = in-grid solid 26-neighbours, for slabs 0..top. An output row
+ * whose 9 input rows (z +- 1, y +- 1) are all air stays 0 (calloc); the
+ * others sum their 9 input rows per x, then three neighbouring x, minus the
+ * voxel itself. */
+static void build_contacts(acc_world *w, const uint8_t *rows, int top)
 {
     const int nz = w->nz, nx = w->nx, ny = w->ny;
     const size_t sz = w->sz, sy = w->sy;
 #pragma omp parallel for schedule(static)
     for (int z = 0; z <= top; ++z) {
-        /* along z, from the materials */
-        uint8_t *o = tmp + (size_t)z * sz;
-        const uint8_t *m = w->mat + (size_t)z * sz;
-        for (size_t c = 0; c < sz; ++c)
-            o[c] = (uint8_t)(solid_u8(m[c]) + (z > 0 ? solid_u8(m[c - sz]) : 0) +
-                             (z < nz - 1 ? solid_u8(m[c + sz]) : 0));
-        /* along x, into contacts */
-        uint8_t *q = w->contacts + (size_t)z * sz;
+        const int z0 = z > 0 ? z - 1 : 0, z1 = z < nz - 1 ? z + 1 : nz - 1;
         for (int y = 0; y < ny; ++y) {
-            const uint8_t *r = o + (size_t)y * sy;
-            uint8_t *d = q + (size_t)y * sy;
-            for (int x = 0; x < nx; ++x)
-                d[x] = (uint8_t)(r[x] + (x > 0 ? r[x - 1] : 0) + (x < nx - 1 ? r[x + 1] : 0));
+            const int y0 = y > 0 ? y - 1 : 0, y1 = y < ny - 1 ? y + 1 : ny - 1;
+            int need = 0;
+            for (int qz = z0; qz <= z1; ++qz)
+                for (int qy = y0; qy <= y1; ++qy) need |= rows[(size_t)qz * (size_t)ny + (size_t)qy];
+            if (!need) continue;
+            uint8_t *d = w->contacts + (size_t)z * sz + (size_t)y * sy;
+            for (int qz = z0; qz <= z1; ++qz)
+                for (int qy = y0; qy <= y1; ++qy) {
+                    if (!rows[(size_t)qz * (size_t)ny + (size_t)qy]) continue;
+                    const uint8_t *r = w->mat + (size_t)qz * sz + (size_t)qy * sy;
+                    for (int x = 0; x < nx; ++x) d[x] = (uint8_t)(d[x] + solid_u8(r[x]));
+                }
+            /* d holds the 3x3 column sums; add the x neighbours in place. */
+            const uint8_t *m = w->mat + (size_t)z * sz + (size_t)y * sy;
+            uint8_t prev = 0;
+            for (int x = 0; x < nx; ++x) {
+                uint8_t cur = d[x], next = x < nx - 1 ? d[x + 1] : 0;
+                d[x] = (uint8_t)(prev + cur + next - solid_u8(m[x]));
+                prev = cur;
+            }
         }
-        /* along y, back into tmp, then minus the voxel itself */
-        for (int y = 0; y < ny; ++y) {
-            const uint8_t *r = q + (size_t)y * sy;
-            uint8_t *d = o + (size_t)y * sy;
-            for (int x = 0; x < nx; ++x)
-                d[x] = (uint8_t)(r[x] + (y > 0 ? r[(ptrdiff_t)x - (ptrdiff_t)sy] : 0) + (y < ny - 1 ? r[x + sy] : 0));
-        }
-        for (size_t c = 0; c < sz; ++c) q[c] = (uint8_t)(o[c] - solid_u8(m[c]));
     }
 }
 
@@ -347,13 +376,26 @@ snow_status acc_world_prepare(acc_world *w)
     w->height = malloc(columns * sizeof *w->height);
     w->height3 = malloc(columns * sizeof *w->height3);
     w->shelter = w->shelter_length > 0 ? malloc(columns * sizeof *w->shelter) : NULL;
-    if (!w->contacts || !w->oldest || !w->height || !w->height3 || (w->shelter_length > 0 && !w->shelter)) {
+    w->plan_index = calloc(ACC_PLANS, sizeof *w->plan_index); /* 0 = not computed */
+    w->plans = malloc(ACC_PLANS * sizeof *w->plans);            /* only the used prefix is touched */
+    w->plan_count = 0;
+    if (!w->contacts || !w->oldest || !w->height || !w->height3 || (w->shelter_length > 0 && !w->shelter) ||
+        !w->plan_index || !w->plans) {
         acc_world_release(w);
         return snow_fail(SNOW_ERR_NOMEM, "accumulate: out of memory for the fast path's %zu-voxel tables "
                                          "(use the reference path)", count);
     }
-    build_heights(w);
-    if (w->height_max == ACC_NO_HEIGHT) return SNOW_OK;
+    uint8_t *rows = malloc((size_t)w->nz * (size_t)w->ny);
+    if (rows == NULL) {
+        acc_world_release(w);
+        return snow_fail(SNOW_ERR_NOMEM, "accumulate: out of memory for the fast path's row flags");
+    }
+    build_rows(w, rows);
+    build_heights(w, rows);
+    if (w->height_max == ACC_NO_HEIGHT) {
+        free(rows);
+        return SNOW_OK;
+    }
     const int top = w->height_max + 1 < w->nz ? w->height_max + 1 : w->nz - 1;
     /* Snow slabs: only their neighbours can touch snow. */
     int snow_lo = -1, snow_hi = -1;
@@ -362,19 +404,16 @@ snow_status acc_world_prepare(acc_world *w)
         if (snow_lo < 0) snow_lo = z;
         snow_hi = z;
     }
-    size_t bytes = (size_t)(top + 1) * w->sz;
-    if (snow_lo >= 0) {
-        size_t snow_bytes = (size_t)(snow_hi - snow_lo + 3) * w->sz * sizeof(uint32_t);
-        if (snow_bytes > bytes) bytes = snow_bytes;
-    }
+    build_contacts(w, rows, top);
+    free(rows);
+    if (snow_lo < 0) return SNOW_OK;
+    size_t bytes = (size_t)(snow_hi - snow_lo + 3) * w->sz * sizeof(uint32_t);
     void *tmp = malloc(bytes);
     if (tmp == NULL) {
         acc_world_release(w);
         return snow_fail(SNOW_ERR_NOMEM, "accumulate: out of memory for %zu bytes of fast-path scratch", bytes);
     }
-    build_contacts(w, tmp, top);
-    if (snow_lo >= 0)
-        build_oldest(w, tmp, snow_lo > 0 ? snow_lo - 1 : 0, snow_hi + 1 < w->nz ? snow_hi + 1 : w->nz - 1);
+    build_oldest(w, tmp, snow_lo > 0 ? snow_lo - 1 : 0, snow_hi + 1 < w->nz ? snow_hi + 1 : w->nz - 1);
     free(tmp);
     return SNOW_OK;
 }
@@ -386,6 +425,10 @@ void acc_world_release(acc_world *w)
     free(w->height);
     free(w->height3);
     free(w->shelter);
+    free(w->plans);
+    free(w->plan_index);
+    w->plans = NULL;
+    w->plan_index = NULL;
     w->shelter = NULL;
     w->contacts = NULL;
     w->oldest = NULL;

@@ -29,6 +29,22 @@ typedef struct acc_offset {
 } acc_offset;
 extern const acc_offset ACC_NEIGHBOURS[26];
 
+/* The migration decision for one integer Sobel gradient (each component in
+ * -ACC_GRAD_MAX..ACC_GRAD_MAX) with or without the wind (lee): whether |F|
+ * exceeds the threshold, whether the wind alone does, and the 26 moves with
+ * F . o/|o| > ACC_MIN_SCORE ordered by that score (descending, ties by
+ * index). Without wind, or with a fixed wind, F depends on nothing else, so
+ * the fast path computes each plan once (on first use) and then takes the
+ * first free admissible move of the list: the move best_move() would pick. */
+enum { ACC_GRAD_MAX = 16, ACC_GRAD_SPAN = 2 * ACC_GRAD_MAX + 1,
+       ACC_PLANS = 2 * ACC_GRAD_SPAN * ACC_GRAD_SPAN * ACC_GRAD_SPAN };
+typedef struct acc_plan {
+    uint8_t above;       /* |F| > slide threshold */
+    uint8_t wind_drives; /* the wind's tangential part alone exceeds it */
+    uint8_t n;           /* moves in `order` */
+    uint8_t order[26];
+} acc_plan;
+
 typedef struct acc_world {
     int nx, ny, nz;
     size_t sy, sz;             /* strides of y and z in the [z][y][x] layout */
@@ -36,7 +52,10 @@ typedef struct acc_world {
     uint8_t *mat;              /* the grid's material, borrowed */
     uint32_t *dep;             /* the grid's deposit_step, borrowed */
     double migration_limit;    /* D */
-    double adhesion_time;      /* A */
+    double adhesion_time;      /* A: snow older than this holds a particle that has used up its moves */
+    double catch_time;         /* catch_factor * A: snow older than this catches one still moving */
+    int64_t adhesion_steps;    /* floor(A), floor(catch_factor * A): t - t0 > age is t - t0 > floor(age) */
+    int64_t catch_steps;       /* for whole steps, an integer compare on the hot path */
     double threshold;          /* slide threshold, |g| units */
     double wind[3];            /* wind force, |g| units */
     double fall[3];            /* fall direction per line step: (wind + g) / max component */
@@ -54,6 +73,10 @@ typedef struct acc_world {
     int32_t *height3;          /* [y][x] max of height over the 3x3 columns around */
     int32_t height_max;        /* max of height over the grid */
     int32_t *shelter;          /* [y][x] max of height over the S columns upwind (if S > 0) */
+    int32_t *plan_index;       /* [lee][gx][gy][gz] 1 + the plan's place in `plans`, 0 = not computed */
+    acc_plan *plans;           /* the plans met so far, in order of first use (a few hundred: they stay
+                                  in cache, where a table by gradient would be 2 MB) */
+    int32_t plan_count;
 } acc_world;
 
 /* Fills `w` for `grid` (which must hold deposit steps) from `def`; no tables yet. */
@@ -73,15 +96,24 @@ static inline int acc_inside(const acc_world *w, int x, int y, int z)
     return x >= 0 && y >= 0 && z >= 0 && x < w->nx && y < w->ny && z < w->nz;
 }
 
-/* Snow laid at step t0 is sticky at step t when t - t0 > A (SPEC section 4). */
+/* Snow laid at step t0 is older than `age_steps` = floor(age) at step t:
+ * t - t0 > age. With age = A it is sticky (SPEC section 4). */
+static inline int acc_older(uint32_t t0, int64_t t, int64_t age_steps)
+{
+    return t - (int64_t)t0 > age_steps;
+}
+
+/* floor(age) for an age >= 0, INT64_MAX for one no step count reaches. */
+int64_t acc_age_steps(double age);
+
 static inline int acc_sticky_at(const acc_world *w, uint32_t t0, int64_t t)
 {
-    return (double)(t - (int64_t)t0) > w->adhesion_time;
+    return acc_older(t0, t, w->adhesion_steps);
 }
 
 /* The plain forms: look at the 26 neighbours. */
 int acc_contact_plain(const acc_world *w, int x, int y, int z);
-int acc_touches_sticky_plain(const acc_world *w, int x, int y, int z, int64_t t);
+int acc_touches_older_plain(const acc_world *w, int x, int y, int z, int64_t t, int64_t age_steps);
 
 /* One of the 26 in-grid neighbours is solid (SPEC section 1 "contact").
  * Fast: nothing within reach above height3 + 1, else the count. */
@@ -92,13 +124,13 @@ static inline int acc_contact(const acc_world *w, int x, int y, int z)
     return w->contacts[acc_at(w, x, y, z)] != 0;
 }
 
-/* A snow 26-neighbour laid at t0 with t - t0 > A (SPEC section 4 "sticky").
- * Fast: the oldest neighbour is the stickiest. */
-static inline int acc_touches_sticky(const acc_world *w, int x, int y, int z, int64_t t)
+/* A snow 26-neighbour laid at t0 with t - t0 > age_steps (floor(A): SPEC section 4
+ * "touching sticky snow"). Fast: the oldest neighbour decides. */
+static inline int acc_touches_older(const acc_world *w, int x, int y, int z, int64_t t, int64_t age_steps)
 {
-    if (!w->fast) return acc_touches_sticky_plain(w, x, y, z, t);
+    if (!w->fast) return acc_touches_older_plain(w, x, y, z, t, age_steps);
     uint32_t oldest = w->oldest[acc_at(w, x, y, z)];
-    return oldest != ACC_NO_STEP && acc_sticky_at(w, UINT32_MAX - oldest, t);
+    return oldest != ACC_NO_STEP && acc_older(UINT32_MAX - oldest, t, age_steps);
 }
 
 /* Sheltered from the wind (lee eddy): a solid at or above z in one of the

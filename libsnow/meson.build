@@ -13,6 +13,7 @@ libsnow_sources = files(
   'accumulate.c', 'accumulate_world.c', 'accumulate_particle.c',
   'fall_def.c', 'fall_field.c', 'fall_flakes.c', 'fall_sim.c',
   'render.c', 'render_camera.c', 'render_field.c', 'render_light.c', 'render_march.c', 'render_png.c',
+  'flake_def.c', 'flake_dir.c', 'flake_model.c', 'flake_register.c', 'flake_sample.c', 'flake_impostor.c', 'flake_texel.c', 'flake_render.c', 'flake_depth.c', 'flake_grid.c',
 )
 
 libsnow_deps = [openmp_dep, hdf5_dep, m_dep, dependency('libpng')]

@@ -9,7 +9,7 @@ ffi_headers = files(
   '../include/snow/melt.h',
   '../include/snow/accumulate.h',
   '../include/snow/fall.h',
-)
+  '../include/snow/flake.h')
 
 ffi_c = custom_target('libsnow_ffi_c',
   input: ['build_ffi.py'] + ffi_headers,
@@ -33,4 +33,5 @@ py.install_sources(
   'libsnow/fall.py',
   'libsnow/fall_gif.py',
   'libsnow/render.py',
+  'libsnow/flake.py',
   subdir: 'libsnow')

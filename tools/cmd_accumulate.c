@@ -30,6 +30,8 @@ int cmd_accumulate(int argc, char **argv)
         {"--kb", CLI_DOUBLE, &def.kb, 0, SNOW_ACCUMULATE_K_MAX, "VOXELS", "Kb of eq. 6; 0 = the grid's nx"},
         {"--slide-threshold", CLI_DOUBLE, &def.slide_threshold, 0, 10, "G",
          "migration stops at a force <= this, units of |g|"},
+        {"--catch-factor", CLI_DOUBLE, &def.catch_factor, 1, SNOW_ACCUMULATE_CATCH_MAX, "F",
+         "a moving particle is caught only by snow older than F * A (1 = the thesis's single A)"},
         {"--shelter", CLI_INT, &def.shelter_length, 0, SNOW_ACCUMULATE_SHELTER_MAX, "VOXELS",
          "lee eddy: no wind on a particle with a solid at or above it this close upwind (0 = off)"},
     };

@@ -1,5 +1,6 @@
 /* snowtool fall IN.h5 OUT.h5 [flags]: snowfall through the vortex field
- * (SPEC 3); writes /flakes, /landings, /vortices and a history entry. */
+ * (SPEC 3); writes /flakes, /landings, /vortices and a history entry.
+ * --frames DIR draws the snowfall with the renderers (cmd_fall_frames.c). */
 #include <errno.h>
 #include <stdio.h>
 #include <string.h>
@@ -53,7 +54,8 @@ int cmd_fall(int argc, char **argv)
         return EXIT_USAGE;
     }
     const char *integrator = snow_fall_integrator_name(def.integrator);
-    const char *frames_dir = NULL;
+    const char *frames_dir = NULL, *view = "iso";
+    snow_flake_grid_def flake_def = snow_flake_grid_def_default();
     int seed = (int)def.seed, no_respawn = 0, log_profile = 0, frame_every = 10;
     const cli_flag flags[] = {
         {"--preset", CLI_STRING, &preset, 0, 0, "NAME", "calm (thesis Fig. 3) or storm (Fig. 4), applied first"},
@@ -87,8 +89,14 @@ int cmd_fall(int argc, char **argv)
         {"--no-respawn", CLI_SWITCH, &no_respawn, 0, 0, NULL, "landed and lost flakes stay (no steady snowfall)"},
         {"--allow-unstable", CLI_SWITCH, &def.allow_unstable, 0, 0, NULL,
          "run euler/rk4 beyond their stability limit anyway"},
-        {"--frames", CLI_STRING, &frames_dir, 0, 0, "DIR", "write a side-view PNG every --frame-every steps"},
+        {"--frames", CLI_STRING, &frames_dir, 0, 0, "DIR",
+         "write a 480x360 PNG every --frame-every steps: the snow cover with the falling flakes rendered over it"},
         {"--frame-every", CLI_INT, &frame_every, 1, 1000000, "N", "steps between frames"},
+        {"--view", CLI_STRING, &view, 0, 0, "NAME", "frames: camera preset framing the objects: front, iso, top"},
+        {"--flake-tc", CLI_DOUBLE, &flake_def.tc, -100, 100, "C", "frames: cloud temperature, flake habit (Nakaya)"},
+        {"--flake-tg", CLI_DOUBLE, &flake_def.tg, -100, 100, "C", "frames: ground air temperature (> 0: wet aggregates)"},
+        {"--flake-radius", CLI_DOUBLE, &flake_def.radius, 1e-4, 1, "M", "frames: flake radius, m"},
+        {"--shutter", CLI_DOUBLE, &flake_def.shutter, 0, 10, "S", "frames: motion blur shutter time, s (0: none)"},
     };
     const cli_command cmd = {"fall", "IN.h5 OUT.h5 [flags]",
                              "Lets snow fall through a wind of laminar flow and Rankine vortices (SPEC 3).", 2, 2,
@@ -104,6 +112,14 @@ int cmd_fall(int argc, char **argv)
     if (def.integrator < 0) {
         fprintf(stderr, "snowtool fall: --integrator %s is unknown (allowed: euler, semi-implicit, exponential, rk4)\n",
                 integrator);
+        return EXIT_USAGE;
+    }
+    static const char *const views[] = {"front", "iso", "top"};
+    int view_kind = -1;
+    for (int i = 0; i < 3; ++i)
+        if (strcmp(view, views[i]) == 0) view_kind = i;
+    if (view_kind < 0) {
+        fprintf(stderr, "snowtool fall: --view '%s' is not one of front, iso, top\n", view);
         return EXIT_USAGE;
     }
     def.seed = (uint64_t)seed;
@@ -124,11 +140,13 @@ int cmd_fall(int argc, char **argv)
     fall_frames frames;
     int use_frames = frames_dir != NULL;
     if (use_frames) {
-        if (fall_frames_init(&frames, grid, frames_dir, frame_every) != 0) {
-            fprintf(stderr, "snowtool fall: out of memory for the frames\n");
+        snow_status fst = fall_frames_init(&frames, grid, frames_dir, frame_every, view_kind, &flake_def,
+                                           common.threads);
+        if (fst != SNOW_OK) {
+            rc = fst == SNOW_ERR_NOMEM ? EXIT_RUNTIME : cli_report("fall", fst);
             fall_frames_free(&frames);
             snow_grid_free(grid);
-            return EXIT_RUNTIME;
+            return rc == EXIT_BAD_INPUT ? EXIT_RUNTIME : rc;
         }
         def.on_step = fall_frames_step;
         def.on_step_user = &frames;
@@ -138,8 +156,10 @@ int cmd_fall(int argc, char **argv)
     def.progress = cli_progress_hook(&progress);
     snow_fall *sim = NULL;
     snow_status st = snow_fall_create(grid, &def, &sim);
-    if (st == SNOW_OK && use_frames) fall_frames_step(&frames, 0, snow_fall_flake_count(sim), snow_fall_positions(sim),
-                                                      snow_fall_states(sim));
+    if (use_frames) frames.sim = sim;
+    if (st == SNOW_OK && use_frames &&
+        fall_frames_step(&frames, 0, snow_fall_flake_count(sim), snow_fall_positions(sim), snow_fall_states(sim)) != 0)
+        st = SNOW_ERR_STATE;
     if (st == SNOW_OK) st = snow_fall_advance(sim, def.steps);
     cli_progress_done(&progress);
     if (st == SNOW_OK) st = snow_fall_store(sim, grid, cli_now() - started);
@@ -161,7 +181,9 @@ int cmd_fall(int argc, char **argv)
                output, (long long)snow_fall_flake_count(sim), def.steps, def.dt,
                snow_fall_integrator_name(def.integrator), (long long)snow_fall_landing_count(sim),
                (long long)snow_fall_lost_count(sim), snow_fall_vortices(sim, NULL, 0), h_var, drift);
-        if (use_frames) printf(", %d frames in %s", frames.written, frames_dir);
+        if (use_frames)
+            printf(", %d frames in %s (background %.2f s, %.1f ms per frame)", frames.written, frames_dir,
+                   frames.background_s, frames.written ? 1e3 * frames.frames_s / frames.written : 0.0);
         printf("\n");
     }
     snow_fall_free(sim);

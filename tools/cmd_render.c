@@ -1,8 +1,10 @@
 /* snowtool render IN.h5 OUT.png [flags]
  * snowtool render --sequence IN_DIR OUT_DIR [flags]   (every .h5, sorted by name,
  *                                                    -> OUT_DIR/frame_0000.png, ...)
- * Renders snow cover (SPEC section 7) to an 8-bit sRGB PNG; the parameters
- * go into the PNG's Comment chunk. */
+ * Renders snow cover (SPEC section 7) to an 8-bit sRGB PNG, then the file's
+ * falling /flakes over it with the flake renderer (SPEC section 6,
+ * snow_flake_render_grid) unless --no-flakes; the parameters go into the
+ * PNG's Comment chunk. */
 #include <dirent.h>
 #include <errno.h>
 #include <math.h>
@@ -43,8 +45,36 @@ static int name_index(const char *value, const char *const *names, int count)
 
 typedef struct options {
     const char *camera, *look_at, *sun, *quality, *view, *sequence;
-    int spp, no_skip;
+    int spp, no_skip, no_flakes;
+    snow_flake_grid_def flakes;
 } options;
+
+static int has_flakes(const snow_grid *grid)
+{
+    snow_dtype dtype;
+    int ndim;
+    int64_t shape[4];
+    return snow_grid_array(grid, "flakes/position", &dtype, &ndim, shape) != NULL;
+}
+
+/* The falling flakes over the snow-cover picture; appends their parameters
+ * to the comment. Returns a status. */
+static snow_status draw_flakes(const snow_grid *grid, const snow_render_def *def, const options *opt, uint8_t *rgb,
+                               char *comment, size_t size, snow_flake_stats *stats)
+{
+    snow_flake_grid_def f = opt->flakes;
+    f.threads = def->threads;
+    snow_status st = snow_flake_render_grid(grid, def, &f, rgb, stats);
+    if (st != SNOW_OK) return st;
+    snow_flake_render_def used;
+    st = snow_flake_grid_render_def(def, &f, &used);
+    if (st != SNOW_OK) return st;
+    size_t at = strlen(comment);
+    int n = snprintf(comment + at, size - at, "flake_tc=%.9g\nflake_tg=%.9g\nflake_habit=%s\n", f.tc, f.tg,
+                     snow_flake_type_name(used.type));
+    if (n > 0 && (size_t)n < size - at) snow_flake_describe(&used, comment + at + n, size - at - (size_t)n);
+    return SNOW_OK;
+}
 
 static int compare_names(const void *a, const void *b)
 {
@@ -122,8 +152,8 @@ static int render_one(const char *input, const char *output, snow_render_def *de
     double started = cli_now();
     snow_status st = snow_render_image(grid, def, rgb);
     cli_progress_done(&progress);
-    snow_grid_free(grid);
     if (st != SNOW_OK) {
+        snow_grid_free(grid);
         free(rgb);
         return cli_report("render", st);
     }
@@ -132,6 +162,19 @@ static int render_one(const char *input, const char *output, snow_render_def *de
     int used = snprintf(comment, sizeof comment, "source=%s\nwall_time_s=%.3f\n", input, seconds);
     if (used > 0 && (size_t)used < sizeof comment)
         snow_render_describe(def, comment + used, sizeof comment - (size_t)used);
+    int flakes = !opt->no_flakes && has_flakes(grid);
+    snow_flake_stats stats = {0, 0, 0, 0};
+    double flake_seconds = 0.0;
+    if (flakes) {
+        started = cli_now();
+        st = draw_flakes(grid, def, opt, rgb, comment, sizeof comment, &stats);
+        flake_seconds = cli_now() - started;
+    }
+    snow_grid_free(grid);
+    if (st != SNOW_OK) {
+        free(rgb);
+        return cli_report("render", st);
+    }
     st = snow_png_save(output, def->camera.width, def->camera.height, rgb, comment);
     free(rgb);
     if (st != SNOW_OK) {
@@ -141,6 +184,9 @@ static int render_one(const char *input, const char *output, snow_render_def *de
     if (!common->quiet)
         printf("%s: %d x %d, sun azimuth %.1f elevation %.1f (%s), %d spp, %.2f s\n", output, def->camera.width,
                def->camera.height, def->sun_azimuth, def->sun_elevation, sun_source, def->spp, seconds);
+    if (!common->quiet && flakes)
+        printf("  flakes: %lld visible (%lld marched, %lld impostors), %.2f s\n", (long long)stats.visible,
+               (long long)stats.marched, (long long)stats.impostors, flake_seconds);
     return EXIT_OK;
 }
 
@@ -168,7 +214,7 @@ static int run_sequence(const char *in_dir, const char *out_dir, snow_render_def
 int cmd_render(int argc, char **argv)
 {
     snow_render_def def = snow_render_def_default();
-    options opt = {NULL, NULL, NULL, "draft", "iso", NULL, 0, 0};
+    options opt = {NULL, NULL, NULL, "draft", "iso", NULL, 0, 0, 0, snow_flake_grid_def_default()};
     const cli_flag flags[] = {
         {"--width", CLI_INT, &def.camera.width, 1, SNOW_RENDER_SIZE_MAX, "N", "image width, pixels"},
         {"--height", CLI_INT, &def.camera.height, 1, SNOW_RENDER_SIZE_MAX, "N", "image height, pixels"},
@@ -186,6 +232,11 @@ int cmd_render(int argc, char **argv)
         {"--no-skip", CLI_SWITCH, &opt.no_skip, 0, 0, NULL, "march empty space too (same picture, slower)"},
         {"--sequence", CLI_STRING, &opt.sequence, 0, 0, "IN_DIR",
          "render every .h5 of IN_DIR; the positional argument is then OUT_DIR"},
+        {"--no-flakes", CLI_SWITCH, &opt.no_flakes, 0, 0, NULL, "do not draw the file's falling /flakes"},
+        {"--flake-tc", CLI_DOUBLE, &opt.flakes.tc, -100, 100, "C", "cloud temperature: flake habit (Nakaya diagram)"},
+        {"--flake-tg", CLI_DOUBLE, &opt.flakes.tg, -100, 100, "C", "ground air temperature (> 0: wet aggregates)"},
+        {"--flake-radius", CLI_DOUBLE, &opt.flakes.radius, 1e-4, 1, "M", "flake radius, m"},
+        {"--shutter", CLI_DOUBLE, &opt.flakes.shutter, 0, 10, "S", "flake motion blur: shutter time, s (0: none)"},
     };
     const cli_command cmd = {"render", "IN.h5 OUT.png [flags]  |  --sequence IN_DIR OUT_DIR [flags]",
                              "Renders the snow cover of a scene (single-scattering volume rendering) to a PNG.",

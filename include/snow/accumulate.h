@@ -24,7 +24,8 @@ enum snow_accumulate_limits {
     SNOW_ACCUMULATE_TEMP_MAX = 100,
     SNOW_ACCUMULATE_WIND_MAX = 10,       /* |wind component|, units of the fall speed */
     SNOW_ACCUMULATE_K_MAX = 65536,       /* ka, kb, voxels */
-    SNOW_ACCUMULATE_SHELTER_MAX = 1024   /* shelter_length, voxels */
+    SNOW_ACCUMULATE_SHELTER_MAX = 1024,  /* shelter_length, voxels */
+    SNOW_ACCUMULATE_CATCH_MAX = 100      /* catch_factor */
 };
 
 typedef struct snow_accumulate_def {
@@ -42,6 +43,11 @@ typedef struct snow_accumulate_def {
     double ka;              /* Ka, characteristic object length, voxels, 1..65536; default 30 */
     double kb;              /* Kb of eq. 6, voxels, 0 (= the grid's nx) or 1..65536; default 0 */
     double slide_threshold; /* migration stops at |F| <= this, units of |g|, 0..10; default 0.3 */
+    double catch_factor;    /* a particle still in motion (moves left, L <= D) is caught only by
+                               snow older than catch_factor * A; one that has used up its moves
+                               rests against snow older than A (the Tc cut-off at Tg = 0,
+                               docs/accumulate.md), 1..100 (1 = one adhesion time for both,
+                               the thesis's literal rule); default 2 */
     int shelter_length;     /* lee eddy: a particle with a solid at or above its height within
                                this many columns upwind feels no wind, voxels, 0..1024
                                (0 = off, the thesis); default 16 */
@@ -55,6 +61,7 @@ typedef struct snow_accumulate_result {
     int64_t lost;             /* particles that left the grid (or spawned inside a solid) */
     double migration_limit;   /* D, voxel moves */
     double adhesion_time;     /* A, time steps */
+    double catch_time;        /* catch_factor * A: the age of snow that catches a moving particle */
     int64_t first_step;       /* step of the first particle */
     int64_t last_step;        /* step of the last particle (= the grid's step afterwards) */
 } snow_accumulate_result;

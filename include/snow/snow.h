@@ -14,5 +14,6 @@
 #include "snow/fall.h"
 #include "snow/melt.h"
 #include "snow/render.h"
+#include "snow/flake.h"
 
 #endif

@@ -14,6 +14,7 @@ from .accumulate import accumulate
 from .fall import FallResult, Snowfall, fall, fall_animation, fall_preset
 from .melt import melt
 from .render import render, render_image, render_montage
+from .flake import Texel, render_flakes, render_scene_flakes
 
 __version__ = _ffi.string(_lib.snow_version()).decode()
 
@@ -30,6 +31,7 @@ __all__ = [
     "AIR", "SNOW", "OBJECT", "GROUND", "Scene", "builtin_scenes", "accumulate", "melt",
     "fall", "fall_animation", "fall_preset", "Snowfall", "FallResult",
     "render", "render_image", "render_montage",
+    "Texel", "render_flakes", "render_scene_flakes",
     "SnowError", "SnowValueError", "SnowFormatError", "SnowLimitError", "SnowUnstableError",
     "SnowIOError", "SnowMemoryError", "SnowStateError", "SnowInternalError",
 ]

@@ -9,7 +9,7 @@ def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.part
                wind=tuple(_DEFAULT.wind), seed=_DEFAULT.seed, reference=bool(_DEFAULT.reference),
                ts=_DEFAULT.ts, td=_DEFAULT.td, alpha=_DEFAULT.alpha, beta=_DEFAULT.beta,
                ka=_DEFAULT.ka, kb=_DEFAULT.kb, slide_threshold=_DEFAULT.slide_threshold,
-               shelter_length=_DEFAULT.shelter_length):
+               catch_factor=_DEFAULT.catch_factor, shelter_length=_DEFAULT.shelter_length):
     """Drops `particles` virtual snow particles on `scene`, in place.
 
     tc, tg: cloud and ground temperatures (degrees C) that set the migration
@@ -17,9 +17,13 @@ def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.part
     kb: the constants of those equations (kb = 0: the grid's nx); wind:
     (east, north, up) in units of the fall speed; shelter_length: columns
     upwind within which a solid at or above a particle cuts its wind (the lee
-    eddy that makes a lee drift; 0 = off); reference: run the plain
+    eddy that makes a lee drift; 0 = off); catch_factor: a particle still
+    moving (moves left) is caught only by snow older than catch_factor * A,
+    one that has used up its moves by snow older than A (1 = one adhesion
+    time for both, the thesis's literal rule); reference: run the plain
     algorithm instead of the fast path (same result). Returns a dict with
-    deposited, lost, migration_limit, adhesion_time, first_step, last_step.
+    deposited, lost, migration_limit, adhesion_time, catch_time, first_step,
+    last_step.
     """
     if not 0 <= int(seed) < 2 ** 64:
         raise SnowValueError(f"seed = {seed} is outside the allowed range 0..2^64-1")
@@ -33,8 +37,10 @@ def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.part
     d.reference = 1 if reference else 0
     d.ts, d.td, d.alpha, d.beta, d.ka, d.kb = ts, td, alpha, beta, ka, kb
     d.slide_threshold = slide_threshold
+    d.catch_factor = catch_factor
     d.shelter_length = shelter_length
     r = ffi.new("snow_accumulate_result *")
     check(lib.snow_accumulate(scene._ptr, ffi.new("snow_accumulate_def *", d), r))
     return {"deposited": r.deposited, "lost": r.lost, "migration_limit": r.migration_limit,
-            "adhesion_time": r.adhesion_time, "first_step": r.first_step, "last_step": r.last_step}
+            "adhesion_time": r.adhesion_time, "catch_time": r.catch_time, "first_step": r.first_step,
+            "last_step": r.last_step}

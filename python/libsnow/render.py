@@ -4,8 +4,10 @@
     scene = libsnow.Scene.builtin("lantern", size=128, snow_depth=4)
     rgb = libsnow.render(scene, width=640, height=480, view="iso")   # (480, 640, 3) uint8
     libsnow.render_image(scene, quality="final").save("lantern.png")
+    rgb = libsnow.render(fallen, flakes=True)   # the /flakes of a snowfall drawn over it (SPEC 6)
 
-Every keyword default below is read from ``snow_render_def_default()``, so
+Every keyword default below is read from ``snow_render_def_default()`` (the
+flake_* ones and shutter from ``snow_flake_grid_def_default()``), so
 Python and C cannot disagree. Positions are metres in the scene frame,
 angles degrees, azimuths compass bearings clockwise from north (+y).
 """
@@ -16,6 +18,7 @@ from ._ffi import ffi, lib
 from .preview import montage
 
 _D = lib.snow_render_def_default()
+_F = lib.snow_flake_grid_def_default()
 
 VIEWS = {"front": lib.SNOW_RENDER_VIEW_FRONT, "iso": lib.SNOW_RENDER_VIEW_ISO, "top": lib.SNOW_RENDER_VIEW_TOP}
 QUALITIES = {"draft": lib.SNOW_RENDER_DRAFT, "final": lib.SNOW_RENDER_FINAL}
@@ -65,6 +68,20 @@ def _make_def(scene, width, height, view, camera, look_at, fov, sun, quality, sp
     return d
 
 
+def _default_options():
+    """The def fields render() copies, at their C defaults."""
+    out = {k: getattr(_D, k) for k in _SCALARS}
+    out.update({k: tuple(getattr(_D, k)) for k in _TRIPLES})
+    return out
+
+
+def render_def(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso", camera=None, look_at=None,
+               fov=_D.camera.fov, sun=None, quality="draft"):
+    """The ``snow_render_def`` (cffi) :func:`render` uses for these camera and
+    sun arguments, every other field at its default."""
+    return _make_def(scene, width, height, view, camera, look_at, fov, sun, quality, None, None, _default_options())
+
+
 def render(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso", camera=None, look_at=None,
            fov=_D.camera.fov, sun=None, quality="draft", spp=None, step=None,
            sky_directions=_D.sky_directions, optical_depth=_D.optical_depth, albedo=_D.albedo, g=_D.g,
@@ -74,7 +91,11 @@ def render(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso",
            grain_period=_D.grain_period, smoothing=_D.smoothing, exposure=_D.exposure,
            empty_space_skipping=_D.empty_space_skipping,
            seed=_D.seed, threads=_D.threads, sun_color=tuple(_D.sun_color), sky_color=tuple(_D.sky_color),
-           object_albedo=tuple(_D.object_albedo), ground_albedo=tuple(_D.ground_albedo), radiance=False):
+           object_albedo=tuple(_D.object_albedo), ground_albedo=tuple(_D.ground_albedo), radiance=False,
+           flakes=False, flake_tc=_F.tc, flake_tg=_F.tg, flake_radius=_F.radius,
+           flake_radius_spread=_F.radius_spread, shutter=_F.shutter, flake_spp=_F.spp,
+           flake_impostor=bool(_F.impostor), flake_impostor_pixels=_F.impostor_pixels,
+           flake_resolution=_F.resolution, flake_seed=_F.seed):
     """Renders `scene`; returns an (height, width, 3) uint8 sRGB array, or
     with ``radiance=True`` the linear radiance as float32 before tone mapping.
 
@@ -83,9 +104,17 @@ def render(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso",
     (azimuth, elevation) in degrees; None takes the scene's melt clock if it
     has one, else the default morning sun. `quality` "draft" or "final" sets
     `step` (voxels) and `spp` unless they are given.
+
+    ``flakes=True`` then draws the scene's falling flakes (/flakes of a
+    snowfall) over the picture with the flake renderer, depth-correct, by
+    ``snow_flake_render_grid`` (the function snowtool render calls): the
+    habit from the cloud and ground temperatures `flake_tc`, `flake_tg`
+    (Nakaya), radius `flake_radius` (m), motion blur `shutter` (s).
     """
     options = {k: v for k, v in locals().items() if k in _SCALARS or k in _TRIPLES}
     d = _make_def(scene, width, height, view, camera, look_at, fov, sun, quality, spp, step, options)
+    if flakes and radiance:
+        raise SnowValueError("flakes=True composites over the 8-bit picture; it cannot be combined with radiance=True")
     if radiance:
         out = np.empty((height, width, 3), dtype=np.float32)
         ctx = ffi.new("snow_render_ctx **")
@@ -98,7 +127,41 @@ def render(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso",
         return out
     out = np.empty((height, width, 3), dtype=np.uint8)
     check(lib.snow_render_image(scene._ptr, d, ffi.from_buffer("uint8_t[]", out, require_writable=True)))
+    if flakes:
+        f = flake_grid_def(tc=flake_tc, tg=flake_tg, radius=flake_radius, radius_spread=flake_radius_spread,
+                           shutter=shutter, spp=flake_spp, impostor=flake_impostor,
+                           impostor_pixels=flake_impostor_pixels, resolution=flake_resolution, seed=flake_seed,
+                           threads=threads)
+        draw_flakes(scene, d, f, out)
     return out
+
+
+def flake_grid_def(*, tc=_F.tc, tg=_F.tg, radius=_F.radius, radius_spread=_F.radius_spread, shutter=_F.shutter,
+                   spp=_F.spp, impostor=bool(_F.impostor), impostor_pixels=_F.impostor_pixels,
+                   resolution=_F.resolution, seed=_F.seed, threads=_F.threads, texel=None, depth=None):
+    """A ``snow_flake_grid_def`` (cffi) for :func:`draw_flakes`; `texel`
+    (libsnow.flake.Texel) and `depth` ((h, w) float32) are borrowed caches
+    and must be kept alive by the caller."""
+    f = ffi.new("snow_flake_grid_def *", lib.snow_flake_grid_def_default())
+    f.tc, f.tg, f.radius, f.radius_spread, f.shutter = tc, tg, radius, radius_spread, shutter
+    f.spp, f.impostor, f.impostor_pixels, f.resolution = spp, int(bool(impostor)), impostor_pixels, resolution
+    f.seed, f.threads = seed, threads
+    if texel is not None:
+        f.texel = texel._ptr
+    if depth is not None:
+        f.depth = ffi.from_buffer("float[]", depth)
+    return f
+
+
+def draw_flakes(scene, rdef, fdef, rgb, stats=None):
+    """Composites the falling /flakes of `scene` over `rgb` ((h, w, 3) uint8,
+    the picture through ``rdef.camera``) in place with
+    ``snow_flake_render_grid``; fills the dict `stats` if given."""
+    st = ffi.new("snow_flake_stats *")
+    check(lib.snow_flake_render_grid(scene._ptr, rdef, fdef, ffi.from_buffer("uint8_t[]", rgb, require_writable=True),
+                                     st))
+    if stats is not None:
+        stats.update({k: getattr(st, k) for k in ("visible", "marched", "impostors", "tile_entries")})
 
 
 def render_image(scene, **kwargs):

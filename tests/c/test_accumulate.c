@@ -214,6 +214,7 @@ START_TEST(snow_laid_A_steps_ago_is_not_sticky_and_A_plus_1_is)
         snow_accumulate_def d = snow_accumulate_def_default();
         d.reference = reference;
         d.kb = 2; /* A = 4 * 3^(0.2 (5 - 0)) = 12 */
+        d.catch_factor = 1.0; /* one age for moving and resting particles: the thesis's rule */
         const double A = snow_accumulate_adhesion_time(&d, 5);
         ck_assert_double_eq_tol(A, 12.0, 1e-12);
         for (int extra = 0; extra <= 1; ++extra) {
@@ -222,9 +223,9 @@ START_TEST(snow_laid_A_steps_ago_is_not_sticky_and_A_plus_1_is)
             acc_world_init(&w, g, &d);
             ck_assert_int_eq(acc_world_prepare(&w), SNOW_OK);
             int64_t t = 10 + 12 + extra;
-            ck_assert_int_eq(acc_touches_sticky(&w, 1, 0, 9, t), extra);
-            ck_assert_int_eq(acc_touches_sticky(&w, 1, 0, 8, t), extra);
-            ck_assert_int_eq(acc_touches_sticky(&w, 2, 0, 8, t), 0); /* two voxels away */
+            ck_assert_int_eq(acc_touches_older(&w, 1, 0, 9, t, w.adhesion_steps), extra);
+            ck_assert_int_eq(acc_touches_older(&w, 1, 0, 8, t, w.adhesion_steps), extra);
+            ck_assert_int_eq(acc_touches_older(&w, 2, 0, 8, t, w.adhesion_steps), 0); /* two voxels away */
             acc_particle_from(&w, t, 1, 0, 11);
             if (extra) {
                 /* Caught at first contact (z = 9, diagonally above the sticky
@@ -237,6 +238,38 @@ START_TEST(snow_laid_A_steps_ago_is_not_sticky_and_A_plus_1_is)
                 for (int z = 2; z < 12; ++z)
                     ck_assert_uint_eq(g->material[snow_index(g, 1, 0, z)], SNOW_AIR);
             }
+            acc_world_release(&w);
+            snow_grid_free(g);
+        }
+    }
+}
+END_TEST
+
+/* The default catch_factor 2: the falling particle beside the wall still has
+ * all its moves, so snow older than A (but not 2A) lets it pass; snow older
+ * than 2A catches it (docs/accumulate.md, the Tc cut-off). */
+START_TEST(a_moving_particle_is_caught_only_by_snow_older_than_catch_factor_A)
+{
+    for (int reference = 0; reference <= 1; ++reference) {
+        snow_accumulate_def d = snow_accumulate_def_default();
+        d.reference = reference;
+        d.kb = 2; /* A = 12 */
+        ck_assert_double_eq(d.catch_factor, 2.0);
+        static const int ages[3] = {13, 24, 25}; /* A + 1: passes; 2A: passes; 2A + 1: caught */
+        for (int k = 0; k < 3; ++k) {
+            snow_grid *g = sticky_wall();
+            acc_world w;
+            acc_world_init(&w, g, &d);
+            ck_assert_int_eq(acc_world_prepare(&w), SNOW_OK);
+            ck_assert_double_eq_tol(w.catch_time, 24.0, 1e-12);
+            ck_assert_int_eq(w.catch_steps, 24);
+            ck_assert_int_eq(w.adhesion_steps, 12);
+            int64_t t = 10 + ages[k];
+            acc_particle_from(&w, t, 1, 0, 11);
+            int caught = ages[k] > 24;
+            ck_assert_uint_eq(g->material[snow_index(g, 1, 0, 8)], caught ? SNOW_SNOW : SNOW_AIR);
+            for (int z = 2; z < 12; ++z)
+                if (z != 8) ck_assert_uint_eq(g->material[snow_index(g, 1, 0, z)], SNOW_AIR);
             acc_world_release(&w);
             snow_grid_free(g);
         }
@@ -409,7 +442,7 @@ START_TEST(bad_parameters_are_refused_with_their_name)
         {"tc", &d.tc, 150}, {"tg", &d.tg, NAN}, {"ts", &d.ts, -1e3}, {"td", &d.td, INFINITY},
         {"alpha", &d.alpha, 11}, {"beta", &d.beta, -11}, {"ka", &d.ka, 0.5}, {"kb", &d.kb, 0.5},
         {"slide_threshold", &d.slide_threshold, -0.1}, {"wind[2]", &d.wind[2], 1.0},
-        {"wind[0]", &d.wind[0], 11},
+        {"wind[0]", &d.wind[0], 11}, {"catch_factor", &d.catch_factor, 0.5}, {"catch_factor", &d.catch_factor, 101},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         d = snow_accumulate_def_default();
@@ -465,6 +498,7 @@ Suite *make_suite(void)
     tcase_add_test(c, edge_of_a_flat_top_slides_and_its_inside_does_not);
     tcase_add_test(c, a_particle_at_the_foot_of_a_wall_stays_there);
     tcase_add_test(c, snow_laid_A_steps_ago_is_not_sticky_and_A_plus_1_is);
+    tcase_add_test(c, a_moving_particle_is_caught_only_by_snow_older_than_catch_factor_A);
     tcase_add_test(c, mass_accounting_and_no_overlap);
     tcase_add_test(c, fast_path_equals_reference_on_several_scenes);
     tcase_add_test(c, same_grid_for_one_and_two_threads_and_any_rerun);

@@ -12,7 +12,7 @@ def test_python_defaults_are_the_c_defaults():
     d = lib.snow_accumulate_def_default()
     params = inspect.signature(libsnow.accumulate).parameters
     for name in ("tc", "tg", "particles", "seed", "ts", "td", "alpha", "beta", "ka", "kb", "slide_threshold",
-                 "shelter_length"):
+                 "catch_factor", "shelter_length"):
         assert params[name].default == getattr(d, name), name
     assert tuple(params["wind"].default) == tuple(d.wind)
     assert params["reference"].default == bool(d.reference)
@@ -122,7 +122,7 @@ def test_snowtool_accumulate_bad_input(snowtool, tmp_path):
     assert proc.returncode == 2
     proc = snowtool("accumulate", "--help", check=0)
     for flag in ("--tc", "--tg", "--particles", "--wind", "--seed", "--reference", "--ts", "--td",
-                 "--alpha", "--beta", "--ka", "--kb", "--slide-threshold", "--shelter"):
+                 "--alpha", "--beta", "--ka", "--kb", "--slide-threshold", "--catch-factor", "--shelter"):
         assert flag in proc.stdout
 
 
@@ -145,7 +145,8 @@ def test_fast_equals_reference_on_random_scenes():
                   kb=float(rng.integers(1, 12)), seed=int(rng.integers(0, 1000)),
                   wind=(float(rng.uniform(-2, 2)), float(rng.uniform(-2, 2)), float(rng.uniform(-1, 0.5)))
                   if windy else (0.0, 0.0, 0.0),
-                  shelter_length=int(rng.integers(0, 10)), slide_threshold=float(rng.uniform(0, 0.8)))
+                  shelter_length=int(rng.integers(0, 10)), slide_threshold=float(rng.uniform(0, 0.8)),
+                  catch_factor=float(rng.uniform(1, 3)))
         a = libsnow.Scene.from_arrays(m, deposit_step=dep)
         b = a.copy()
         assert libsnow.accumulate(a, **kw) == libsnow.accumulate(b, reference=True, **kw)

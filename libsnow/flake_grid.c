@@ -1,0 +1,240 @@
+/* The falling flakes stored in a grid (/flakes of a snowfall, SPEC 3.2)
+ * drawn over the grid's snow-cover picture with the flake renderer (SPEC
+ * section 6). snowtool render, snowtool fall --frames and Python's
+ * libsnow.render(..., flakes=True) all go through snow_flake_render_grid,
+ * so the reading of /flakes, the depth test and the habit choice exist
+ * once. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "flake_internal.h"
+
+snow_flake_grid_def snow_flake_grid_def_default(void)
+{
+    const snow_flake_render_def r = snow_flake_render_def_default();
+    const snow_flake_texel_def t = snow_flake_texel_def_default();
+    snow_flake_grid_def d;
+    memset(&d, 0, sizeof d);
+    d.tc = -14.0; /* dendrites, the picture-book snowflake (Nakaya) */
+    d.tg = -5.0;  /* dry snow at the ground */
+    d.radius = r.radius;
+    d.radius_spread = r.radius_spread;
+    d.shutter = r.shutter;
+    d.spp = r.spp;
+    d.impostor = 1;
+    d.impostor_pixels = r.impostor_pixels;
+    d.resolution = t.resolution;
+    d.texel = NULL;
+    d.depth = NULL;
+    d.seed = r.seed;
+    d.threads = 0;
+    d.cookie = SNOW_COOKIE;
+    return d;
+}
+
+static snow_status check_range(const char *what, double v, double lo, double hi)
+{
+    SNOW_RETURN_IF(!snow_is_finite(v) || v < lo || v > hi, SNOW_ERR_ARGUMENT,
+                   "flake grid: %s = %g is outside the allowed range %g..%g", what, v, lo, hi);
+    return SNOW_OK;
+}
+
+/* Range checks of the fields this file uses itself; the rest are checked
+ * by the functions they are passed to (model, texel, render defs). */
+static snow_status check_grid_def(const snow_flake_grid_def *d)
+{
+    SNOW_CHECK_DEF(d, "snow_flake_grid_def");
+    SNOW_FORWARD(check_range("tc (degrees C)", d->tc, -100.0, 100.0));
+    SNOW_FORWARD(check_range("tg (degrees C)", d->tg, -100.0, 100.0));
+    SNOW_RETURN_IF(!(d->radius > 0.0 && d->radius <= 1.0), SNOW_ERR_ARGUMENT,
+                   "flake grid: radius = %g m is outside the allowed range (0, 1]", d->radius);
+    SNOW_FORWARD(check_range("radius_spread", d->radius_spread, 0.0, 0.9));
+    SNOW_FORWARD(check_range("shutter (s)", d->shutter, 0.0, 10.0));
+    SNOW_RETURN_IF(d->spp < 1 || d->spp > SNOW_FLAKE_SPP_MAX, SNOW_ERR_ARGUMENT,
+                   "flake grid: spp = %d is outside the allowed range 1..%d", d->spp, SNOW_FLAKE_SPP_MAX);
+    SNOW_RETURN_IF(d->impostor != 0 && d->impostor != 1, SNOW_ERR_ARGUMENT,
+                   "flake grid: impostor = %d must be 0 or 1", d->impostor);
+    SNOW_FORWARD(check_range("impostor_pixels", d->impostor_pixels, 0.0, 64.0));
+    SNOW_RETURN_IF(d->resolution < SNOW_FLAKE_RESOLUTION_MIN || d->resolution > SNOW_FLAKE_RESOLUTION_MAX ||
+                       d->resolution % 2 == 0,
+                   SNOW_ERR_ARGUMENT, "flake grid: resolution = %d must be odd and in %d..%d", d->resolution,
+                   SNOW_FLAKE_RESOLUTION_MIN, SNOW_FLAKE_RESOLUTION_MAX);
+    SNOW_RETURN_IF(d->threads < 0 || d->threads > 1024, SNOW_ERR_ARGUMENT,
+                   "flake grid: threads = %d is outside the allowed range 0..1024", d->threads);
+    return SNOW_OK;
+}
+
+static snow_status habit(const snow_flake_grid_def *d, snow_flake_model_def *model)
+{
+    *model = snow_flake_model_def_default();
+    return snow_flake_model_for_temperature(d->tc, d->tg, model);
+}
+
+snow_status snow_flake_grid_texel(const snow_flake_grid_def *def, snow_flake_texel **out)
+{
+    SNOW_RETURN_IF(out == NULL, SNOW_ERR_ARGUMENT, "flake grid: texel output pointer is NULL");
+    *out = NULL;
+    SNOW_FORWARD(check_grid_def(def));
+    snow_flake_model_def model;
+    SNOW_FORWARD(habit(def, &model));
+    snow_flake_texel_def tdef = snow_flake_texel_def_default();
+    tdef.resolution = def->resolution;
+    tdef.threads = def->threads;
+    snow_flake_texel *full = NULL;
+    SNOW_FORWARD(snow_flake_texel_create(&model, &tdef, &full));
+    snow_status rc = snow_flake_texel_compress(full, out);
+    snow_flake_texel_free(full);
+    return rc;
+}
+
+snow_status snow_flake_grid_render_def(const snow_render_def *rdef, const snow_flake_grid_def *fdef,
+                                       snow_flake_render_def *out)
+{
+    SNOW_CHECK_DEF(rdef, "snow_render_def");
+    SNOW_FORWARD(check_grid_def(fdef));
+    SNOW_RETURN_IF(out == NULL, SNOW_ERR_ARGUMENT, "flake grid: render def output pointer is NULL");
+    snow_flake_render_def d = snow_flake_render_def_default();
+    if (fdef->texel != NULL) {
+        snow_flake_texel_info info;
+        SNOW_FORWARD(snow_flake_texel_get_info(fdef->texel, &info));
+        d.type = info.type;
+    } else {
+        snow_flake_model_def model;
+        SNOW_FORWARD(habit(fdef, &model));
+        d.type = model.type;
+    }
+    /* The sun of the snow-cover picture lights the flakes too; the flake
+     * radiance scales keep their own defaults because the snow-cover image
+     * is auto-exposed (docs/flake.md). */
+    d.sun_azimuth = rdef->sun_azimuth;
+    d.sun_elevation = rdef->sun_elevation;
+    d.radius = fdef->radius;
+    d.radius_spread = fdef->radius_spread;
+    d.shutter = fdef->shutter;
+    d.spp = fdef->spp;
+    d.impostor_pixels = fdef->impostor ? fdef->impostor_pixels : 0.0;
+    d.seed = fdef->seed;
+    d.threads = fdef->threads;
+    d.progress = fdef->progress;
+    *out = d;
+    return SNOW_OK;
+}
+
+/* /name with the given dtype and shape [n] or [n, 3]; *n is set by the
+ * first array read (n < 0) and checked against by the others. */
+static snow_status flakes_array(const snow_grid *grid, const char *name, snow_dtype want, int columns, int64_t *n,
+                                const void **out)
+{
+    snow_dtype dtype;
+    int ndim;
+    int64_t shape[4];
+    *out = snow_grid_array(grid, name, &dtype, &ndim, shape);
+    SNOW_RETURN_IF(*out == NULL, SNOW_ERR_STATE,
+                   "flake grid: the grid has no /%s (run a snowfall first: snowtool fall)", name);
+    SNOW_RETURN_IF(dtype != want, SNOW_ERR_FORMAT, "flake grid: /%s has dtype %d, expected %s", name, (int)dtype,
+                   want == SNOW_DTYPE_F32 ? "f32" : "u8");
+    const int want_ndim = columns > 1 ? 2 : 1;
+    SNOW_RETURN_IF(ndim != want_ndim || (columns > 1 && shape[1] != columns), SNOW_ERR_FORMAT,
+                   "flake grid: /%s must have shape [n%s], got %d dimensions", name, columns > 1 ? ", 3" : "", ndim);
+    SNOW_RETURN_IF(*n >= 0 && shape[0] != *n, SNOW_ERR_FORMAT,
+                   "flake grid: /%s has %lld rows but /flakes/position has %lld", name, (long long)shape[0],
+                   (long long)*n);
+    *n = shape[0];
+    return SNOW_OK;
+}
+
+/* The falling flakes, packed: position and velocity [m][3] and their
+ * index in /flakes as the id that keys each flake's rotation and radius, so
+ * a flake keeps its look while others land. */
+static snow_status falling_flakes(const snow_grid *grid, float **pos, float **vel, int64_t **ids, int64_t *count)
+{
+    const void *p, *v, *l;
+    int64_t n = -1;
+    SNOW_FORWARD(flakes_array(grid, "flakes/position", SNOW_DTYPE_F32, 3, &n, &p));
+    SNOW_FORWARD(flakes_array(grid, "flakes/velocity", SNOW_DTYPE_F32, 3, &n, &v));
+    SNOW_FORWARD(flakes_array(grid, "flakes/landed", SNOW_DTYPE_U8, 1, &n, &l));
+    const float *ps = p, *vs = v;
+    const uint8_t *landed = l;
+    int64_t m = 0;
+    for (int64_t i = 0; i < n; ++i) m += landed[i] == 0;
+    size_t bytes = (size_t)(m > 0 ? m : 1) * 3 * sizeof(float);
+    *pos = malloc(bytes);
+    *vel = malloc(bytes);
+    *ids = malloc((size_t)(m > 0 ? m : 1) * sizeof **ids);
+    if (*pos == NULL || *vel == NULL || *ids == NULL) {
+        free(*pos), free(*vel), free(*ids);
+        *pos = *vel = NULL;
+        *ids = NULL;
+        return snow_fail(SNOW_ERR_NOMEM, "flake grid: out of memory for %lld flakes", (long long)m);
+    }
+    int64_t j = 0;
+    for (int64_t i = 0; i < n; ++i) {
+        if (landed[i]) continue;
+        memcpy(*pos + 3 * j, ps + 3 * i, 3 * sizeof(float));
+        memcpy(*vel + 3 * j, vs + 3 * i, 3 * sizeof(float));
+        (*ids)[j++] = i;
+    }
+    *count = m;
+    return SNOW_OK;
+}
+
+snow_status snow_flake_render_grid(const snow_grid *grid, const snow_render_def *rdef,
+                                   const snow_flake_grid_def *fdef, uint8_t *rgb, snow_flake_stats *stats)
+{
+    SNOW_RETURN_IF(grid == NULL || rgb == NULL, SNOW_ERR_ARGUMENT, "flake grid: grid or image is NULL");
+    snow_flake_render_def d;
+    SNOW_FORWARD(snow_flake_grid_render_def(rdef, fdef, &d));
+    float *pos = NULL, *vel = NULL;
+    int64_t *ids = NULL, count = 0;
+    SNOW_FORWARD(falling_flakes(grid, &pos, &vel, &ids, &count));
+    const snow_render_camera *cam = &rdef->camera;
+    float *depth = NULL;
+    snow_flake_texel *built = NULL;
+    snow_status rc = SNOW_OK;
+    if (fdef->depth == NULL) {
+        depth = malloc((size_t)cam->width * (size_t)cam->height * sizeof *depth);
+        rc = depth == NULL ? snow_fail(SNOW_ERR_NOMEM, "flake grid: out of memory for a %dx%d depth buffer",
+                                       cam->width, cam->height)
+                           : snow_flake_depth(grid, cam, depth);
+    }
+    /* Without falling flakes the picture stays as it is: no texel to build. */
+    if (rc == SNOW_OK && count == 0 && stats != NULL) memset(stats, 0, sizeof *stats);
+    if (rc == SNOW_OK && count > 0 && fdef->texel == NULL) rc = snow_flake_grid_texel(fdef, &built);
+    if (rc == SNOW_OK && count > 0) {
+        d.texels[d.type] = fdef->texel != NULL ? fdef->texel : built;
+        snow_flake_scene scene = {count, pos, vel, NULL, NULL, NULL, ids};
+        rc = snow_flake_render_srgb(&d, &scene, cam, rgb, fdef->depth != NULL ? fdef->depth : depth, stats);
+    }
+    snow_flake_texel_free(built);
+    free(depth);
+    free(pos);
+    free(vel);
+    free(ids);
+    return rc;
+}
+
+snow_status snow_flake_grid_set_fall(snow_grid *grid, const snow_fall *sim)
+{
+    SNOW_RETURN_IF(grid == NULL || sim == NULL, SNOW_ERR_ARGUMENT, "flake grid: grid or snowfall is NULL");
+    const int64_t n = snow_fall_flake_count(sim);
+    const double *p = snow_fall_positions(sim), *v = snow_fall_velocities(sim);
+    const uint8_t *state = snow_fall_states(sim);
+    size_t m = (size_t)(n > 0 ? n : 1);
+    float *pos = malloc(m * 3 * sizeof *pos), *vel = malloc(m * 3 * sizeof *vel);
+    uint8_t *landed = malloc(m);
+    snow_status rc = SNOW_OK;
+    if (pos == NULL || vel == NULL || landed == NULL) {
+        rc = snow_fail(SNOW_ERR_NOMEM, "flake grid: out of memory for %lld flakes", (long long)n);
+    } else {
+        for (int64_t i = 0; i < 3 * n; ++i) pos[i] = (float)p[i], vel[i] = (float)v[i];
+        for (int64_t i = 0; i < n; ++i) landed[i] = state[i] != SNOW_FLAKE_FALLING;
+        const int64_t s3[2] = {n, 3}, s1[1] = {n};
+        rc = snow_grid_set_array(grid, "flakes/position", SNOW_DTYPE_F32, 2, s3, pos);
+        if (rc == SNOW_OK) rc = snow_grid_set_array(grid, "flakes/velocity", SNOW_DTYPE_F32, 2, s3, vel);
+        if (rc == SNOW_OK) rc = snow_grid_set_array(grid, "flakes/landed", SNOW_DTYPE_U8, 1, s1, landed);
+    }
+    free(pos);
+    free(vel);
+    free(landed);
+    return rc;
+}
