@@ -71,19 +71,22 @@ main_job() {
   "$venv/bin/python" -m libsnow.preview out/lantern.h5 out/lantern.png --elevation 20
   log "snowfall (SPEC 3): storm frames, calm and storm GIFs"
   "$tool" fall out/lantern.h5 out/lantern_fall.h5 --preset storm --flakes 4000 --steps 200 \
-    --frames out/fall_frames --frame-every 20
+    --frames out/fall_frames --frame-every 20 --flake-radius 0.008 --shutter 0.02
   "$venv/bin/python" -m libsnow.fall_gif out/lantern.h5 out/fall_calm.gif --preset calm
   "$venv/bin/python" -m libsnow.fall_gif out/lantern.h5 out/fall_storm.gif --preset storm
+  log "falling flakes (SPEC 6): the snowfall's flakes over the snow cover; calm and storm animations"
+  "$tool" render out/lantern_fall.h5 out/lantern_fall_render.png --width 1280 --height 720 \
+    --flake-radius 0.006 --shutter 0.02
+  "$venv/bin/python" bench/render_flakes/animations.py out
   log "accumulation (SPEC 4): 200k virtual snow particles on the lantern"
   "$tool" accumulate out/lantern_fall.h5 out/lantern_acc.h5 --tc -10 --tg 2 --particles 200000 --seed 1
   "$venv/bin/python" -m libsnow.preview out/lantern_acc.h5 out/lantern_acc.png --elevation 20
   log "melt (SPEC 5): the sun preset (thesis Table 1) on the accumulated lantern, 81 steps"
   "$tool" melt out/lantern_acc.h5 out/lantern_melt.h5 --preset sun --frames out/melt_frames
   log "render (SPEC 7): the snow cover before and after the melt, and the melt sequence"
-  "$tool" render out/lantern_acc.h5 out/lantern_acc_render.png --width 1280 --height 720 --quality final
-  "$tool" render out/lantern_melt.h5 out/lantern_melt_render.png --width 1280 --height 720 --quality final
-  mkdir -p out/melt_png
-  "$tool" render --sequence out/melt_frames out/melt_png --width 480 --height 360 --quiet
+  "$tool" render out/lantern_acc.h5 out/lantern_acc_render.png --width 1280 --height 720 --quality final --no-flakes
+  "$tool" render out/lantern_melt.h5 out/lantern_melt_render.png --width 1280 --height 720 --quality final --no-flakes
+  "$tool" render --sequence out/melt_frames out/melt_png --width 480 --height 360 --no-flakes --quiet
   log "thesis Fig. 12 and Fig. 13: the sun and radiation presets on their own scenes"
   "$tool" scene lantern --size 128 --snow-depth 10 -o out/fig12_lantern.h5 --quiet
   "$tool" melt out/fig12_lantern.h5 out/fig12_sun.h5 --preset sun

@@ -202,9 +202,17 @@ int cli_exit_code(snow_status status)
     }
 }
 
+/* The library's message, less a leading "<cmd>: " that would repeat ours. */
+static const char *stage_message(const char *cmd)
+{
+    const char *msg = snow_last_error();
+    size_t n = strlen(cmd);
+    return strncmp(msg, cmd, n) == 0 && msg[n] == ':' && msg[n + 1] == ' ' ? msg + n + 2 : msg;
+}
+
 int cli_report(const char *cmd, snow_status status)
 {
-    fprintf(stderr, "snowtool %s: %s\n", cmd, snow_last_error());
+    fprintf(stderr, "snowtool %s: %s\n", cmd, stage_message(cmd));
     return cli_exit_code(status);
 }
 

@@ -1,10 +1,8 @@
 /* snowtool fall IN.h5 OUT.h5 [flags]: snowfall through the vortex field
  * (SPEC 3); writes /flakes, /landings, /vortices and a history entry.
  * --frames DIR draws the snowfall with the renderers (cmd_fall_frames.c). */
-#include <errno.h>
 #include <stdio.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "cli.h"
 #include "cmd_fall_frames.h"
@@ -29,20 +27,6 @@ static const char *find_preset(int argc, char **argv)
         if (strncmp(argv[i], "--preset=", 9) == 0) return argv[i] + 9;
     }
     return NULL;
-}
-
-static int prepare_frames_dir(const char *dir)
-{
-    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
-        fprintf(stderr, "snowtool fall: --frames %s: cannot create the folder (%s)\n", dir, strerror(errno));
-        return EXIT_USAGE;
-    }
-    struct stat st;
-    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
-        fprintf(stderr, "snowtool fall: --frames %s is not a folder\n", dir);
-        return EXIT_USAGE;
-    }
-    return EXIT_OK;
 }
 
 int cmd_fall(int argc, char **argv)
@@ -130,7 +114,7 @@ int cmd_fall(int argc, char **argv)
     const char *input = common.positional[0], *output = common.positional[1];
     rc = cli_check_output("fall", output);
     if (rc != EXIT_OK) return rc;
-    if (frames_dir != NULL && (rc = prepare_frames_dir(frames_dir)) != EXIT_OK) return rc;
+    if (frames_dir != NULL && (rc = cli_prepare_dir("fall", "--frames", frames_dir)) != EXIT_OK) return rc;
     cli_apply_threads(&common);
 
     snow_grid *grid = NULL;

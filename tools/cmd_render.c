@@ -294,6 +294,7 @@ int cmd_render(int argc, char **argv)
     const char *out = common.positional[opt.sequence ? 0 : 1];
     char first[4096];
     snprintf(first, sizeof first, "%s/frame_0000.png", out);
+    if (opt.sequence && (rc = cli_prepare_dir("render", "--sequence OUT_DIR", out)) != EXIT_OK) return rc;
     rc = cli_check_output("render", opt.sequence ? first : out);
     if (rc != EXIT_OK) return rc;
     if (opt.sequence) return run_sequence(opt.sequence, out, &def, &opt, &common);
