@@ -85,14 +85,14 @@ main_job() {
   "$tool" melt out/lantern_acc.h5 out/lantern_melt.h5 --preset sun --frames out/melt_frames
   log "render (SPEC 7): the snow cover before and after the melt, and the melt sequence"
   "$tool" render out/lantern_acc.h5 out/lantern_acc_render.png --width 1280 --height 720 --quality final --no-flakes
-  "$tool" render out/lantern_melt.h5 out/lantern_melt_render.png --width 1280 --height 720 --quality final --no-flakes
+  "$tool" render out/lantern_melt.h5 out/lantern_melt_render.png --width 1280 --height 720 --quality final --no-flakes --sun 150,35
   "$tool" render --sequence out/melt_frames out/melt_png --width 480 --height 360 --no-flakes --quiet
   log "thesis Fig. 12 and Fig. 13: the sun and radiation presets on their own scenes"
   "$tool" scene lantern --size 128 --snow-depth 10 -o out/fig12_lantern.h5 --quiet
   "$tool" melt out/fig12_lantern.h5 out/fig12_sun.h5 --preset sun
   "$tool" scene cylinder --size 64 --snow-depth 10 -o out/fig13_cylinder.h5 --quiet
   "$tool" melt out/fig13_cylinder.h5 out/fig13_radiation.h5 --preset radiation
-  "$tool" render out/fig12_sun.h5 out/fig12_sun.png --width 960 --height 720 --quality final --quiet
+  "$tool" render out/fig12_sun.h5 out/fig12_sun.png --width 960 --height 720 --quality final --sun 150,35 --quiet
   "$tool" render out/fig13_radiation.h5 out/fig13_radiation.png --width 960 --height 720 --quality final --quiet
   log "done: pictures in out/"
 }
