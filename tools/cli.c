@@ -160,7 +160,11 @@ int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common)
         int rc = apply(cmd->name, f, target, value);
         if (rc != EXIT_OK) return rc;
     }
-    if (!common->help && common->positional_count < cmd->positional_min) {
+    if (common->help) {
+        cli_print_help(cmd);
+        return EXIT_OK;
+    }
+    if (common->positional_count < cmd->positional_min) {
         fprintf(stderr, "snowtool %s: missing arguments (usage: snowtool %s %s)\n", cmd->name, cmd->name, cmd->usage);
         return EXIT_USAGE;
     }

@@ -43,8 +43,8 @@ typedef struct cli_common {
 } cli_common;
 
 /* Parses argv (after the subcommand name). Returns EXIT_OK, or EXIT_USAGE
- * after printing what is wrong. Sets common->help if --help was given (the
- * caller prints cli_print_help and exits 0). */
+ * after printing what is wrong. With --help it prints the help, sets
+ * common->help and returns EXIT_OK: the caller may add to it, then exits 0. */
 int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common);
 void cli_print_help(const cli_command *cmd);
 

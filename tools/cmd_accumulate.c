@@ -40,11 +40,7 @@ int cmd_accumulate(int argc, char **argv)
                              2, 2, flags, (int)(sizeof flags / sizeof flags[0])};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
-    if (rc != EXIT_OK) return rc;
-    if (common.help) {
-        cli_print_help(&cmd);
-        return EXIT_OK;
-    }
+    if (rc != EXIT_OK || common.help) return rc;
     if (def.wind[2] > 0.9) {
         fprintf(stderr, "snowtool accumulate: --wind up component %g must be <= 0.9 (particles must descend)\n",
                 def.wind[2]);

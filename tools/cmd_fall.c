@@ -87,11 +87,7 @@ int cmd_fall(int argc, char **argv)
                              flags, (int)(sizeof flags / sizeof flags[0])};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
-    if (rc != EXIT_OK) return rc;
-    if (common.help) {
-        cli_print_help(&cmd);
-        return EXIT_OK;
-    }
+    if (rc != EXIT_OK || common.help) return rc;
     def.integrator = snow_fall_integrator_parse(integrator);
     if (def.integrator < 0) {
         fprintf(stderr, "snowtool fall: --integrator %s is unknown (allowed: euler, semi-implicit, exponential, rk4)\n",

@@ -58,11 +58,7 @@ int cmd_info(int argc, char **argv)
     const cli_command cmd = {"info", "FILE.h5 [--xdmf OUT.xmf]", "Describes a scene file.", 1, 1, flags, 1};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
-    if (rc != EXIT_OK) return rc;
-    if (common.help) {
-        cli_print_help(&cmd);
-        return EXIT_OK;
-    }
+    if (rc != EXIT_OK || common.help) return rc;
     snow_grid *grid = NULL;
     if (xdmf != NULL && (rc = cli_check_output("info", xdmf)) != EXIT_OK) return rc;
     rc = cli_load("info", common.positional[0], &grid);

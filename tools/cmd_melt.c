@@ -110,7 +110,6 @@ int cmd_melt(int argc, char **argv)
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK) return rc;
     if (common.help) {
-        cli_print_help(&cmd);
         double cond, update;
         if (snow_melt_explicit_limits(&def, 0.02, &cond, &update) == SNOW_OK)
             printf("\nexplicit limits at d = 0.02 m with these values: conduction %.0f s, whole update %.0f s\n", cond,

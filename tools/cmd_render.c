@@ -243,11 +243,7 @@ int cmd_render(int argc, char **argv)
                              1, 2, flags, (int)(sizeof flags / sizeof flags[0])};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
-    if (rc != EXIT_OK) return rc;
-    if (common.help) {
-        cli_print_help(&cmd);
-        return EXIT_OK;
-    }
+    if (rc != EXIT_OK || common.help) return rc;
     int want = opt.sequence ? 1 : 2;
     if (common.positional_count != want) {
         fprintf(stderr, "snowtool render: %s (usage: snowtool render %s)\n",

@@ -24,7 +24,6 @@ int cmd_scene(int argc, char **argv)
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK) return rc;
     if (common.help) {
-        cli_print_help(&cmd);
         printf("\nscenes:\n");
         for (int i = 0; i < snow_scene_count(); ++i)
             printf("  %-10s %s\n", snow_scene_name(i), snow_scene_description(i));

@@ -24,3 +24,14 @@ snow_grid *test_grid_new(int nx, int ny, int nz, double d)
     ck_assert_msg(snow_grid_create(&def, &g) == SNOW_OK, "%s", snow_last_error());
     return g;
 }
+
+snow_grid *test_scene_new(const char *name, int size, int snow_depth)
+{
+    snow_scene_def def = snow_scene_def_default();
+    def.name = name;
+    def.size = size;
+    def.snow_depth = snow_depth;
+    snow_grid *g = NULL;
+    ck_assert_msg(snow_scene_build(&def, &g) == SNOW_OK, "%s", snow_last_error());
+    return g;
+}

@@ -11,6 +11,9 @@ Suite *make_suite(void);
 /* A new all-AIR grid of nx*ny*nz voxels of edge d metres (asserts success). */
 snow_grid *test_grid_new(int nx, int ny, int nz, double d);
 
+/* A built-in scene (asserts success). */
+snow_grid *test_scene_new(const char *name, int size, int snow_depth);
+
 /* A scratch path under the test's working folder. */
 #define SNOW_TEST_PATH(name) ("scratch_" name)
 

@@ -13,17 +13,6 @@
 #include "check_suite.h"
 #include "internal.h"
 
-static snow_grid *build(const char *name, int size, int depth)
-{
-    snow_scene_def def = snow_scene_def_default();
-    def.name = name;
-    def.size = size;
-    def.snow_depth = depth;
-    snow_grid *g = NULL;
-    ck_assert_msg(snow_scene_build(&def, &g) == SNOW_OK, "%s", snow_last_error());
-    return g;
-}
-
 static snow_grid *empty(int nx, int ny, int nz)
 {
     snow_grid_def def = snow_grid_def_default();
@@ -281,7 +270,7 @@ END_TEST
 
 START_TEST(mass_accounting_and_no_overlap)
 {
-    snow_grid *g = build("lantern", 40, 1);
+    snow_grid *g = test_scene_new("lantern", 40, 1);
     snow_grid *before;
     ck_assert_int_eq(snow_grid_clone(g, &before), SNOW_OK);
     snow_accumulate_def d = snow_accumulate_def_default();
@@ -336,7 +325,7 @@ START_TEST(fast_path_equals_reference_on_several_scenes)
         {"ground", 24, 0, -20, 5, {0, 0, 0}},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
-        snow_grid *fast = build(cases[i].scene, cases[i].size, cases[i].depth), *ref;
+        snow_grid *fast = test_scene_new(cases[i].scene, cases[i].size, cases[i].depth), *ref;
         ck_assert_int_eq(snow_grid_clone(fast, &ref), SNOW_OK);
         snow_accumulate_def d = snow_accumulate_def_default();
         d.particles = 5000;
@@ -367,7 +356,7 @@ START_TEST(same_grid_for_one_and_two_threads_and_any_rerun)
     const int threads[3] = {1, 2, 2};
     for (int k = 0; k < 3; ++k) {
         omp_set_num_threads(threads[k]);
-        runs[k] = build("post", 32, 0);
+        runs[k] = test_scene_new("post", 32, 0);
         snow_accumulate_def d = snow_accumulate_def_default();
         d.particles = 4000;
         d.tg = 5;
@@ -385,7 +374,7 @@ END_TEST
 
 START_TEST(a_second_run_appends_and_continues_the_steps)
 {
-    snow_grid *once = build("post", 32, 0), *twice = build("post", 32, 0);
+    snow_grid *once = test_scene_new("post", 32, 0), *twice = test_scene_new("post", 32, 0);
     snow_accumulate_def d = snow_accumulate_def_default();
     d.particles = 3000;
     snow_accumulate_result r1, r2;
@@ -414,7 +403,7 @@ static int stop_at_half(void *user, const char *stage, int64_t done, int64_t tot
 
 START_TEST(progress_is_reported_and_can_interrupt)
 {
-    snow_grid *g = build("post", 24, 0);
+    snow_grid *g = test_scene_new("post", 24, 0);
     snow_accumulate_def d = snow_accumulate_def_default();
     d.particles = 1000;
     int calls = 0;
@@ -432,7 +421,7 @@ END_TEST
 
 START_TEST(bad_parameters_are_refused_with_their_name)
 {
-    snow_grid *g = build("post", 16, 0);
+    snow_grid *g = test_scene_new("post", 16, 0);
     snow_accumulate_def d = snow_accumulate_def_default();
     const struct {
         const char *name;

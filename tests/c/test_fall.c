@@ -21,16 +21,6 @@ static snow_grid *air_grid(int n, double d)
     return g;
 }
 
-static snow_grid *scene(const char *name, int size)
-{
-    snow_scene_def def = snow_scene_def_default();
-    def.name = name;
-    def.size = size;
-    snow_grid *g = NULL;
-    ck_assert_msg(snow_scene_build(&def, &g) == SNOW_OK, "%s", snow_last_error());
-    return g;
-}
-
 static snow_fall *make(const snow_grid *g, const snow_fall_def *def)
 {
     snow_fall *sim = NULL;
@@ -119,7 +109,7 @@ END_TEST
  * bitwise for blocks of any composition. */
 START_TEST(hash_and_block_match_brute_force)
 {
-    snow_grid *g = scene("post", 32);
+    snow_grid *g = test_scene_new("post", 32, 0);
     snow_fall_def d = snow_fall_def_default();
     d.flakes = 10;
     d.vortices = 256;
@@ -316,7 +306,7 @@ static void assert_never_in_solid(const snow_grid *g, const snow_fall *sim)
 
 START_TEST(long_storm_stays_finite_and_out_of_solids)
 {
-    snow_grid *g = scene("lantern", 32);
+    snow_grid *g = test_scene_new("lantern", 32, 0);
     snow_fall_def d = snow_fall_def_default();
     ck_assert_int_eq(snow_fall_def_preset(&d, "storm"), SNOW_OK);
     d.flakes = 500;
@@ -346,7 +336,7 @@ END_TEST
 
 START_TEST(contact_stops_and_records)
 {
-    snow_grid *g = scene("ground", 16); /* ground layer at the bottom */
+    snow_grid *g = test_scene_new("ground", 16, 0); /* ground layer at the bottom */
     snow_fall_def d = one_flake(0.15, 0.15, 0.3);
     d.use_velocity = 0;
     d.dt = 0.005;
@@ -394,7 +384,7 @@ static snow_fall *storm_run(const snow_grid *g, int threads, int integrator)
 
 START_TEST(deterministic_across_threads)
 {
-    snow_grid *g = scene("post", 32);
+    snow_grid *g = test_scene_new("post", 32, 0);
     for (int integ = 0; integ < SNOW_FALL_INTEGRATOR_COUNT; integ += 2) {
         int integrator = integ == 0 ? SNOW_FALL_RK4 : SNOW_FALL_EXPONENTIAL;
         snow_fall *a = storm_run(g, 1, integrator), *b = storm_run(g, 2, integrator);
@@ -469,7 +459,7 @@ END_TEST
 
 START_TEST(fixed_vortices_stay_and_free_ones_live)
 {
-    snow_grid *g = scene("ground", 32);
+    snow_grid *g = test_scene_new("ground", 32, 0);
     snow_vortex v = {{0.3, 0.3, 0.4}, {0, 0, 2}, 0.1, -4.0, 1};
     snow_fall_def d = snow_fall_def_default();
     d.flakes = 50;
@@ -527,7 +517,7 @@ START_TEST(bad_parameters_are_named)
     ck_assert(strstr(snow_last_error(), "calm, storm") != NULL);
     snow_grid_free(g);
     /* A start in contact with the ground is refused. */
-    g = scene("ground", 16);
+    g = test_scene_new("ground", 16, 0);
     d = one_flake(0.15, 0.15, 0.01);
     ck_assert_int_eq(snow_fall_create(g, &d, &sim), SNOW_ERR_ARGUMENT);
     ck_assert(strstr(snow_last_error(), "solid") != NULL);
@@ -537,7 +527,7 @@ END_TEST
 
 START_TEST(store_writes_arrays_history_and_clock)
 {
-    snow_grid *g = scene("post", 16);
+    snow_grid *g = test_scene_new("post", 16, 0);
     snow_fall_def d = snow_fall_def_default();
     d.flakes = 100;
     d.steps = 50;

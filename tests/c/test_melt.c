@@ -27,17 +27,6 @@ static snow_grid *grid_of(int nx, int ny, int nz, double d)
     return g;
 }
 
-static snow_grid *lantern(const char *name, int size, int depth)
-{
-    snow_scene_def def = snow_scene_def_default();
-    def.name = name;
-    def.size = size;
-    def.snow_depth = depth;
-    snow_grid *g = NULL;
-    ck_assert_msg(snow_scene_build(&def, &g) == SNOW_OK, "%s", snow_last_error());
-    return g;
-}
-
 /* Only conduction: every radiative and air term off, nothing falls. */
 static snow_melt_def conduction_only(void)
 {
@@ -316,7 +305,7 @@ START_TEST(traversal_is_exact)
     ck_assert_msg(mismatches <= 1, "%d of 400 rays differ from fine stepping", mismatches);
     snow_grid_free(g);
     /* The early exit above the scene's bounds changes no hit. */
-    g = lantern("lantern", 40, 2);
+    g = test_scene_new("lantern", 40, 2);
     snow_melt_def d = snow_melt_def_default();
     snow_melt *m = NULL;
     ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
@@ -563,7 +552,7 @@ START_TEST(shortcuts_equal_the_full_work)
 {
     int64_t melted, drops;
     /* Sun on the lantern: cached rays and incremental labelling. */
-    snow_grid *g = lantern("lantern", 40, 3);
+    snow_grid *g = test_scene_new("lantern", 40, 3);
     snow_melt_def d = snow_melt_def_default();
     compare_full_work(g, d, 45, &melted, &drops);
     ck_assert_msg(melted > 1000, "melted %lld", (long long)melted);
@@ -574,13 +563,13 @@ START_TEST(shortcuts_equal_the_full_work)
     ck_assert_msg(melted > 0 && drops > 0, "melted %lld drops %lld", (long long)melted, (long long)drops);
     snow_grid_free(g);
     /* A warm cylinder: object rays in use. */
-    g = lantern("cylinder", 32, 3);
+    g = test_scene_new("cylinder", 32, 3);
     ck_assert_int_eq(snow_melt_preset(&d, "radiation"), SNOW_OK);
     compare_full_work(g, d, 20, &melted, &drops);
     ck_assert(melted > 0);
     snow_grid_free(g);
     /* Objects colder than the snow: no object rays (and no sky: no hemisphere rays). */
-    g = lantern("cylinder", 32, 3);
+    g = test_scene_new("cylinder", 32, 3);
     d.t_object = d.t_ground = -30.0;
     d.sky = 0;
     d.t_sun = 40.0;
@@ -592,7 +581,7 @@ END_TEST
 
 START_TEST(resume_equals_one_run)
 {
-    snow_grid *once = lantern("lantern", 32, 3), *twice = NULL;
+    snow_grid *once = test_scene_new("lantern", 32, 3), *twice = NULL;
     ck_assert_int_eq(snow_grid_clone(once, &twice), SNOW_OK);
     snow_melt_def d = snow_melt_def_default();
     d.steps = 81;
@@ -611,7 +600,7 @@ END_TEST
 
 START_TEST(same_result_on_one_and_two_threads)
 {
-    snow_grid *one = lantern("lantern", 40, 3), *two = NULL;
+    snow_grid *one = test_scene_new("lantern", 40, 3), *two = NULL;
     ck_assert_int_eq(snow_grid_clone(one, &two), SNOW_OK);
     snow_melt_def d = snow_melt_def_default();
     d.steps = 50;
@@ -629,7 +618,7 @@ END_TEST
 
 START_TEST(mass_and_latent_heat)
 {
-    snow_grid *plain = lantern("lantern", 32, 3), *latent = NULL;
+    snow_grid *plain = test_scene_new("lantern", 32, 3), *latent = NULL;
     ck_assert_int_eq(snow_grid_clone(plain, &latent), SNOW_OK);
     snow_melt_def d = snow_melt_def_default();
     snow_melt_profile pp, pl;
@@ -659,7 +648,7 @@ END_TEST
 
 START_TEST(temperatures_from_the_grid_are_used)
 {
-    snow_grid *g = lantern("cylinder", 24, 2);
+    snow_grid *g = test_scene_new("cylinder", 24, 2);
     ck_assert_int_eq(snow_grid_add_temperature(g, 7.0f), SNOW_OK);
     for (int64_t i = 0; i < g->count; ++i)
         if (g->material[i] == SNOW_SNOW) g->temperature[i] = -3.0f;
@@ -684,7 +673,7 @@ END_TEST
 
 START_TEST(parameters_are_checked)
 {
-    snow_grid *g = lantern("ground", 16, 1);
+    snow_grid *g = test_scene_new("ground", 16, 1);
     snow_melt_def d = snow_melt_def_default();
     d.dt = 0;
     snow_melt *m = NULL;

@@ -7,17 +7,6 @@
 
 static const double PI = 3.14159265358979323846;
 
-static snow_grid *build(const char *name, int size, int depth)
-{
-    snow_scene_def def = snow_scene_def_default();
-    def.name = name;
-    def.size = size;
-    def.snow_depth = depth;
-    snow_grid *g = NULL;
-    ck_assert_msg(snow_scene_build(&def, &g) == SNOW_OK, "%s", snow_last_error());
-    return g;
-}
-
 static int64_t count(const snow_grid *g, uint8_t m)
 {
     int64_t c[4];
@@ -101,7 +90,7 @@ START_TEST(every_scene_at_every_size)
         const char *name = snow_scene_name(s);
         for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; ++k) {
             int n = sizes[k];
-            snow_grid *g = build(name, n, 0);
+            snow_grid *g = test_scene_new(name, n, 0);
             int ground = (int)lround(0.04 * n);
             if (ground < 1) ground = 1;
             for (int z = 0; z < ground; ++z) ck_assert_int_eq(layer_count(g, z, SNOW_GROUND), n * n);
@@ -125,7 +114,7 @@ END_TEST
 
 START_TEST(post_matches_the_thesis_grid)
 {
-    snow_grid *g = build("post", 100, 0);
+    snow_grid *g = test_scene_new("post", 100, 0);
     int ground = 4, top = -1;
     for (int z = ground; z < 100; ++z)
         if (layer_count(g, z, SNOW_OBJECT) > 0) top = z;
@@ -139,7 +128,7 @@ END_TEST
 
 START_TEST(lantern_has_its_parts)
 {
-    snow_grid *g = build("lantern", 128, 0);
+    snow_grid *g = test_scene_new("lantern", 128, 0);
     int widest = 0, widest_z = 0, shaft = 1 << 30, topmost = 0;
     for (int z = 5; z < 128; ++z) {
         int c = layer_count(g, z, SNOW_OBJECT);
@@ -161,8 +150,8 @@ END_TEST
 
 START_TEST(snow_layer_on_open_surfaces)
 {
-    snow_grid *g = build("lantern", 64, 3);
-    snow_grid *bare = build("lantern", 64, 0);
+    snow_grid *g = test_scene_new("lantern", 64, 3);
+    snow_grid *bare = test_scene_new("lantern", 64, 0);
     /* Every column: exactly three snow voxels right above its topmost solid. */
     for (int y = 0; y < 64; ++y)
         for (int x = 0; x < 64; ++x) {
@@ -184,7 +173,7 @@ END_TEST
 
 START_TEST(snow_layer_refuses_to_leave_the_grid)
 {
-    snow_grid *g = build("post", 32, 0);
+    snow_grid *g = test_scene_new("post", 32, 0);
     uint8_t before[32 * 32 * 32];
     memcpy(before, g->material, sizeof before);
     ck_assert_int_eq(snow_grid_lay_snow(g, 31), SNOW_ERR_ARGUMENT);
