@@ -129,6 +129,7 @@ void snow_render_free(snow_render_ctx *c)
     free(c->solid);
     free(c->block);
     free(c->opaque_block);
+    free(c->block_free);
     free(c->noise);
     free(c);
 }
@@ -162,9 +163,10 @@ snow_status snow_render_prepare(const snow_grid *grid, const snow_render_def *de
     c->solid = malloc(n * sizeof(float));
     c->block = calloc((size_t)c->bx * c->by * c->bz, 1);
     c->opaque_block = calloc((size_t)c->bx * c->by * c->bz, 1);
+    c->block_free = calloc((size_t)c->bx * c->by * c->bz, 1);
     c->noise = malloc(lattice * sizeof(float));
     if (!c->material || !c->field || !c->sigma || !c->tau_sun || !c->sky || !c->solid || !c->block ||
-        !c->opaque_block || !c->noise) {
+        !c->opaque_block || !c->block_free || !c->noise) {
         snow_render_free(c);
         return snow_fail(SNOW_ERR_NOMEM, "render: out of memory for the volumes of %lld voxels (25 bytes each)",
                          (long long)n);

@@ -70,7 +70,13 @@ static snow_status blur(const snow_render_ctx *c, float *vol, int passes, int th
                 if (line == NULL) continue;
                 float *a = line, *b = line + longest;
                 size_t base = (size_t)(l % nu) * stride[u] + (size_t)(l / nu) * stride[w];
-                for (int i = 0; i < na; ++i) a[i] = vol[base + (size_t)i * stride[axis]];
+                int any = 0;
+                for (int i = 0; i < na; ++i) {
+                    a[i] = vol[base + (size_t)i * stride[axis]];
+                    any |= a[i] != 0.0f;
+                }
+                /* A line of zeros (open air) blurs to zeros: skip it. */
+                if (!any) continue;
                 for (int p = 0; p < passes; ++p) {
                     for (int i = 0; i < na; ++i) {
                         int jl = mirror(i - 1, na, axis == 2), jh = mirror(i + 1, na, axis == 2);
@@ -286,6 +292,41 @@ static void build_blocks(snow_render_ctx *c)
     }
 }
 
+/* block_free by growing cubes: an unmarked block has radius r + 1 if it had
+ * radius r and so did its 26 neighbours (blocks beyond the grid count as
+ * free: the march never samples there). Lets a ray in open air jump out of
+ * the whole free cube at once instead of block by block. */
+static void build_block_free(snow_render_ctx *c)
+{
+    const int bx = c->bx, by = c->by, bz = c->bz;
+    uint8_t *f = c->block_free;
+    for (size_t i = 0; i < (size_t)bx * by * bz; ++i) f[i] = c->block[i] ? 0 : 1;
+    for (int r = 1; r < RENDER_FREE_MAX; ++r) {
+        int grew = 0;
+        /* In place is safe: a block only grows from r to r + 1, and the test
+         * below asks for >= r, which a grown neighbour still meets. */
+        for (int z = 0; z < bz; ++z)
+            for (int y = 0; y < by; ++y)
+                for (int x = 0; x < bx; ++x) {
+                    uint8_t *here = &f[((size_t)z * by + y) * bx + x];
+                    if (*here != r) continue;
+                    int ok = 1;
+                    for (int dz = -1; dz <= 1 && ok; ++dz)
+                        for (int dy = -1; dy <= 1 && ok; ++dy)
+                            for (int dx = -1; dx <= 1 && ok; ++dx) {
+                                int i = x + dx, j = y + dy, k = z + dz;
+                                if (i < 0 || j < 0 || k < 0 || i >= bx || j >= by || k >= bz) continue;
+                                if (f[((size_t)k * by + j) * bx + i] < r) ok = 0;
+                            }
+                    if (ok) {
+                        *here = (uint8_t)(r + 1);
+                        grew = 1;
+                    }
+                }
+        if (!grew) break;
+    }
+}
+
 snow_status render_build_field(snow_render_ctx *c, const snow_grid *grid, int threads)
 {
     const size_t n = (size_t)c->count;
@@ -328,5 +369,6 @@ snow_status render_build_field(snow_render_ctx *c, const snow_grid *grid, int th
             }
     free(occ);
     build_blocks(c);
+    build_block_free(c);
     return SNOW_OK;
 }

@@ -17,7 +17,8 @@
 
 enum {
     RENDER_BLOCK = 8,        /* edge of an empty-space-skipping block, voxels */
-    RENDER_NOISE_N = 64      /* edge of the periodic noise lattice (power of 2) */
+    RENDER_NOISE_N = 64,     /* edge of the periodic noise lattice (power of 2) */
+    RENDER_FREE_MAX = 16     /* cap of block_free, blocks */
 };
 
 /* Optical depth an opaque voxel adds to a light sweep: e^-20 ~ 2e-9, so a
@@ -58,6 +59,8 @@ struct snow_render_ctx {
     float *solid;            /* blurred OBJECT/GROUND indicator, for smooth surface normals */
     uint8_t *block;          /* per 8^3 block: 1 if any sample in it can see snow */
     uint8_t *opaque_block;   /* per 8^3 block: 1 if it holds an OBJECT or GROUND voxel */
+    uint8_t *block_free;     /* per block: r such that the (2r-1)^3 blocks centred on it are unmarked
+                              * in `block` (0 for a marked block, at most RENDER_FREE_MAX) */
     int bx, by, bz;          /* blocks per axis */
     int snow_lo[3], snow_hi[3]; /* box holding every voxel with density (hi exclusive), or lo > hi */
     float *noise;            /* RENDER_NOISE_N^3 lattice values in [-1, 1] */

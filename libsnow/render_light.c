@@ -82,6 +82,161 @@ static int path_has_density(const snow_render_ctx *c, const render_sweep_geom *g
     return 0;
 }
 
+/* Whether the 8^3 block holding voxel (k; a, b) is marked. The path of a
+ * sweep step reads only the 3x3x3 voxels around it (|eu|, |ew| <= 1, one
+ * slice), and a block is marked wherever such a neighbourhood holds
+ * density (build_blocks), so an unmarked block answers path_has_density
+ * without its ten reads. */
+static int block_marked(const snow_render_ctx *c, const render_sweep_geom *g, int k, int a, int b)
+{
+    int v[3];
+    v[g->m] = k;
+    v[g->u] = a;
+    v[g->w] = b;
+    return c->block[((size_t)(v[2] / RENDER_BLOCK) * c->by + v[1] / RENDER_BLOCK) * c->bx + v[0] / RENDER_BLOCK];
+}
+
+/* The bilinear upstream stencil of one sweep: weights and in-slice offsets. */
+typedef struct sweep_stencil {
+    double wt[4];
+    int du[4], dw[4];
+} sweep_stencil;
+
+/* Inlined into the loops of each sweep order, with `exact` a constant
+ * there: as a call, the per-voxel work cost twice as much. */
+#if defined(__GNUC__)
+#define SWEEP_INLINE static inline __attribute__((always_inline))
+#else
+#define SWEEP_INLINE static inline
+#endif
+
+/* The optical depth of voxel (k; a, b) from its upstream point. */
+SWEEP_INLINE void sweep_voxel(const snow_render_ctx *c, const render_sweep_geom *g, const sweep_stencil *st,
+                              const double toward[3], float *tau, int exact, int k, int a, int b)
+{
+    const int kp = k + g->sgn;
+    const float *sigma = c->sigma;
+    double tau_in = 0.0, sig_up = 0.0;
+    if (kp >= 0 && kp < g->nm)
+        for (int q = 0; q < 4; ++q) {
+            int aa = a + st->du[q], bb = b + st->dw[q];
+            if (aa < 0 || bb < 0 || aa >= g->nu || bb >= g->nw || st->wt[q] == 0.0) continue;
+            long long j = (long long)kp * g->sm + (long long)aa * g->su + (long long)bb * g->sw;
+            tau_in += st->wt[q] * (double)tau[j];
+            if (!exact) sig_up += st->wt[q] * (double)sigma[j];
+        }
+    long long i = (long long)k * g->sm + (long long)a * g->su + (long long)b * g->sw;
+    int opaque = c->material[i] == SNOW_OBJECT || c->material[i] == SNOW_GROUND;
+    double here = opaque ? 0.0 : (double)sigma[i];
+    double step;
+    if (exact && (!block_marked(c, g, k, a, b) || !path_has_density(c, g, k, kp, a, b, st->du, st->dw))) {
+        step = 0.0;
+    } else if (exact) {
+        /* The density the marcher sees (smoothstep of the
+         * interpolated field is not linear between centres). */
+        double v[3] = {0, 0, 0};
+        v[g->m] = k + 0.5;
+        v[g->u] = a + 0.5;
+        v[g->w] = b + 0.5;
+        double up[3];
+        for (int r = 0; r < 3; ++r) up[r] = v[r] + toward[r] * g->ds;
+        double back[3] = {-toward[0], -toward[1], -toward[2]};
+        step = path_depth(c, up, back, g->ds, render_sigma_smooth(c, up), here, 2);
+    } else {
+        step = 0.5 * g->ds * (sig_up + here);
+    }
+    tau[i] = (float)(tau_in + step + (opaque ? RENDER_OPAQUE_TAU : 0.0));
+}
+
+/* One row along x (u = x) of a sky sweep. The voxels whose four upstream
+ * taps all lie inside the grid take a branch-free loop (2-3x faster); it
+ * adds the zero-weight taps too, and + 0.0 leaves a sum of non-negative
+ * terms bit for bit as it was, so the row equals sweep_voxel's. */
+static void sky_row(const snow_render_ctx *c, const render_sweep_geom *g, const sweep_stencil *st,
+                    const double toward[3], float *tau, int k, int b)
+{
+    const int kp = k + g->sgn;
+    int inside = kp >= 0 && kp < g->nm;
+    for (int q = 0; q < 4; ++q)
+        if (b + st->dw[q] < 0 || b + st->dw[q] >= g->nw) inside = 0;
+    int lo = st->du[0] < 0 ? -st->du[0] : 0, hi = g->nu - (st->du[1] > 0 ? st->du[1] : 0);
+    if (!inside || lo > hi) lo = hi = g->nu;
+    for (int a = 0; a < lo; ++a) sweep_voxel(c, g, st, toward, tau, 0, k, a, b);
+    if (lo < hi) {
+        const float *tq[4], *sq[4];
+        for (int q = 0; q < 4; ++q) {
+            long long j = (long long)kp * g->sm + (long long)st->du[q] + (long long)(b + st->dw[q]) * g->sw;
+            tq[q] = tau + j;
+            sq[q] = c->sigma + j;
+        }
+        const long long row = (long long)k * g->sm + (long long)b * g->sw;
+        const uint8_t *mat = c->material + row;
+        const float *sig = c->sigma + row;
+        float *out = tau + row;
+        const double w0 = st->wt[0], w1 = st->wt[1], w2 = st->wt[2], w3 = st->wt[3], half = 0.5 * g->ds;
+        for (int a = lo; a < hi; ++a) {
+            double tau_in = 0.0, sig_up = 0.0;
+            tau_in += w0 * (double)tq[0][a];
+            sig_up += w0 * (double)sq[0][a];
+            tau_in += w1 * (double)tq[1][a];
+            sig_up += w1 * (double)sq[1][a];
+            tau_in += w2 * (double)tq[2][a];
+            sig_up += w2 * (double)sq[2][a];
+            tau_in += w3 * (double)tq[3][a];
+            sig_up += w3 * (double)sq[3][a];
+            int opaque = mat[a] == SNOW_OBJECT || mat[a] == SNOW_GROUND;
+            double here = opaque ? 0.0 : (double)sig[a];
+            out[a] = (float)(tau_in + half * (sig_up + here) + (opaque ? RENDER_OPAQUE_TAU : 0.0));
+        }
+    }
+    for (int a = hi; a < g->nu; ++a) sweep_voxel(c, g, st, toward, tau, 0, k, a, b);
+}
+
+SWEEP_INLINE void sweep_loops(const snow_render_ctx *c, const render_sweep_geom *gp, const sweep_stencil *stp,
+                              const double toward[3], float *tau, int exact)
+{
+    const render_sweep_geom g = *gp;
+    const sweep_stencil st = *stp;
+    /* Any order that visits a voxel after its upstream voxels gives the
+     * same bytes; the loops keep x innermost so the reads stay contiguous
+     * (a slice across x strides by whole rows: 5x slower). The upstream
+     * voxels lie at in-slice offsets of the sign of eu, ew (0 or +1 if
+     * e >= 0, -1 or 0 if e < 0): walking u and w away from them orders
+     * whole rows. */
+    const int nk = g.nm;
+#define K_OF(s) (g.sgn > 0 ? nk - 1 - (s) : (s))
+#define ORDERED(i, n, e) ((e) < 0.0 ? (i) : (n) - 1 - (i))
+    if (g.m == 2) {
+        for (int s = 0; s < nk; ++s)
+            for (int b = 0; b < g.nw; ++b)
+                if (exact)
+                    for (int a = 0; a < g.nu; ++a) sweep_voxel(c, &g, &st, toward, tau, 1, K_OF(s), a, b);
+                else
+                    sky_row(c, &g, &st, toward, tau, K_OF(s), b);
+    } else if (g.m == 1) {
+        /* u = x, w = z: z planes in order, then the slices, x inner. */
+        for (int ib = 0; ib < g.nw; ++ib) {
+            const int b = ORDERED(ib, g.nw, g.ew);
+            for (int s = 0; s < nk; ++s)
+                if (exact)
+                    for (int a = 0; a < g.nu; ++a) sweep_voxel(c, &g, &st, toward, tau, 1, K_OF(s), a, b);
+                else
+                    sky_row(c, &g, &st, toward, tau, K_OF(s), b);
+        }
+    } else {
+        /* u = y, w = z: rows in order, each row swept along x. */
+        for (int ib = 0; ib < g.nw; ++ib) {
+            const int b = ORDERED(ib, g.nw, g.ew);
+            for (int ia = 0; ia < g.nu; ++ia) {
+                const int a = ORDERED(ia, g.nu, g.eu);
+                for (int s = 0; s < nk; ++s) sweep_voxel(c, &g, &st, toward, tau, exact, K_OF(s), a, b);
+            }
+        }
+    }
+#undef K_OF
+#undef ORDERED
+}
+
 void render_sweep(const snow_render_ctx *c, const double toward[3], float *tau, int exact)
 {
     render_sweep_geom g;
@@ -89,48 +244,13 @@ void render_sweep(const snow_render_ctx *c, const double toward[3], float *tau, 
     const double fu = floor(g.eu), fw = floor(g.ew);
     const double ru = g.eu - fu, rw = g.ew - fw;
     const int ou = (int)fu, ow = (int)fw;
-    const double wt[4] = {(1 - ru) * (1 - rw), ru * (1 - rw), (1 - ru) * rw, ru * rw};
-    const int du[4] = {ou, ou + 1, ou, ou + 1}, dw[4] = {ow, ow, ow + 1, ow + 1};
-    const uint8_t *mat = c->material;
-    const float *sigma = c->sigma;
-    for (int s = 0; s < g.nm; ++s) {
-        const int k = g.sgn > 0 ? g.nm - 1 - s : s;
-        const int kp = k + g.sgn;
-        const int upstream = kp >= 0 && kp < g.nm;
-        for (int b = 0; b < g.nw; ++b)
-            for (int a = 0; a < g.nu; ++a) {
-                double tau_in = 0.0, sig_up = 0.0;
-                if (upstream)
-                    for (int q = 0; q < 4; ++q) {
-                        int aa = a + du[q], bb = b + dw[q];
-                        if (aa < 0 || bb < 0 || aa >= g.nu || bb >= g.nw || wt[q] == 0.0) continue;
-                        long long j = (long long)kp * g.sm + (long long)aa * g.su + (long long)bb * g.sw;
-                        tau_in += wt[q] * (double)tau[j];
-                        if (!exact) sig_up += wt[q] * (double)sigma[j];
-                    }
-                long long i = (long long)k * g.sm + (long long)a * g.su + (long long)b * g.sw;
-                int opaque = mat[i] == SNOW_OBJECT || mat[i] == SNOW_GROUND;
-                double here = opaque ? 0.0 : (double)sigma[i];
-                double step;
-                if (exact && !path_has_density(c, &g, k, kp, a, b, du, dw)) {
-                    step = 0.0;
-                } else if (exact) {
-                    /* The density the marcher sees (smoothstep of the
-                     * interpolated field is not linear between centres). */
-                    double v[3] = {0, 0, 0};
-                    v[g.m] = k + 0.5;
-                    v[g.u] = a + 0.5;
-                    v[g.w] = b + 0.5;
-                    double up[3];
-                    for (int r = 0; r < 3; ++r) up[r] = v[r] + toward[r] * g.ds;
-                    double back[3] = {-toward[0], -toward[1], -toward[2]};
-                    step = path_depth(c, up, back, g.ds, render_sigma_smooth(c, up), here, 2);
-                } else {
-                    step = 0.5 * g.ds * (sig_up + here);
-                }
-                tau[i] = (float)(tau_in + step + (opaque ? RENDER_OPAQUE_TAU : 0.0));
-            }
-    }
+    const sweep_stencil st = {{(1 - ru) * (1 - rw), ru * (1 - rw), (1 - ru) * rw, ru * rw},
+                              {ou, ou + 1, ou, ou + 1},
+                              {ow, ow, ow + 1, ow + 1}};
+    if (exact)
+        sweep_loops(c, &g, &st, toward, tau, 1);
+    else
+        sweep_loops(c, &g, &st, toward, tau, 0);
 }
 
 double render_sun_depth(const snow_render_ctx *c, const double p[3], double sigma_p)
@@ -218,8 +338,12 @@ snow_status render_build_light(snow_render_ctx *c, int threads)
         float *tau = scratch + (size_t)me * n;
         uint32_t *sum = acc + (size_t)me * n;
         render_sweep(c, d, tau, 0);
+        /* Most voxels see this direction unobstructed: exp(0) = 1 exactly. */
         for (size_t i = 0; i < n; ++i)
-            if (tau[i] < 40.0f) sum[i] += (uint32_t)lround(SKY_FIXED * exp(-(double)tau[i]));
+            if (tau[i] == 0.0f)
+                sum[i] += (uint32_t)SKY_FIXED;
+            else if (tau[i] < 40.0f)
+                sum[i] += (uint32_t)lround(SKY_FIXED * exp(-(double)tau[i]));
     }
     const double scale = 1.0 / (SKY_FIXED * dirs);
 #pragma omp parallel for schedule(static) num_threads(threads)

@@ -253,12 +253,16 @@ static void trace(const snow_render_ctx *c, const double o[3], const double dir[
                 int v = (int)floor(p[a] / RENDER_BLOCK);
                 b[a] = v < 0 ? 0 : (v >= nb[a] ? nb[a] - 1 : v);
             }
-            if (!c->block[((size_t)b[2] * c->by + b[1]) * c->bx + b[0]]) {
-                /* Jump to the first lattice sample past this block. */
+            const int r = c->block_free[((size_t)b[2] * c->by + b[1]) * c->bx + b[0]];
+            if (r > 0) {
+                /* Jump to the first lattice sample past the cube of
+                 * (2r-1)^3 unmarked blocks around this one: the ray stays
+                 * in the convex cube up to there, so no skipped sample can
+                 * see density. */
                 double t_exit = INFINITY;
                 for (int a = 0; a < 3; ++a) {
                     if (dir[a] == 0.0) continue;
-                    double face = (dir[a] > 0.0 ? b[a] + 1 : b[a]) * (double)RENDER_BLOCK;
+                    double face = (dir[a] > 0.0 ? b[a] + r : b[a] - (r - 1)) * (double)RENDER_BLOCK;
                     double ta = (face - o[a]) / dir[a];
                     if (ta < t_exit) t_exit = ta;
                 }

@@ -53,6 +53,10 @@ static int encode(png_job *job)
         return 0;
     }
     png_init_io(png, job->file);
+    /* zlib level 3 instead of the default 6: a 1280x720 frame is 3 % larger
+     * and writes in half the time (0.032 s instead of 0.067 s), which
+     * counts against a draft frame's second. The pixels are the same. */
+    png_set_compression_level(png, 3);
     png_set_IHDR(png, info, (png_uint_32)job->width, (png_uint_32)job->height, 8, PNG_COLOR_TYPE_RGB,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
