@@ -241,7 +241,13 @@ void snow_melt_free(snow_melt *m)
 {
     if (m == NULL) return;
     free(m->runs);
-    free(m->t_new);
+    free(m->t_alt);
+    free(m->is_snow);
+    free(m->run_surf);
+    free(m->run_kind);
+    free(m->relax_teq);
+    free(m->relax_decay);
+    free(m->spans);
     free(m->fix_g);
     free(m->fix_t);
     free(m->surf);

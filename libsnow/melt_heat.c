@@ -55,11 +55,28 @@ static snow_status scan_row(snow_melt *m, const uint8_t *row, int a, int b, int 
     return SNOW_OK;
 }
 
-/* snow_dirty 1: only melting happened, so the new runs lie inside the old
- * ones; 2 (or no runs yet): voxels moved, scan the grid. */
+/* is_snow over the runs: 1 or 0. */
+static void mark_runs(snow_melt *m, float v)
+{
+    for (int64_t r = 0; r < m->run_count; ++r) {
+        float *row = m->is_snow + ((int64_t)m->runs[r].z * m->ny + m->runs[r].y) * m->nx;
+        for (int x = m->runs[r].x0; x < m->runs[r].x1; ++x) row[x] = v;
+    }
+}
+
+/* snow_dirty 1: only melting happened (melt_melting cleared is_snow there),
+ * so the new runs lie inside the old ones; 2 (or no runs yet): voxels
+ * moved, scan the grid. */
 snow_status melt_rebuild_runs(snow_melt *m)
 {
     const uint8_t *mat = m->grid->material;
+    if (m->is_snow == NULL) {
+        /* Zeros: t_alt must be finite wherever the conduction may read it before writing. */
+        m->is_snow = calloc((size_t)m->count, sizeof *m->is_snow);
+        m->t_alt = calloc((size_t)m->count, sizeof *m->t_alt);
+        SNOW_RETURN_IF(m->is_snow == NULL || m->t_alt == NULL, SNOW_ERR_NOMEM,
+                       "melt: out of memory for %lld voxels", (long long)m->count);
+    }
     if (m->snow_dirty == 1) {
         int64_t old_count = m->run_count;
         melt_run *old = malloc((size_t)(old_count > 0 ? old_count : 1) * sizeof *old);
@@ -74,22 +91,30 @@ snow_status melt_rebuild_runs(snow_melt *m)
         free(old);
         SNOW_FORWARD(rc);
     } else {
+        mark_runs(m, 0.0f);
         m->run_count = m->snow_count = 0;
         for (int z = 0; z < m->nz; ++z)
             for (int y = 0; y < m->ny; ++y)
                 SNOW_FORWARD(scan_row(m, mat + ((int64_t)z * m->ny + y) * m->nx, 0, m->nx, y, z));
+        mark_runs(m, 1.0f);
     }
     m->snow_dirty = 0;
-    if (m->snow_count > m->t_new_cap) {
-        float *t = realloc(m->t_new, (size_t)m->snow_count * sizeof *t);
-        if (t) m->t_new = t;
+    if (m->snow_count > m->fix_cap) {
         float *fg = realloc(m->fix_g, (size_t)m->snow_count * sizeof *fg);
         if (fg) m->fix_g = fg;
         float *ft = realloc(m->fix_t, (size_t)m->snow_count * sizeof *ft);
         if (ft) m->fix_t = ft;
-        SNOW_RETURN_IF(!t || !fg || !ft, SNOW_ERR_NOMEM, "melt: out of memory for %lld snow temperatures",
+        SNOW_RETURN_IF(!fg || !ft, SNOW_ERR_NOMEM, "melt: out of memory for %lld snow voxels",
                        (long long)m->snow_count);
-        m->t_new_cap = m->snow_count;
+        m->fix_cap = m->snow_count;
+    }
+    if (m->run_count + 1 > m->run_surf_cap) {
+        int64_t *rs = realloc(m->run_surf, (size_t)(m->run_count + 1) * sizeof *rs);
+        if (rs) m->run_surf = rs;
+        uint8_t *rk = realloc(m->run_kind, (size_t)(m->run_count + 1) * sizeof *rk);
+        if (rk) m->run_kind = rk;
+        SNOW_RETURN_IF(!rs || !rk, SNOW_ERR_NOMEM, "melt: out of memory for %lld snow runs", (long long)m->run_count);
+        m->run_surf_cap = m->run_count + 1;
     }
     return SNOW_OK;
 }
@@ -105,18 +130,35 @@ int melt_substeps(const snow_melt *m, double dt)
     return n < 1 ? 1 : n > SNOW_MELT_SUBSTEPS_MAX ? SNOW_MELT_SUBSTEPS_MAX + 1 : (int)n;
 }
 
-/* Snow neighbours conduct with gs; air with 0. One select, which gcc
- * if-converts, so the row loop vectorises (a table lookup does not). */
-static inline float snow_face(uint8_t k, float gs)
+/* What the row kernel of a run must look at (run_kind bits). */
+enum { RUN_FIXED = 1,   /* some voxel has an object or ground face: fix_g, fix_t */
+       RUN_MASKED = 2   /* some y/z neighbour is not snow: is_snow */
+};
+
+/* The neighbouring rows of a run: y-1, y+1, z-1, z+1 as voxel indices of
+ * their x = 0; beyond a side or the bottom the row itself (mirror), above
+ * the top also the row itself (its face then carries t - t = 0: zero flux,
+ * as air would). */
+static void neighbour_rows(const snow_melt *m, const melt_run *run, int64_t *base, int64_t nb[4])
 {
-    return k == SNOW_SNOW ? gs : 0.0f;
+    *base = ((int64_t)run->z * m->ny + run->y) * m->nx;
+    nb[0] = run->y > 0 ? *base - m->nx : *base;
+    nb[1] = run->y < m->ny - 1 ? *base + m->nx : *base;
+    nb[2] = run->z > 0 ? *base - m->plane : *base;
+    nb[3] = run->z < m->nz - 1 ? *base + m->plane : *base;
+}
+
+static inline int is_fixed(uint8_t k)
+{
+    return k == SNOW_OBJECT || k == SNOW_GROUND;
 }
 
 /* The fixed part of every snow voxel's conduction for a step of `dt`:
  * objects and ground keep their temperatures, so their faces give
  * fix_t - fix_g * T with fix_g = sum g_k dt/C and fix_t = sum g_k dt/C T_k.
- * Computed once per step (the geometry changes once per step); the
- * sub-steps then only look at snow neighbours. */
+ * Computed once per step (the geometry changes once per step), only for
+ * runs with such a face; the sub-steps then only look at snow neighbours.
+ * Also sets each run's run_kind. */
 static void fixed_faces(snow_melt *m, double dt)
 {
     const uint8_t *mat = m->grid->material;
@@ -127,8 +169,14 @@ static void fixed_faces(snow_melt *m, double dt)
 #pragma omp for schedule(static)
     for (int64_t r = 0; r < runs; ++r) {
         const melt_run *run = &m->runs[r];
-        int64_t base = ((int64_t)run->z * ny + run->y) * nx;
-        for (int x = run->x0; x < run->x1; ++x) {
+        int64_t base, nbr[4];
+        neighbour_rows(m, run, &base, nbr);
+        /* Most runs touch no object or ground: their fix_g, fix_t are never read (full_work reads all). */
+        int kind = (run->x0 > 0 && is_fixed(mat[base + run->x0 - 1])) ||
+                   (run->x1 < nx && is_fixed(mat[base + run->x1]));
+        for (int k = 0; k < 4 && !kind; ++k)
+            for (int x = run->x0; x < run->x1; ++x) kind |= is_fixed(mat[nbr[k] + x]);
+        for (int x = run->x0; x < run->x1 && (kind || m->def.full_work); ++x) {
             int64_t idx = base + x;
             /* Neighbours across the sides and the bottom mirror to the voxel itself (snow) and the
              * one above the top is air: neither is fixed. */
@@ -151,49 +199,115 @@ static void fixed_faces(snow_melt *m, double dt)
             m->fix_g[p] = (float)fg;
             m->fix_t[p] = (float)ft;
         }
+        for (int k = 0; k < 4 && !(kind & RUN_MASKED); ++k)
+            for (int x = run->x0; x < run->x1; ++x)
+                if (m->is_snow[nbr[k] + x] != 1.0f) {
+                    kind |= RUN_MASKED;
+                    break;
+                }
+        /* full_work: every run takes the kernel that loads everything (the shortcut test compares). */
+        m->run_kind[r] = (uint8_t)(m->def.full_work ? RUN_FIXED | RUN_MASKED : kind);
     }
 }
 
-/* The inside of a run, where both x-neighbours are snow. Its own function
- * with restrict pointers: twelve streams are more than gcc will check for
- * aliasing before vectorising. */
-static void row_inside(int n, const float *restrict tc, const float *restrict ta, const float *restrict tb,
-                       const float *restrict td, const float *restrict tu, const uint8_t *restrict ma,
-                       const uint8_t *restrict mb, const uint8_t *restrict md, const uint8_t *restrict mu,
-                       const float *restrict fg, const float *restrict ft, float *restrict o, float gs)
+/* The inside of a run, where both x-neighbours are snow. `masked` and
+ * `fixed` are constants in each of the four kernels below: a run whose y/z
+ * neighbours are all snow skips the is_snow loads (gs * 1 = gs exactly), a
+ * run without object or ground faces the fix_g/fix_t loads (it adds
+ * 0 - 0 t, exactly what zero fix_g, fix_t give): the same arithmetic with
+ * fewer streams. */
+static inline void row_body(int n, const float *restrict tc, const float *restrict ta, const float *restrict tb,
+                            const float *restrict td, const float *restrict tu, const float *restrict sa,
+                            const float *restrict sb, const float *restrict sd, const float *restrict su,
+                            const float *restrict fg, const float *restrict ft, float *restrict o, float gs,
+                            const int masked, const int fixed)
 {
     for (int x = 0; x < n; ++x) {
         float t = tc[x];
         float acc = gs * (tc[x - 1] - t) + gs * (tc[x + 1] - t);
-        acc += snow_face(ma[x], gs) * (ta[x] - t) + snow_face(mb[x], gs) * (tb[x] - t);
-        acc += snow_face(md[x], gs) * (td[x] - t) + snow_face(mu[x], gs) * (tu[x] - t);
-        o[x] = t + (acc + (ft[x] - fg[x] * t));
+        if (masked) {
+            acc += (gs * sa[x]) * (ta[x] - t) + (gs * sb[x]) * (tb[x] - t);
+            acc += (gs * sd[x]) * (td[x] - t) + (gs * su[x]) * (tu[x] - t);
+        } else {
+            acc += gs * (ta[x] - t) + gs * (tb[x] - t);
+            acc += gs * (td[x] - t) + gs * (tu[x] - t);
+        }
+        float f = fixed ? ft[x] - fg[x] * t : 0.0f - 0.0f * t;
+        o[x] = t + (acc + f);
     }
 }
 
-/* One forward-Euler conduction step of length `dt` into t_new (eq. 12),
- * with fixed_faces() done for the same dt. A neighbour beyond a side or the
- * bottom is the voxel itself (mirror), one above the top is air: both give
- * exactly zero flux. */
-static void conduct(snow_melt *m, double dt)
+/* Each its own function with restrict pointers: twelve streams are more
+ * than gcc will check for aliasing before vectorising. Where the compiler
+ * can, each is also built for AVX2 and picked at run time (the default
+ * build targets plain x86-64, SSE2): element-wise float arithmetic with
+ * contraction off, so both give bitwise the same temperatures. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define ROW_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define ROW_CLONES
+#endif
+#define ROW_ARGS                                                                                                    \
+    int n, const float *restrict tc, const float *restrict ta, const float *restrict tb, const float *restrict td, \
+        const float *restrict tu, const float *restrict sa, const float *restrict sb, const float *restrict sd,    \
+        const float *restrict su, const float *restrict fg, const float *restrict ft, float *restrict o, float gs
+ROW_CLONES static void row_plain(ROW_ARGS) { row_body(n, tc, ta, tb, td, tu, sa, sb, sd, su, fg, ft, o, gs, 0, 0); }
+ROW_CLONES static void row_fixed(ROW_ARGS) { row_body(n, tc, ta, tb, td, tu, sa, sb, sd, su, fg, ft, o, gs, 0, 1); }
+ROW_CLONES static void row_masked(ROW_ARGS) { row_body(n, tc, ta, tb, td, tu, sa, sb, sd, su, fg, ft, o, gs, 1, 0); }
+ROW_CLONES static void row_masked_fixed(ROW_ARGS) { row_body(n, tc, ta, tb, td, tu, sa, sb, sd, su, fg, ft, o, gs, 1, 1); }
+#undef ROW_ARGS
+
+typedef void (*row_kernel)(int, const float *, const float *, const float *, const float *, const float *,
+                           const float *, const float *, const float *, const float *, const float *, const float *,
+                           float *, float);
+static const row_kernel ROW_KERNELS[4] = {row_plain, row_fixed, row_masked, row_masked_fixed};
+
+/* The exact relaxation of a surface voxel over half a sub-step. */
+static inline float relax_one(double t_eq, double decay, float t)
 {
-    const uint8_t *mat = m->grid->material;
-    const float *T = m->grid->temperature;
-    float *out = m->t_new;
+    return (float)(t_eq + (t - t_eq) * decay);
+}
+
+/* `times` (1 or 2) relaxations of n consecutive surface voxels: the top of
+ * a snow layer is whole runs of them, so this vectorises (in double, the
+ * same arithmetic as one voxel at a time). */
+ROW_CLONES static void relax_span(int64_t n, float *restrict t, const double *restrict t_eq,
+                                  const double *restrict decay, int times)
+{
+    if (times == 2) {
+        for (int64_t i = 0; i < n; ++i) t[i] = relax_one(t_eq[i], decay[i], relax_one(t_eq[i], decay[i], t[i]));
+    } else {
+        for (int64_t i = 0; i < n; ++i) t[i] = relax_one(t_eq[i], decay[i], t[i]);
+    }
+}
+#undef ROW_CLONES
+
+/* One forward-Euler conduction step of length `dt` from `src` into `dst`
+ * (eq. 12; full grids, only snow voxels written), with fixed_faces() done
+ * for the same dt, followed on the run's surface voxels by `relaxations`
+ * (0..2) half-sub-step relaxations: the end of this sub-step's Strang split
+ * and the start of the next one, fused so that neither needs a pass of its
+ * own. A neighbour beyond a side or the bottom is the voxel itself (mirror),
+ * one above the top is air: both give exactly zero flux. Non-snow
+ * neighbours enter only through fix_g/fix_t (their is_snow is 0), so what
+ * `src` holds there only has to be finite. Snow faces conduct with
+ * gs * is_snow: float loads, where the material bytes would need slow
+ * byte-to-float conversions (SSE2). */
+static void conduct(snow_melt *m, double dt, const float *src, float *dst, int relaxations)
+{
     const float gs = (float)(m->g[SNOW_SNOW] * dt / m->heat_cap);
-    const int nx = m->nx, ny = m->ny, nz = m->nz;
-    const int64_t plane = m->plane;
+    const int nx = m->nx;
     const int64_t runs = m->run_count;
 #pragma omp for schedule(static)
     for (int64_t r = 0; r < runs; ++r) {
         const melt_run *run = &m->runs[r];
-        int64_t base = ((int64_t)run->z * ny + run->y) * nx;
-        int64_t ym = run->y > 0 ? base - nx : base, yp = run->y < ny - 1 ? base + nx : base;
-        int64_t zm = run->z > 0 ? base - plane : base, zp = run->z < nz - 1 ? base + plane : base;
+        int64_t base, nb[4];
+        neighbour_rows(m, run, &base, nb);
+        int64_t ym = nb[0], yp = nb[1], zm = nb[2], zp = nb[3];
         /* One pointer per neighbouring row keeps the loads contiguous. */
-        const float *tc = T + base, *ta = T + ym, *tb = T + yp, *td = T + zm, *tu = T + zp;
-        const uint8_t *mc = mat + base, *ma = mat + ym, *mb = mat + yp, *md = mat + zm, *mu = mat + zp;
-        float *o = out + run->start - run->x0;
+        const float *tc = src + base, *ta = src + ym, *tb = src + yp, *td = src + zm, *tu = src + zp;
+        const float *sn = m->is_snow, *mc = sn + base, *ma = sn + ym, *mb = sn + yp, *md = sn + zm, *mu = sn + zp;
+        float *o = dst + base;
         const float *fg = m->fix_g + run->start - run->x0, *ft = m->fix_t + run->start - run->x0;
         /* Inside the run both x-neighbours are snow; its two ends check. */
         int x0 = run->x0, x1 = run->x1;
@@ -202,41 +316,64 @@ static void conduct(snow_melt *m, double dt)
             if (end && x == x0) break;
             float t = tc[x];
             int xl = x > 0 ? x - 1 : x, xr = x < nx - 1 ? x + 1 : x;
-            float acc = snow_face(mc[xl], gs) * (tc[xl] - t) + snow_face(mc[xr], gs) * (tc[xr] - t);
-            acc += snow_face(ma[x], gs) * (ta[x] - t) + snow_face(mb[x], gs) * (tb[x] - t);
-            acc += snow_face(md[x], gs) * (td[x] - t) + snow_face(mu[x], gs) * (tu[x] - t);
-            o[x] = t + (acc + (ft[x] - fg[x] * t));
+            float acc = (gs * mc[xl]) * (tc[xl] - t) + (gs * mc[xr]) * (tc[xr] - t);
+            acc += (gs * ma[x]) * (ta[x] - t) + (gs * mb[x]) * (tb[x] - t);
+            acc += (gs * md[x]) * (td[x] - t) + (gs * mu[x]) * (tu[x] - t);
+            float f = m->run_kind[r] & RUN_FIXED ? ft[x] - fg[x] * t : 0.0f - 0.0f * t;
+            o[x] = t + (acc + f);
         }
         if (x1 - x0 > 2)
-            row_inside(x1 - x0 - 2, tc + x0 + 1, ta + x0 + 1, tb + x0 + 1, td + x0 + 1, tu + x0 + 1, ma + x0 + 1,
-                       mb + x0 + 1, md + x0 + 1, mu + x0 + 1, fg + x0 + 1, ft + x0 + 1, o + x0 + 1, gs);
+            ROW_KERNELS[m->run_kind[r]](x1 - x0 - 2, tc + x0 + 1, ta + x0 + 1, tb + x0 + 1, td + x0 + 1,
+                                        tu + x0 + 1, ma + x0 + 1, mb + x0 + 1, md + x0 + 1, mu + x0 + 1,
+                                        fg + x0 + 1, ft + x0 + 1, o + x0 + 1, gs);
+        if (relaxations == 0) continue;
+        for (int64_t i = m->run_surf[r]; i < m->run_surf[r + 1]; ++i) {
+            const melt_span *sp = &m->spans[i];
+            relax_span(sp->n, dst + sp->idx, m->relax_teq + sp->first, m->relax_decay + sp->first, relaxations);
+        }
     }
 }
 
-/* conduct, write_back and relax are worksharing loops: called inside a
- * parallel region they split their rows among its threads, outside it they
- * run on the calling thread. */
-static void write_back(snow_melt *m)
+/* copy_runs and relax are worksharing loops (as is conduct): called inside
+ * a parallel region they split their rows among its threads, outside it
+ * they run on the calling thread. */
+static void copy_runs(snow_melt *m, const float *src, float *dst)
 {
-    float *T = m->grid->temperature;
     const int64_t runs = m->run_count;
 #pragma omp for schedule(static)
     for (int64_t r = 0; r < runs; ++r) {
         const melt_run *run = &m->runs[r];
-        int64_t base = ((int64_t)run->z * m->ny + run->y) * m->nx;
-        memcpy(T + base + run->x0, m->t_new + run->start, (size_t)(run->x1 - run->x0) * sizeof(float));
+        int64_t at = ((int64_t)run->z * m->ny + run->y) * m->nx + run->x0;
+        memcpy(dst + at, src + at, (size_t)(run->x1 - run->x0) * sizeof(float));
     }
 }
 
-static void relax(snow_melt *m)
+static void relax(snow_melt *m, float *T)
 {
-    float *T = m->grid->temperature;
     const int64_t ns = m->surf_count;
 #pragma omp for schedule(static)
-    for (int64_t i = 0; i < ns; ++i) {
-        const melt_surface *sv = &m->surf[i];
-        T[sv->idx] = (float)(sv->t_eq + (T[sv->idx] - sv->t_eq) * sv->decay);
+    for (int64_t i = 0; i < ns; ++i) T[m->surf[i].idx] = relax_one(m->relax_teq[i], m->relax_decay[i], T[m->surf[i].idx]);
+}
+
+/* The surface voxels (in packed order, like the runs) as spans of
+ * consecutive voxels, and run_surf: the spans of each run. */
+static void surface_spans(snow_melt *m)
+{
+    int64_t i = 0;
+    m->span_count = 0;
+    for (int64_t r = 0; r < m->run_count; ++r) {
+        m->run_surf[r] = m->span_count;
+        int64_t end = m->runs[r].start + (m->runs[r].x1 - m->runs[r].x0);
+        while (i < m->surf_count && m->surf[i].pos < end) {
+            melt_span *sp = &m->spans[m->span_count++];
+            sp->idx = m->surf[i].idx;
+            sp->first = i;
+            ++i;
+            while (i < m->surf_count && m->surf[i].pos < end && m->surf[i].idx == m->surf[i - 1].idx + 1) ++i;
+            sp->n = i - sp->first;
+        }
     }
+    m->run_surf[m->run_count] = m->span_count;
 }
 
 snow_status melt_heat(snow_melt *m, int64_t *substeps)
@@ -245,39 +382,59 @@ snow_status melt_heat(snow_melt *m, int64_t *substeps)
     const double dt = m->def.dt;
     const int64_t ns = m->surf_count;
     const int parallel = m->snow_count > MELT_PARALLEL_MIN;
+    int n = 1;
+    if (!m->def.explicit_update) {
+        n = melt_substeps(m, dt);
+        SNOW_RETURN_IF(n > m->def.max_substeps, SNOW_ERR_UNSTABLE,
+                       "melt dt = %g s needs %d conduction sub-steps, more than max_substeps = %d (allowed 1..%d)",
+                       dt, n, m->def.max_substeps, SNOW_MELT_SUBSTEPS_MAX);
+    }
+    float *A = m->t_alt;
     if (m->def.explicit_update) {
 #pragma omp parallel if (parallel)
         {
             fixed_faces(m, dt);
-            conduct(m, dt);
+            conduct(m, dt, T, A, 0);
 #pragma omp for schedule(static)
             for (int64_t i = 0; i < ns; ++i) {
                 const melt_surface *sv = &m->surf[i];
-                m->t_new[sv->pos] += (float)(dt * sv->k_relax * (sv->t_eq - T[sv->idx]));
+                A[sv->idx] += (float)(dt * sv->k_relax * (sv->t_eq - T[sv->idx]));
             }
-            write_back(m);
+            copy_runs(m, A, T);
         }
         *substeps = 1;
         return SNOW_OK;
     }
-    int n = melt_substeps(m, dt);
-    SNOW_RETURN_IF(n > m->def.max_substeps, SNOW_ERR_UNSTABLE,
-                   "melt dt = %g s needs %d conduction sub-steps, more than max_substeps = %d (allowed 1..%d)",
-                   dt, n, m->def.max_substeps, SNOW_MELT_SUBSTEPS_MAX);
     double h = dt / n;
-    /* Strang splitting: half a relaxation, the conduction, half a relaxation;
-     * the exact relaxation factor of half a sub-step, per surface voxel. */
-    for (int64_t i = 0; i < ns; ++i) m->surf[i].decay = exp(-m->surf[i].k_relax * 0.5 * h);
-    /* One team for all sub-steps; each phase is a worksharing loop with its barrier. */
+    if (ns > m->relax_cap) {
+        double *te = realloc(m->relax_teq, (size_t)ns * sizeof *te);
+        if (te) m->relax_teq = te;
+        double *de = realloc(m->relax_decay, (size_t)ns * sizeof *de);
+        if (de) m->relax_decay = de;
+        melt_span *sp = realloc(m->spans, (size_t)ns * sizeof *sp);
+        if (sp) m->spans = sp;
+        SNOW_RETURN_IF(!te || !de || !sp, SNOW_ERR_NOMEM, "melt: out of memory for %lld surface voxels",
+                       (long long)ns);
+        m->relax_cap = ns;
+    }
+    surface_spans(m);
+    /* Strang splitting: half a relaxation, the conduction, half a relaxation.
+     * One team for all sub-steps; each phase is a worksharing loop with its
+     * barrier. The sub-steps alternate between the grid's temperatures and
+     * t_alt (no copy back); an odd count ends in t_alt and copies once. */
 #pragma omp parallel if (parallel)
     {
         fixed_faces(m, h);
-        for (int s = 0; s < n; ++s) {
-            relax(m);
-            conduct(m, h);
-            write_back(m);
-            relax(m);
+        /* The exact relaxation factor of half a sub-step, per surface voxel. */
+#pragma omp for schedule(static)
+        for (int64_t i = 0; i < ns; ++i) {
+            m->relax_teq[i] = m->surf[i].t_eq;
+            m->relax_decay[i] = exp(-m->surf[i].k_relax * 0.5 * h);
         }
+        relax(m, T);
+        for (int s = 0; s < n; ++s)
+            conduct(m, h, s % 2 ? A : T, s % 2 ? T : A, s == n - 1 ? 1 : 2);
+        if (n % 2) copy_runs(m, A, T);
     }
     *substeps = n;
     return SNOW_OK;
@@ -305,6 +462,7 @@ int64_t melt_melting(snow_melt *m)
                 continue;
             }
             mat[idx] = SNOW_AIR;
+            m->is_snow[idx] = 0.0f;
             T[idx] = (float)m->def.t_air;
             if (dep) dep[idx] = 0;
             melt_mark_changed(m, idx);

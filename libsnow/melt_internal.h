@@ -17,6 +17,11 @@ typedef struct melt_run {
     int64_t start;   /* position of (x0, y, z) in the packed snow order */
 } melt_run;
 
+/* Surface voxels surf[first .. first + n) are the voxels idx .. idx + n - 1. */
+typedef struct melt_span {
+    int64_t idx, first, n;
+} melt_span;
+
 /* A surface snow voxel of the current step. */
 typedef struct melt_surface {
     int64_t idx;       /* voxel index */
@@ -27,7 +32,6 @@ typedef struct melt_surface {
     double t_s, t_b;   /* eq. 8 and eq. 9 of this step, C */
     double k_relax;    /* relaxation rate (nu + xi + n_air h d) / C, 1/s */
     double t_eq;       /* the temperature it relaxes toward, C */
-    double decay;      /* exp(-k_relax * half a sub-step) */
 } melt_surface;
 
 /* Where solids can be: none at z >= za outside the box [lo, hi) (voxel
@@ -60,13 +64,20 @@ struct snow_melt {
     int first_step;           /* the next step relabels everything */
     double created;           /* wall clock at create, s */
 
-    /* Packed snow voxels: runs, and a buffer of new temperatures. */
+    /* Packed snow voxels: runs, and the conduction's buffers. */
     melt_run *runs;
     int64_t run_count, run_cap;
     int64_t snow_count;
-    float *t_new;
+    float *t_alt;             /* [count]: the other temperature grid of the sub-step ping-pong; finite everywhere */
+    float *is_snow;           /* [count]: 1 where snow, 0 elsewhere (what the conduction loads instead of bytes) */
     float *fix_g, *fix_t;     /* per packed snow voxel: fixed-neighbour conductance and inflow of a sub-step */
-    int64_t t_new_cap;
+    int64_t fix_cap;
+    int64_t *run_surf;        /* [run_count + 1]: first relax span (index into spans) of each run */
+    uint8_t *run_kind;        /* [run_count + 1]: what the run's row kernel needs (melt_heat.c), set per step */
+    double *relax_teq, *relax_decay; /* [surf_count]: t_eq and decay of surf[i], contiguous for the relaxation loops */
+    melt_span *spans;         /* consecutive surface voxels, in packed order */
+    int64_t span_count, relax_cap;
+    int64_t run_surf_cap;
     int snow_dirty;           /* the snow set changed: rebuild the runs */
 
     /* Surface voxels and their ray cache. */
