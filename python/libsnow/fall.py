@@ -9,7 +9,6 @@
 Every default comes from the C function snow_fall_def_default().
 """
 import inspect
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -252,19 +251,10 @@ _STREAK_TAPS = 6
 def _projector(shape_zyx, azimuth, elevation, width, height):
     """World (voxel units, x/y/z) -> pixel (column, row) and depth, matching
     libsnow.preview.shade's orthographic camera for the same arguments."""
-    from .preview import _FIT_MARGIN, _compass_vector
+    from .preview import _view_frame
 
-    extent = np.array(shape_zyx[::-1], dtype=float)
-    centre = extent / 2.0
-    toward_camera = _compass_vector(azimuth, elevation)
-    view = -toward_camera
-    az = math.radians(azimuth)
-    right = np.array([-math.cos(az), math.sin(az), 0.0])
-    right[np.abs(right) < 1e-12] = 0.0
-    up = np.cross(right, view)
-    corners = np.array([[cx, cy, cz] for cx in (0, 1) for cy in (0, 1) for cz in (0, 1)]) * extent
-    offsets = corners - centre
-    upp = max(np.ptp(offsets @ right) / width, np.ptp(offsets @ up) / height) * (1.0 + 2 * _FIT_MARGIN)
+    centre, view, right, up, upp = _view_frame(shape_zyx, azimuth, elevation, width, height)
+    toward_camera = -view
 
     def project(points):
         q = points - centre

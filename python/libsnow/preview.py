@@ -205,12 +205,12 @@ def _march(cells, direction, origins):
     return hit, t_hit, axis, voxel
 
 
-def _camera(shape_zyx, azimuth, elevation, width, height, zoom):
-    """Per-pixel ray origins (world x/y/z) and the shared view direction."""
+def _view_frame(shape_zyx, azimuth, elevation, width, height, zoom=1.0):
+    """The orthographic camera fitted to the grid box: centre, view direction,
+    screen right and up (world x/y/z, voxel units) and world units per pixel."""
     extent = np.array(shape_zyx[::-1], dtype=float)
     centre = extent / 2.0
-    toward_camera = _compass_vector(azimuth, elevation)
-    view = -toward_camera
+    view = -_compass_vector(azimuth, elevation)
     az = math.radians(azimuth)
     # Screen "right" is horizontal and perpendicular to the bearing; unlike
     # view x up it stays defined when looking straight down.
@@ -223,6 +223,13 @@ def _camera(shape_zyx, azimuth, elevation, width, height, zoom):
     span_right = np.ptp(offsets @ right)
     span_up = np.ptp(offsets @ up)
     units_per_pixel = max(span_right / width, span_up / height) * (1.0 + 2 * _FIT_MARGIN) / zoom
+    return centre, view, right, up, units_per_pixel
+
+
+def _camera(shape_zyx, azimuth, elevation, width, height, zoom):
+    """Per-pixel ray origins (world x/y/z) and the shared view direction."""
+    centre, view, right, up, units_per_pixel = _view_frame(shape_zyx, azimuth, elevation, width, height, zoom)
+    extent = np.array(shape_zyx[::-1], dtype=float)
 
     across = ((np.arange(width) + 0.5) - width / 2.0) * units_per_pixel
     down = (height / 2.0 - (np.arange(height) + 0.5)) * units_per_pixel
