@@ -142,6 +142,69 @@ static void check_slab(double sigma, int thickness, double g_phase, double step,
     snow_grid_free(g);
 }
 
+/* The light sweeps visit the voxels in an order chosen per slice axis and
+ * sign; whatever the order, mirroring the scene and the light direction
+ * across x or y must mirror the optical depths. */
+START_TEST(light_sweep_is_mirror_symmetric)
+{
+    const int n = 20, nz = 16;
+    snow_grid *g = grid_of(n, n, nz), *mx = grid_of(n, n, nz), *my = grid_of(n, n, nz);
+    for (int z = 0; z < nz; ++z)
+        for (int y = 0; y < n; ++y)
+            for (int x = 0; x < n; ++x) {
+                uint32_t w[4];
+                snow_rng_u32x4(5, (uint64_t)snow_index(g, x, y, z), 0, w);
+                uint8_t m = z < 2 ? SNOW_GROUND : (w[0] % 3 == 0 ? SNOW_SNOW : SNOW_AIR);
+                g->material[snow_index(g, x, y, z)] = m;
+                mx->material[snow_index(mx, n - 1 - x, y, z)] = m;
+                my->material[snow_index(my, x, n - 1 - y, z)] = m;
+            }
+    snow_render_def d = plain_def();
+    look_down(&d, g, 4);
+    snow_render_ctx *c, *cx, *cy;
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_OK);
+    ck_assert_int_eq(snow_render_prepare(mx, &d, &cx), SNOW_OK);
+    ck_assert_int_eq(snow_render_prepare(my, &d, &cy), SNOW_OK);
+    /* Light mostly along x, along y, and along z, both signs. */
+    static const double dirs[6][3] = {{0.8, 0.3, 0.52}, {-0.8, 0.3, 0.52}, {0.3, 0.8, 0.52},
+                                      {0.3, -0.8, 0.52}, {0.2, -0.1, 0.97}, {-0.25, 0.2, 0.95}};
+    size_t count = (size_t)n * n * nz;
+    float *t = malloc(count * sizeof *t), *tx = malloc(count * sizeof *tx), *ty = malloc(count * sizeof *ty);
+    for (int i = 0; i < 6; ++i) {
+        double v[3] = {dirs[i][0], dirs[i][1], dirs[i][2]};
+        double len = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        for (int k = 0; k < 3; ++k) v[k] /= len;
+        const double vx[3] = {-v[0], v[1], v[2]}, vy[3] = {v[0], -v[1], v[2]};
+        for (int exact = 0; exact <= 1; ++exact) {
+            render_sweep(c, v, t, exact);
+            render_sweep(cx, vx, tx, exact);
+            render_sweep(cy, vy, ty, exact);
+            double worst = 0.0, largest = 0.0;
+            for (int z = 0; z < nz; ++z)
+                for (int y = 0; y < n; ++y)
+                    for (int x = 0; x < n; ++x) {
+                        double a = t[snow_index(g, x, y, z)];
+                        worst = fmax(worst, fabs(a - tx[snow_index(g, n - 1 - x, y, z)]));
+                        worst = fmax(worst, fabs(a - ty[snow_index(g, x, n - 1 - y, z)]));
+                        if (a < 1e3) largest = fmax(largest, a);
+                    }
+            ck_assert_msg(largest > 1.0, "direction %d: the sweep saw no snow", i);
+            ck_assert_msg(worst <= 1e-4 * largest, "direction %d exact %d: mirrored depths differ by %g (max %g)",
+                          i, exact, worst, largest);
+        }
+    }
+    free(t);
+    free(tx);
+    free(ty);
+    snow_render_free(c);
+    snow_render_free(cx);
+    snow_render_free(cy);
+    snow_grid_free(g);
+    snow_grid_free(mx);
+    snow_grid_free(my);
+}
+END_TEST
+
 START_TEST(slab_matches_single_scattering_closed_form)
 {
     check_slab(0.25, 12, 0.25, 0.1, 4);   /* tau 3: nearly semi-infinite */
@@ -463,6 +526,7 @@ Suite *make_suite(void)
     tcase_add_test(t, empty_scene_is_background);
     tcase_add_test(t, slab_matches_single_scattering_closed_form);
     tcase_add_test(t, light_volume_transmittance_is_exp_minus_tau);
+    tcase_add_test(t, light_sweep_is_mirror_symmetric);
     tcase_add_test(t, view_transmittance_is_exp_minus_tau);
     tcase_add_test(t, same_picture_for_any_thread_count);
     tcase_add_test(t, empty_space_skipping_changes_nothing);
