@@ -154,6 +154,17 @@ static void stencil(double p, int n, int *i0, int *i1, double *f)
     *i1 = i + 1 < 0 ? 0 : (i + 1 >= n ? n - 1 : i + 1);
 }
 
+/* The trilinear stencil of p inside the grid box; 0 (and nothing set) outside. */
+static int field_stencil(const snow_render_ctx *c, const double p[3], int *x0, int *x1, int *y0, int *y1,
+                         int *z0, int *z1, double *fx, double *fy, double *fz)
+{
+    if (p[0] < 0.0 || p[1] < 0.0 || p[2] < 0.0 || p[0] > c->nx || p[1] > c->ny || p[2] > c->nz) return 0;
+    stencil(p[0], c->nx, x0, x1, fx);
+    stencil(p[1], c->ny, y0, y1, fy);
+    stencil(p[2], c->nz, z0, z1, fz);
+    return 1;
+}
+
 double render_sample(const snow_render_ctx *c, const float *vol, const double p[3])
 {
     int x0, x1, y0, y1, z0, z1;
@@ -173,12 +184,9 @@ double render_sample(const snow_render_ctx *c, const float *vol, const double p[
 
 double render_density(const snow_render_ctx *c, const double p[3])
 {
-    if (p[0] < 0.0 || p[1] < 0.0 || p[2] < 0.0 || p[0] > c->nx || p[1] > c->ny || p[2] > c->nz) return 0.0;
     int x0, x1, y0, y1, z0, z1;
     double fx, fy, fz;
-    stencil(p[0], c->nx, &x0, &x1, &fx);
-    stencil(p[1], c->ny, &y0, &y1, &fy);
-    stencil(p[2], c->nz, &z0, &z1, &fz);
+    if (!field_stencil(c, p, &x0, &x1, &y0, &y1, &z0, &z1, &fx, &fy, &fz)) return 0.0;
     const float *f = c->field;
     const size_t i000 = 2 * render_index(c, x0, y0, z0), i100 = 2 * render_index(c, x1, y0, z0);
     const size_t i010 = 2 * render_index(c, x0, y1, z0), i110 = 2 * render_index(c, x1, y1, z0);
@@ -223,12 +231,9 @@ double render_density(const snow_render_ctx *c, const double p[3])
 
 double render_sigma_smooth(const snow_render_ctx *c, const double p[3])
 {
-    if (p[0] < 0.0 || p[1] < 0.0 || p[2] < 0.0 || p[0] > c->nx || p[1] > c->ny || p[2] > c->nz) return 0.0;
     int x0, x1, y0, y1, z0, z1;
     double fx, fy, fz;
-    stencil(p[0], c->nx, &x0, &x1, &fx);
-    stencil(p[1], c->ny, &y0, &y1, &fy);
-    stencil(p[2], c->nz, &z0, &z1, &fz);
+    if (!field_stencil(c, p, &x0, &x1, &y0, &y1, &z0, &z1, &fx, &fy, &fz)) return 0.0;
     const float *f = c->field;
     double b = 0.0, nb = 0.0;
     const int xs[2] = {x0, x1}, ys[2] = {y0, y1}, zs[2] = {z0, z1};
