@@ -148,6 +148,8 @@ void acc_world_init(acc_world *w, snow_grid *g, const snow_accumulate_def *def)
     for (int i = 0; i < 26; ++i)
         w->offset[i] = ((ptrdiff_t)ACC_NEIGHBOURS[i].dz * (ptrdiff_t)g->ny + ACC_NEIGHBOURS[i].dy) * (ptrdiff_t)g->nx +
                        ACC_NEIGHBOURS[i].dx;
+    for (int r = 0; r < 9; ++r) /* (dz, dy) = (r / 3 - 1, r % 3 - 1): r = 4 is the voxel's own row */
+        w->row_offset[r] = (ptrdiff_t)(r / 3 - 1) * (ptrdiff_t)w->sz + (ptrdiff_t)(r % 3 - 1) * (ptrdiff_t)w->sy;
     w->migration_limit = snow_accumulate_migration_limit(def);
     w->adhesion_time = snow_accumulate_adhesion_time(def, g->nx);
     w->catch_time = def->catch_factor * w->adhesion_time;
@@ -173,6 +175,9 @@ void acc_world_init(acc_world *w, snow_grid *g, const snow_accumulate_def *def)
     }
 }
 
+/* Particles whose spawn voxels are drawn together. */
+enum { ACC_SPAWN_BATCH = 64 };
+
 snow_status snow_accumulate(snow_grid *g, const snow_accumulate_def *def, snow_accumulate_result *result)
 {
     SNOW_RETURN_IF(g == NULL, SNOW_ERR_ARGUMENT, "accumulate: grid is NULL");
@@ -193,9 +198,16 @@ snow_status snow_accumulate(snow_grid *g, const snow_accumulate_def *def, snow_a
     r.last_step = g->step;
     const int64_t report_every = def->particles / 200 > 0 ? def->particles / 200 : 1;
     int interrupted = 0;
+    int start[ACC_SPAWN_BATCH][3];
     for (int64_t i = 0; i < def->particles; ++i) {
         int64_t t = g->step + 1 + i;
-        if (acc_particle(&w, t)) ++r.deposited;
+        /* Spawn voxels a batch ahead: they depend on the seed and t only,
+         * and the random numbers of neighbouring steps, computed back to
+         * back, overlap in the pipeline instead of each waiting for its own. */
+        const int slot = (int)(i % ACC_SPAWN_BATCH);
+        if (slot == 0)
+            for (int k = 0; k < ACC_SPAWN_BATCH && i + k < def->particles; ++k) acc_spawn(&w, t + k, start[k]);
+        if (acc_particle_from(&w, t, start[slot][0], start[slot][1], start[slot][2])) ++r.deposited;
         else ++r.lost;
         r.last_step = t;
         if (def->progress.fn != NULL && ((i + 1) % report_every == 0 || i + 1 == def->particles) &&

@@ -136,8 +136,8 @@ static const acc_plan *plan_at(acc_world *w, int x, int y, int z)
     size_t key = (((size_t)lee * ACC_GRAD_SPAN + (size_t)(grad[0] + ACC_GRAD_MAX)) * ACC_GRAD_SPAN +
                   (size_t)(grad[1] + ACC_GRAD_MAX)) * ACC_GRAD_SPAN + (size_t)(grad[2] + ACC_GRAD_MAX);
     if (w->plan_index[key] != 0) return &w->plans[w->plan_index[key] - 1];
-    acc_plan *p = &w->plans[w->plan_count++];
-    w->plan_index[key] = w->plan_count;
+    acc_plan *p = &w->plans[w->plan_count];
+    if (w->plan_count < ACC_PLANS_KEPT) w->plan_index[key] = (uint16_t)++w->plan_count;
     double f[3], score[26];
     int wind_drives;
     force_from_gradient(w, grad, lee, f, &wind_drives);
@@ -235,8 +235,13 @@ static void spawn(const acc_world *w, int64_t t, int *x, int *y, int *z)
     if (pick < top || (side_x == 0.0 && side_y == 0.0)) {
         int64_t i = (int64_t)(u[1] * ((double)w->nx * w->ny));
         if (i >= (int64_t)w->nx * w->ny) i = (int64_t)w->nx * w->ny - 1;
-        *x = (int)(i % w->nx);
-        *y = (int)(i / w->nx);
+        if (i <= UINT32_MAX) { /* the same quotient, from a shorter division */
+            *x = (int)((uint32_t)i % (uint32_t)w->nx);
+            *y = (int)((uint32_t)i / (uint32_t)w->nx);
+        } else {
+            *x = (int)(i % w->nx);
+            *y = (int)(i / w->nx);
+        }
         *z = w->nz - 1;
     } else if (pick < top + side_x) {
         int64_t i = (int64_t)(u[1] * ((double)w->ny * w->nz));
@@ -253,6 +258,11 @@ static void spawn(const acc_world *w, int64_t t, int *x, int *y, int *z)
     }
 }
 
+void acc_spawn(const acc_world *w, int64_t t, int start[3])
+{
+    spawn(w, t, &start[0], &start[1], &start[2]);
+}
+
 int acc_particle(acc_world *w, int64_t t)
 {
     int x, y, z;
@@ -263,7 +273,10 @@ int acc_particle(acc_world *w, int64_t t)
 int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z)
 {
     uint64_t draw = 1;
-    if (!acc_inside(w, x, y, z) || solid_at(w, x, y, z)) return 0; /* e.g. the grid is full to the top */
+    if (!acc_inside(w, x, y, z)) return 0;
+    /* Spawned inside a solid: e.g. the grid is full to the top (the fast
+     * path knows the air above every solid without a look-up). */
+    if (!(w->fast && z > w->height_max) && solid_at(w, x, y, z)) return 0;
     /* 2. fall */
     if (!acc_fall(w, &x, &y, &z)) return 0;
     const acc_offset *o = ACC_NEIGHBOURS;
@@ -290,6 +303,9 @@ int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z)
              * contact with air below drops straight down first (L unchanged). */
             do {
                 if (--z < 0) return 0;
+                /* Out of contact nothing holds or supports it: the fast
+                 * path jumps to the next voxel down that is in contact. */
+                if (w->fast && !acc_contact(w, x, y, z) && !acc_drop_to_contact(w, x, y, &z)) return 0;
             } while (!solid_below(w, x, y, z) && !acc_touches_older(w, x, y, z, t, hold_age));
             continue;
         }

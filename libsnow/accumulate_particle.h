@@ -8,6 +8,9 @@
  * returns 1 if it laid a voxel, 0 if it was lost. */
 int acc_particle(acc_world *w, int64_t t);
 
+/* The spawn voxel of step t (a pure function of the seed and t). */
+void acc_spawn(const acc_world *w, int64_t t, int start[3]);
+
 /* The same from a given start voxel instead of a random spawn (for tests). */
 int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z);
 

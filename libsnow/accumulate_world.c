@@ -12,6 +12,10 @@
 
 #include "accumulate_world.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #define INV_SQRT2 0.70710678118654752440
 #define INV_SQRT3 0.57735026918962576451
 
@@ -76,6 +80,26 @@ int acc_touches_older_plain(const acc_world *w, int x, int y, int z, int64_t t, 
     return 0;
 }
 
+/* Little-endian byte lanes of a 4-byte word: +1 on bytes 0..2 / 0 and 2. */
+#define ACC_ROW_ALL 0x00010101u
+#define ACC_ROW_ENDS 0x00010001u
+
+/* p[0..2] = max(p[i], mark), p[3] unchanged. */
+static inline void acc_max3_u32(uint32_t *p, uint32_t mark)
+{
+#if defined(__SSE2__)
+    /* Unsigned max from the signed compare of SSE2 (pmaxud needs SSE4.1). */
+    const __m128i bias = _mm_set1_epi32((int)0x80000000u);
+    const __m128i m = _mm_set_epi32(0, (int)mark, (int)mark, (int)mark);
+    __m128i v = _mm_loadu_si128((const __m128i *)(const void *)p);
+    __m128i gt = _mm_cmpgt_epi32(_mm_xor_si128(m, bias), _mm_xor_si128(v, bias));
+    v = _mm_or_si128(_mm_and_si128(gt, m), _mm_andnot_si128(gt, v));
+    _mm_storeu_si128((__m128i *)(void *)p, v);
+#else
+    for (int i = 0; i < 3; ++i) p[i] = mark > p[i] ? mark : p[i];
+#endif
+}
+
 void acc_deposit(acc_world *w, int x, int y, int z, int64_t t)
 {
     size_t p = acc_at(w, x, y, z);
@@ -84,20 +108,30 @@ void acc_deposit(acc_world *w, int x, int y, int z, int64_t t)
     if (!w->fast) return;
     const uint32_t mark = UINT32_MAX - (uint32_t)t; /* the larger, the older */
     if (x > 0 && y > 0 && z > 0 && x < w->nx - 1 && y < w->ny - 1 && z < w->nz - 1) {
-        /* Usually t is the newest step and only fills a "none", but a file
-         * may hold snow laid at later steps than the grid's clock. */
-        /* restrict: the byte stores must not make the compiler reload the
-         * table pointers and offsets on every neighbour. */
-        uint32_t *restrict oldest = w->oldest + p;
-        uint8_t *restrict contacts = w->contacts + p;
-        const ptrdiff_t *restrict offset = w->offset;
-        /* Branch-free max: whether a neighbour already has an older snow
-         * neighbour is a coin toss, a branch on it mispredicts. */
-        oldest[0] = mark > oldest[0] ? mark : oldest[0];
-        for (int i = 0; i < 26; ++i) {
-            const uint32_t o = oldest[offset[i]];
-            oldest[offset[i]] = mark > o ? mark : o;
-            ++contacts[offset[i]];
+        /* The 27 voxels are 9 rows of 3: each row is one 4-wide word (the
+         * tables carry ACC_TABLE_PAD spare entries, so the 4th lane past the
+         * grid's last voxel is in bounds; it gets its own value back).
+         * Usually t is the newest step and only fills a "none", but a file
+         * may hold snow laid at later steps than the grid's clock, hence the
+         * max. Branch-free: whether a neighbour already has an older snow
+         * neighbour is a coin toss that a branch would mispredict. */
+        uint32_t *oldest = w->oldest + p - 1;
+        uint8_t *contacts = w->contacts + p - 1;
+        for (int r = 0; r < 9; ++r) {
+            const ptrdiff_t d = w->row_offset[r];
+            acc_max3_u32(oldest + d, mark);
+            /* +1 on the row's 3 counts (contacts <= 26: no carry between
+             * bytes), not on the voxel itself (the middle row's middle). */
+#if ACC_LITTLE_ENDIAN
+            uint32_t c;
+            memcpy(&c, contacts + d, sizeof c);
+            c += r == 4 ? ACC_ROW_ENDS : ACC_ROW_ALL;
+            memcpy(contacts + d, &c, sizeof c);
+#else
+            contacts[d] += 1;
+            contacts[d + 1] += r != 4;
+            contacts[d + 2] += 1;
+#endif
         }
     } else {
         for (int dz = -1; dz <= 1; ++dz)
@@ -121,13 +155,12 @@ void acc_deposit(acc_world *w, int x, int y, int z, int64_t t)
         size_t d = (size_t)dy * (size_t)w->nx + (size_t)dx;
         if (z > w->shelter[d]) w->shelter[d] = z;
     }
-    for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-            int qx = x + dx, qy = y + dy;
-            if (qx < 0 || qy < 0 || qx >= w->nx || qy >= w->ny) continue;
-            size_t q = (size_t)qy * (size_t)w->nx + (size_t)qx;
-            if (z > w->height3[q]) w->height3[q] = z;
-        }
+    const int y0 = y > 0 ? y - 1 : 0, y1 = y < w->ny - 1 ? y + 1 : y;
+    const int x0 = x > 0 ? x - 1 : 0, x1 = x < w->nx - 1 ? x + 1 : x;
+    for (int qy = y0; qy <= y1; ++qy) {
+        int32_t *h3 = w->height3 + (size_t)qy * (size_t)w->nx;
+        for (int qx = x0; qx <= x1; ++qx) h3[qx] = z > h3[qx] ? z : h3[qx];
+    }
 }
 
 /* Position after k line steps from p0: p0 + round(k * fall), per axis. */
@@ -159,15 +192,18 @@ int acc_sheltered(const acc_world *w, int x, int y, int z)
     return 0;
 }
 
-/* Straight down the column from z to the first voxel in contact (1), or out
- * through the bottom (0). */
-static int drop_column(const acc_world *w, int x, int y, int *pz)
+int acc_drop_to_contact(const acc_world *w, int x, int y, int *pz)
 {
     int z = *pz;
     if (w->fast) {
-        /* Nothing within reach above height3 + 1. */
-        int top = w->height3[(size_t)y * (size_t)w->nx + (size_t)x] + 1;
-        if (z > top) z = top;
+        /* Nothing within reach above height3 + 1, and there the highest
+         * solid of the 3x3 columns is a neighbour: in contact. */
+        const int32_t h3 = w->height3[(size_t)y * (size_t)w->nx + (size_t)x];
+        if (z > h3 + 1) {
+            if (h3 == ACC_NO_HEIGHT) return 0;
+            *pz = h3 + 1;
+            return 1;
+        }
     }
     for (; z >= 0; --z)
         if (acc_contact(w, x, y, z)) {
@@ -180,7 +216,7 @@ static int drop_column(const acc_world *w, int x, int y, int *pz)
 int acc_fall(const acc_world *w, int *px, int *py, int *pz)
 {
     int x = *px, y = *py, z = *pz;
-    if (w->straight_down || acc_sheltered(w, x, y, z)) return drop_column(w, x, y, pz);
+    if (w->straight_down || acc_sheltered(w, x, y, z)) return acc_drop_to_contact(w, x, y, pz);
     const int x0 = x, y0 = y, z0 = z;
     int64_t k = 0;
     if (w->fast && z0 > w->height_max + 1) {
@@ -198,7 +234,7 @@ int acc_fall(const acc_world *w, int *px, int *py, int *pz)
             *px = x;
             *py = y;
             *pz = z;
-            return drop_column(w, x, y, pz);
+            return acc_drop_to_contact(w, x, y, pz);
         }
         ++k;
         x = line_at(x0, w->fall[0], k);
@@ -370,14 +406,15 @@ snow_status acc_world_prepare(acc_world *w)
 {
     if (!w->fast) return SNOW_OK;
     const size_t count = (size_t)w->nz * w->sz, columns = (size_t)w->nx * (size_t)w->ny;
-    /* calloc: the all-zero pages far above the surface are never touched. */
-    w->contacts = calloc(count, 1);
-    w->oldest = calloc(count, sizeof *w->oldest);
+    /* calloc: in a fresh mapping the all-zero pages far above the surface
+     * are never touched. */
+    w->contacts = calloc(count + ACC_TABLE_PAD, 1);
+    w->oldest = calloc(count + ACC_TABLE_PAD, sizeof *w->oldest);
     w->height = malloc(columns * sizeof *w->height);
     w->height3 = malloc(columns * sizeof *w->height3);
     w->shelter = w->shelter_length > 0 ? malloc(columns * sizeof *w->shelter) : NULL;
     w->plan_index = calloc(ACC_PLANS, sizeof *w->plan_index); /* 0 = not computed */
-    w->plans = malloc(ACC_PLANS * sizeof *w->plans);            /* only the used prefix is touched */
+    w->plans = malloc((ACC_PLANS_KEPT + 1) * sizeof *w->plans); /* only the used prefix is touched */
     w->plan_count = 0;
     if (!w->contacts || !w->oldest || !w->height || !w->height3 || (w->shelter_length > 0 && !w->shelter) ||
         !w->plan_index || !w->plans) {

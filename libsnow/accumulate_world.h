@@ -14,6 +14,18 @@
 #include "internal.h"
 #include "snow/accumulate.h"
 
+/* Byte lanes of a word read with memcpy are in memory order only on a
+ * little-endian machine; elsewhere the packed forms fall back to bytes. */
+#if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+#define ACC_LITTLE_ENDIAN 1
+#else
+#define ACC_LITTLE_ENDIAN 0
+#endif
+
+/* Spare entries after the per-voxel tables: 4-wide row words starting one
+ * voxel left of the last voxel stay in bounds. */
+#define ACC_TABLE_PAD 4
+
 /* No snow neighbour (oldest) / no solid in a column (height). */
 #define ACC_NO_STEP 0u
 #define ACC_NO_HEIGHT (-1)
@@ -37,7 +49,10 @@ extern const acc_offset ACC_NEIGHBOURS[26];
  * the fast path computes each plan once (on first use) and then takes the
  * first free admissible move of the list: the move best_move() would pick. */
 enum { ACC_GRAD_MAX = 16, ACC_GRAD_SPAN = 2 * ACC_GRAD_MAX + 1,
-       ACC_PLANS = 2 * ACC_GRAD_SPAN * ACC_GRAD_SPAN * ACC_GRAD_SPAN };
+       ACC_PLANS = 2 * ACC_GRAD_SPAN * ACC_GRAD_SPAN * ACC_GRAD_SPAN,
+       /* Plans kept: the index is 16-bit (half the cache footprint of 32);
+        * past this many a plan is recomputed in a scratch slot each time. */
+       ACC_PLANS_KEPT = UINT16_MAX };
 typedef struct acc_plan {
     uint8_t above;       /* |F| > slide threshold */
     uint8_t wind_drives; /* the wind's tangential part alone exceeds it */
@@ -49,6 +64,7 @@ typedef struct acc_world {
     int nx, ny, nz;
     size_t sy, sz;             /* strides of y and z in the [z][y][x] layout */
     ptrdiff_t offset[26];      /* linear index step to each of ACC_NEIGHBOURS */
+    ptrdiff_t row_offset[9];   /* linear index step to the 9 rows (dz, dy) of the 3x3x3 block */
     uint8_t *mat;              /* the grid's material, borrowed */
     uint32_t *dep;             /* the grid's deposit_step, borrowed */
     double migration_limit;    /* D */
@@ -73,9 +89,10 @@ typedef struct acc_world {
     int32_t *height3;          /* [y][x] max of height over the 3x3 columns around */
     int32_t height_max;        /* max of height over the grid */
     int32_t *shelter;          /* [y][x] max of height over the S columns upwind (if S > 0) */
-    int32_t *plan_index;       /* [lee][gx][gy][gz] 1 + the plan's place in `plans`, 0 = not computed */
+    uint16_t *plan_index;      /* [lee][gx][gy][gz] 1 + the plan's place in `plans`, 0 = not computed */
     acc_plan *plans;           /* the plans met so far, in order of first use (a few hundred: they stay
-                                  in cache, where a table by gradient would be 2 MB) */
+                                  in cache, where a table by gradient would be 2 MB); one more at the
+                                  end is the scratch slot */
     int32_t plan_count;
 } acc_world;
 
@@ -139,6 +156,10 @@ int acc_sheltered(const acc_world *w, int x, int y, int z);
 
 /* Marks (x, y, z) SNOW laid at step t and updates the fast structures. */
 void acc_deposit(acc_world *w, int x, int y, int z, int64_t t);
+
+/* Straight down the column from z to the first voxel in contact (returns 1,
+ * z updated), or out through the bottom (0). */
+int acc_drop_to_contact(const acc_world *w, int x, int y, int *z);
 
 /* Falls from (x, y, z) along w->fall (straight down once sheltered) until in contact (returns 1, position
  * updated) or out of the grid (returns 0). */

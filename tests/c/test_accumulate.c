@@ -475,6 +475,31 @@ START_TEST(a_full_grid_loses_particles_instead_of_overlapping)
 }
 END_TEST
 
+/* Snow up to the last voxel: every border and corner deposit (the fast
+ * path's row words reach one voxel past the grid's end; under ASan this
+ * shows they stay in their padding) gives the reference's grid. */
+START_TEST(filling_a_grid_to_its_last_voxel_matches_the_reference)
+{
+    snow_grid *fast = empty(6, 5, 7), *ref;
+    for (int y = 0; y < 5; ++y)
+        for (int x = 0; x < 6; ++x) set(fast, x, y, 0, SNOW_GROUND, 0);
+    ck_assert_int_eq(snow_grid_clone(fast, &ref), SNOW_OK);
+    snow_accumulate_def d = snow_accumulate_def_default();
+    d.particles = 3000;
+    d.kb = 3; /* A = 27 steps: sticky snow within the run */
+    snow_accumulate_result rf, rr;
+    run(fast, &d, &rf);
+    d.reference = 1;
+    run(ref, &d, &rr);
+    assert_same_grid(fast, ref, "full grid");
+    ck_assert_int_eq(count(fast, SNOW_SNOW), 6 * 5 * 6);
+    ck_assert_int_eq(rf.deposited, 6 * 5 * 6);
+    ck_assert_int_eq(rf.lost, rr.lost);
+    snow_grid_free(fast);
+    snow_grid_free(ref);
+}
+END_TEST
+
 Suite *make_suite(void)
 {
     Suite *s = suite_create("accumulate");
@@ -495,6 +520,7 @@ Suite *make_suite(void)
     tcase_add_test(c, progress_is_reported_and_can_interrupt);
     tcase_add_test(c, bad_parameters_are_refused_with_their_name);
     tcase_add_test(c, a_full_grid_loses_particles_instead_of_overlapping);
+    tcase_add_test(c, filling_a_grid_to_its_last_voxel_matches_the_reference);
     suite_add_tcase(s, c);
     return s;
 }
