@@ -310,10 +310,6 @@ int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z)
             continue;
         }
         if (L > w->migration_limit) break;
-        /* Fast path, no wind: if the full layer below is the only solid
-         * around, the Sobel normal is straight up, F = 0 and it is no tip:
-         * the particle stops, as the full computation would decide. */
-        if (w->fast && w->calm && w->contacts[acc_at(w, x, y, z)] == 9 && support_count(w, x, y, z) == 9) break;
         int move = -1, above;
         if (w->fast) {
             const acc_plan *plan = plan_at(w, x, y, z);

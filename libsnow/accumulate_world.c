@@ -1,12 +1,13 @@
 /* Queries of the accumulation stage, plain and fast (accumulate_world.h).
  *
- * Fast structures: per voxel the count of solid 26-neighbours (contact in one
- * look-up) and the earliest deposit step among the snow 26-neighbours (the
- * oldest neighbour is the stickiest, so "touches sticky snow" is one
- * comparison); per column the highest solid voxel and its 3x3 maximum (a
- * particle above height3 + 1 cannot be in contact, so falls jump). All are
- * exact integers, updated in O(27) per deposited voxel. */
+ * Fast structures: per voxel one word `near` that answers both "in contact"
+ * (a solid 26-neighbour) and "touches snow older than ..." (the earliest
+ * deposit step among the snow 26-neighbours: the oldest neighbour is the
+ * stickiest) in one look-up; per column the highest solid voxel and its 3x3
+ * maximum (a particle above height3 + 1 cannot be in contact, so falls
+ * jump). All are exact integers, updated in O(27) per deposited voxel. */
 #include <math.h>
+#include <omp.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -80,9 +81,14 @@ int acc_touches_older_plain(const acc_world *w, int x, int y, int z, int64_t t, 
     return 0;
 }
 
-/* Little-endian byte lanes of a 4-byte word: +1 on bytes 0..2 / 0 and 2. */
-#define ACC_ROW_ALL 0x00010101u
-#define ACC_ROW_ENDS 0x00010001u
+/* What a voxel tells its neighbours' entries of `near`: snow its mark
+ * UINT32_MAX - step (the larger, the older; at least 1), another solid 1,
+ * air 0. */
+static inline uint32_t near_mark(uint8_t m, uint32_t step)
+{
+    const uint32_t snow = UINT32_MAX - step;
+    return m == SNOW_SNOW ? (snow > 1u ? snow : 1u) : (uint32_t)(m != SNOW_AIR);
+}
 
 /* p[0..2] = max(p[i], mark), p[3] unchanged. */
 static inline void acc_max3_u32(uint32_t *p, uint32_t mark)
@@ -106,43 +112,27 @@ void acc_deposit(acc_world *w, int x, int y, int z, int64_t t)
     w->mat[p] = SNOW_SNOW;
     w->dep[p] = (uint32_t)t;
     if (!w->fast) return;
-    const uint32_t mark = UINT32_MAX - (uint32_t)t; /* the larger, the older */
+    const uint32_t mark = near_mark(SNOW_SNOW, (uint32_t)t);
     if (x > 0 && y > 0 && z > 0 && x < w->nx - 1 && y < w->ny - 1 && z < w->nz - 1) {
-        /* The 27 voxels are 9 rows of 3: each row is one 4-wide word (the
-         * tables carry ACC_TABLE_PAD spare entries, so the 4th lane past the
+        /* The 27 voxels are 9 rows of 3, each one 4-wide word (`near`
+         * carries ACC_TABLE_PAD spare entries, so the 4th lane past the
          * grid's last voxel is in bounds; it gets its own value back).
-         * Usually t is the newest step and only fills a "none", but a file
-         * may hold snow laid at later steps than the grid's clock, hence the
-         * max. Branch-free: whether a neighbour already has an older snow
-         * neighbour is a coin toss that a branch would mispredict. */
-        uint32_t *oldest = w->oldest + p - 1;
-        uint8_t *contacts = w->contacts + p - 1;
-        for (int r = 0; r < 9; ++r) {
-            const ptrdiff_t d = w->row_offset[r];
-            acc_max3_u32(oldest + d, mark);
-            /* +1 on the row's 3 counts (contacts <= 26: no carry between
-             * bytes), not on the voxel itself (the middle row's middle). */
-#if ACC_LITTLE_ENDIAN
-            uint32_t c;
-            memcpy(&c, contacts + d, sizeof c);
-            c += r == 4 ? ACC_ROW_ENDS : ACC_ROW_ALL;
-            memcpy(contacts + d, &c, sizeof c);
-#else
-            contacts[d] += 1;
-            contacts[d + 1] += r != 4;
-            contacts[d + 2] += 1;
-#endif
-        }
+         * Usually t is the newest step and only fills a "none" or a
+         * "solid, no snow", but a file may hold snow laid at later steps
+         * than the grid's clock, hence the max. Branch-free: whether a
+         * neighbour already has an older snow neighbour is a coin toss that
+         * a branch would mispredict. */
+        uint32_t *near = w->near + p - 1;
+        for (int r = 0; r < 9; ++r) acc_max3_u32(near + w->row_offset[r], mark);
     } else {
         for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-                int qx = x + dx, qy = y + dy, qz = z + dz;
-                if (!acc_inside(w, qx, qy, qz)) continue;
-                size_t q = acc_at(w, qx, qy, qz);
-                if (mark > w->oldest[q]) w->oldest[q] = mark;
-                if ((dx | dy | dz) != 0) ++w->contacts[q];
-            }
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                    int qx = x + dx, qy = y + dy, qz = z + dz;
+                    if (!acc_inside(w, qx, qy, qz)) continue;
+                    size_t q = acc_at(w, qx, qy, qz);
+                    if (mark > w->near[q]) w->near[q] = mark;
+                }
     }
     size_t c = (size_t)y * (size_t)w->nx + (size_t)x;
     if (z <= w->height[c]) return;
@@ -257,13 +247,6 @@ int acc_fall(const acc_world *w, int *px, int *py, int *pz)
 /* The 3x3x3 filters run slab by slab (slabs are independent, so OpenMP
  * splits them; the results are integers, the same for any thread count). */
 
-static inline uint8_t solid_u8(uint8_t m) { return (uint8_t)(m != SNOW_AIR); }
-
-static inline uint32_t oldest_mark(const acc_world *w, size_t i)
-{
-    return w->mat[i] == SNOW_SNOW ? UINT32_MAX - w->dep[i] : ACC_NO_STEP;
-}
-
 static void build_heights(acc_world *w, const uint8_t *rows)
 {
     const size_t columns = (size_t)w->nx * (size_t)w->ny;
@@ -310,8 +293,11 @@ static void build_heights(acc_world *w, const uint8_t *rows)
         }
 }
 
-/* rows[z * ny + y] = 1 if row (y, z) holds a solid voxel: most rows of a
- * scene are all air, and the tables below are zero around them. */
+/* rows[z * ny + y]: ACC_ROW_SOLID if row (y, z) holds a solid voxel (most
+ * rows of a scene are all air, and the tables below are zero around them),
+ * | ACC_ROW_SNOW if one of them is snow. */
+enum { ACC_ROW_SOLID = 1, ACC_ROW_SNOW = 2 };
+
 static void build_rows(const acc_world *w, uint8_t *rows)
 {
     const int nz = w->nz, ny = w->ny, nx = w->nx;
@@ -319,17 +305,21 @@ static void build_rows(const acc_world *w, uint8_t *rows)
     for (int z = 0; z < nz; ++z)
         for (int y = 0; y < ny; ++y) {
             const uint8_t *r = w->mat + (size_t)z * w->sz + (size_t)y * w->sy;
-            uint8_t any = 0;
-            for (int x = 0; x < nx; ++x) any |= r[x]; /* AIR is 0; no early exit, so it vectorises */
-            rows[(size_t)z * (size_t)ny + (size_t)y] = any != 0;
+            uint8_t any = 0, snow = 0;
+            for (int x = 0; x < nx; ++x) { /* AIR is 0; no early exit, so it vectorises */
+                any |= r[x];
+                snow |= r[x] == SNOW_SNOW;
+            }
+            rows[(size_t)z * (size_t)ny + (size_t)y] = (uint8_t)((any != 0 ? ACC_ROW_SOLID : 0) | (snow ? ACC_ROW_SNOW : 0));
         }
 }
 
-/* contacts = in-grid solid 26-neighbours, for slabs 0..top. An output row
- * whose 9 input rows (z +- 1, y +- 1) are all air stays 0 (calloc); the
- * others sum their 9 input rows per x, then three neighbouring x, minus the
- * voxel itself. */
-static void build_contacts(acc_world *w, const uint8_t *rows, int top)
+/* near = the 3x3x3 max of near_mark, for slabs 0..top. An output row whose
+ * 9 input rows (z +- 1, y +- 1) are all air stays 0 (calloc); the others
+ * take the max of their 9 input rows per x, then of three neighbouring x.
+ * (The voxel itself is included: it matters only where it is solid, and no
+ * particle is ever there.) */
+static void build_near(acc_world *w, const uint8_t *rows, int top, uint8_t *scratch)
 {
     const int nz = w->nz, nx = w->nx, ny = w->ny;
     const size_t sz = w->sz, sy = w->sy;
@@ -342,63 +332,34 @@ static void build_contacts(acc_world *w, const uint8_t *rows, int top)
             for (int qz = z0; qz <= z1; ++qz)
                 for (int qy = y0; qy <= y1; ++qy) need |= rows[(size_t)qz * (size_t)ny + (size_t)qy];
             if (!need) continue;
-            uint8_t *d = w->contacts + (size_t)z * sz + (size_t)y * sy;
+            uint32_t *d = w->near + (size_t)z * sz + (size_t)y * sy;
+            uint8_t *solid = scratch + (size_t)omp_get_thread_num() * (size_t)nx;
+            memset(solid, 0, (size_t)nx);
             for (int qz = z0; qz <= z1; ++qz)
                 for (int qy = y0; qy <= y1; ++qy) {
-                    if (!rows[(size_t)qz * (size_t)ny + (size_t)qy]) continue;
-                    const uint8_t *r = w->mat + (size_t)qz * sz + (size_t)qy * sy;
-                    for (int x = 0; x < nx; ++x) d[x] = (uint8_t)(d[x] + solid_u8(r[x]));
+                    const uint8_t flags = rows[(size_t)qz * (size_t)ny + (size_t)qy];
+                    const size_t r = (size_t)qz * sz + (size_t)qy * sy;
+                    const uint8_t *m = w->mat + r;
+                    if (flags & ACC_ROW_SNOW) { /* marks of the snow: words */
+                        const uint32_t *dep = w->dep + r;
+                        for (int x = 0; x < nx; ++x) {
+                            const uint32_t v = near_mark(m[x], dep[x]);
+                            d[x] = v > d[x] ? v : d[x];
+                        }
+                    } else if (flags & ACC_ROW_SOLID) { /* no snow: 0 or 1, in bytes */
+                        for (int x = 0; x < nx; ++x) solid[x] |= m[x] != SNOW_AIR;
+                    }
                 }
-            /* d holds the 3x3 column sums; add the x neighbours in place. */
-            const uint8_t *m = w->mat + (size_t)z * sz + (size_t)y * sy;
-            uint8_t prev = 0;
+            /* d and solid hold the 3x3 column maxima; take the x neighbours in place. */
+            uint32_t prev = 0;
             for (int x = 0; x < nx; ++x) {
-                uint8_t cur = d[x], next = x < nx - 1 ? d[x + 1] : 0;
-                d[x] = (uint8_t)(prev + cur + next - solid_u8(m[x]));
+                const uint32_t cur = d[x] > solid[x] ? d[x] : solid[x];
+                const uint32_t next = x < nx - 1 ? (d[x + 1] > solid[x + 1] ? d[x + 1] : solid[x + 1]) : 0;
+                uint32_t v = prev > cur ? prev : cur;
+                d[x] = next > v ? next : v;
                 prev = cur;
             }
         }
-    }
-}
-
-/* oldest for slabs lo..hi (a 3x3x3 max of the snow's UINT32_MAX - step);
- * tmp holds slabs lo..hi. */
-static void build_oldest(acc_world *w, uint32_t *tmp, int lo, int hi)
-{
-    const int nz = w->nz, nx = w->nx, ny = w->ny;
-    const size_t sz = w->sz, sy = w->sy;
-#pragma omp parallel for schedule(static)
-    for (int z = lo; z <= hi; ++z) {
-        uint32_t *o = tmp + (size_t)(z - lo) * sz;
-        for (size_t c = 0; c < sz; ++c) {
-            size_t i = (size_t)z * sz + c;
-            uint32_t m = oldest_mark(w, i);
-            if (z > 0 && oldest_mark(w, i - sz) > m) m = oldest_mark(w, i - sz);
-            if (z < nz - 1 && oldest_mark(w, i + sz) > m) m = oldest_mark(w, i + sz);
-            o[c] = m;
-        }
-        uint32_t *q = w->oldest + (size_t)z * sz;
-        for (int y = 0; y < ny; ++y) {
-            const uint32_t *r = o + (size_t)y * sy;
-            uint32_t *d = q + (size_t)y * sy;
-            for (int x = 0; x < nx; ++x) {
-                uint32_t m = r[x];
-                if (x > 0 && r[x - 1] > m) m = r[x - 1];
-                if (x < nx - 1 && r[x + 1] > m) m = r[x + 1];
-                d[x] = m;
-            }
-        }
-        for (int y = 0; y < ny; ++y) {
-            const uint32_t *r = q + (size_t)y * sy;
-            uint32_t *d = o + (size_t)y * sy;
-            for (int x = 0; x < nx; ++x) {
-                uint32_t m = r[x];
-                if (y > 0 && r[(ptrdiff_t)x - (ptrdiff_t)sy] > m) m = r[(ptrdiff_t)x - (ptrdiff_t)sy];
-                if (y < ny - 1 && r[x + sy] > m) m = r[x + sy];
-                d[x] = m;
-            }
-        }
-        memcpy(q, o, sz * sizeof *q);
     }
 }
 
@@ -408,15 +369,14 @@ snow_status acc_world_prepare(acc_world *w)
     const size_t count = (size_t)w->nz * w->sz, columns = (size_t)w->nx * (size_t)w->ny;
     /* calloc: in a fresh mapping the all-zero pages far above the surface
      * are never touched. */
-    w->contacts = calloc(count + ACC_TABLE_PAD, 1);
-    w->oldest = calloc(count + ACC_TABLE_PAD, sizeof *w->oldest);
+    w->near = calloc(count + ACC_TABLE_PAD, sizeof *w->near);
     w->height = malloc(columns * sizeof *w->height);
     w->height3 = malloc(columns * sizeof *w->height3);
     w->shelter = w->shelter_length > 0 ? malloc(columns * sizeof *w->shelter) : NULL;
     w->plan_index = calloc(ACC_PLANS, sizeof *w->plan_index); /* 0 = not computed */
     w->plans = malloc((ACC_PLANS_KEPT + 1) * sizeof *w->plans); /* only the used prefix is touched */
     w->plan_count = 0;
-    if (!w->contacts || !w->oldest || !w->height || !w->height3 || (w->shelter_length > 0 && !w->shelter) ||
+    if (!w->near || !w->height || !w->height3 || (w->shelter_length > 0 && !w->shelter) ||
         !w->plan_index || !w->plans) {
         acc_world_release(w);
         return snow_fail(SNOW_ERR_NOMEM, "accumulate: out of memory for the fast path's %zu-voxel tables "
@@ -434,31 +394,22 @@ snow_status acc_world_prepare(acc_world *w)
         return SNOW_OK;
     }
     const int top = w->height_max + 1 < w->nz ? w->height_max + 1 : w->nz - 1;
-    /* Snow slabs: only their neighbours can touch snow. */
-    int snow_lo = -1, snow_hi = -1;
-    for (int z = 0; z <= w->height_max; ++z) {
-        if (memchr(w->mat + (size_t)z * w->sz, SNOW_SNOW, w->sz) == NULL) continue;
-        if (snow_lo < 0) snow_lo = z;
-        snow_hi = z;
-    }
-    build_contacts(w, rows, top);
-    free(rows);
-    if (snow_lo < 0) return SNOW_OK;
-    size_t bytes = (size_t)(snow_hi - snow_lo + 3) * w->sz * sizeof(uint32_t);
-    void *tmp = malloc(bytes);
-    if (tmp == NULL) {
+    /* One row of solid flags per thread. */
+    uint8_t *scratch = malloc((size_t)omp_get_max_threads() * (size_t)w->nx);
+    if (scratch == NULL) {
+        free(rows);
         acc_world_release(w);
-        return snow_fail(SNOW_ERR_NOMEM, "accumulate: out of memory for %zu bytes of fast-path scratch", bytes);
+        return snow_fail(SNOW_ERR_NOMEM, "accumulate: out of memory for the fast path's row scratch");
     }
-    build_oldest(w, tmp, snow_lo > 0 ? snow_lo - 1 : 0, snow_hi + 1 < w->nz ? snow_hi + 1 : w->nz - 1);
-    free(tmp);
+    build_near(w, rows, top, scratch);
+    free(scratch);
+    free(rows);
     return SNOW_OK;
 }
 
 void acc_world_release(acc_world *w)
 {
-    free(w->contacts);
-    free(w->oldest);
+    free(w->near);
     free(w->height);
     free(w->height3);
     free(w->shelter);
@@ -467,8 +418,7 @@ void acc_world_release(acc_world *w)
     w->plans = NULL;
     w->plan_index = NULL;
     w->shelter = NULL;
-    w->contacts = NULL;
-    w->oldest = NULL;
+    w->near = NULL;
     w->height = NULL;
     w->height3 = NULL;
 }

@@ -14,20 +14,14 @@
 #include "internal.h"
 #include "snow/accumulate.h"
 
-/* Byte lanes of a word read with memcpy are in memory order only on a
- * little-endian machine; elsewhere the packed forms fall back to bytes. */
-#if defined(__BYTE_ORDER__) && defined(__ORDER_LITTLE_ENDIAN__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-#define ACC_LITTLE_ENDIAN 1
-#else
-#define ACC_LITTLE_ENDIAN 0
-#endif
-
 /* Spare entries after the per-voxel tables: 4-wide row words starting one
  * voxel left of the last voxel stay in bounds. */
 #define ACC_TABLE_PAD 4
 
-/* No snow neighbour (oldest) / no solid in a column (height). */
-#define ACC_NO_STEP 0u
+/* `near` of a voxel with no solid neighbour / with solid neighbours but no
+ * snow; no solid in a column (height). */
+#define ACC_NEAR_NONE 0u
+#define ACC_NEAR_SOLID 1u
 #define ACC_NO_HEIGHT (-1)
 
 /* The 26 neighbour offsets in a fixed order, z slowest (the first 9 are the
@@ -82,9 +76,11 @@ typedef struct acc_world {
     uint64_t seed;
     int fast;
     /* Fast path only (NULL on the plain path). */
-    uint8_t *contacts;         /* in-grid solid 26-neighbours of each voxel */
-    uint32_t *oldest;          /* UINT32_MAX - the earliest deposit step of the snow 26-neighbours,
-                                  ACC_NO_STEP (0) if none: zero-filled pages stay untouched */
+    uint32_t *near;            /* per voxel, over its in-grid 26-neighbours: ACC_NEAR_NONE (0) no solid
+                                  (zero-filled pages stay untouched), ACC_NEAR_SOLID (1) solids but no
+                                  snow, else UINT32_MAX - the earliest deposit step of the snow (at least
+                                  1: snow of step UINT32_MAX - 1 or later, which no run reaches, reads
+                                  as a plain solid; t - t0 > age is false for it as for a solid) */
     int32_t *height;           /* [y][x] highest solid z of each column, ACC_NO_HEIGHT if none */
     int32_t *height3;          /* [y][x] max of height over the 3x3 columns around */
     int32_t height_max;        /* max of height over the grid */
@@ -133,12 +129,12 @@ int acc_contact_plain(const acc_world *w, int x, int y, int z);
 int acc_touches_older_plain(const acc_world *w, int x, int y, int z, int64_t t, int64_t age_steps);
 
 /* One of the 26 in-grid neighbours is solid (SPEC section 1 "contact").
- * Fast: nothing within reach above height3 + 1, else the count. */
+ * Fast: nothing within reach above height3 + 1, else `near`. */
 static inline int acc_contact(const acc_world *w, int x, int y, int z)
 {
     if (!w->fast) return acc_contact_plain(w, x, y, z);
     if (z > w->height3[(size_t)y * (size_t)w->nx + (size_t)x] + 1) return 0;
-    return w->contacts[acc_at(w, x, y, z)] != 0;
+    return w->near[acc_at(w, x, y, z)] != ACC_NEAR_NONE;
 }
 
 /* A snow 26-neighbour laid at t0 with t - t0 > age_steps (floor(A): SPEC section 4
@@ -146,8 +142,10 @@ static inline int acc_contact(const acc_world *w, int x, int y, int z)
 static inline int acc_touches_older(const acc_world *w, int x, int y, int z, int64_t t, int64_t age_steps)
 {
     if (!w->fast) return acc_touches_older_plain(w, x, y, z, t, age_steps);
-    uint32_t oldest = w->oldest[acc_at(w, x, y, z)];
-    return oldest != ACC_NO_STEP && acc_older(UINT32_MAX - oldest, t, age_steps);
+    /* ACC_NEAR_SOLID reads as snow of step UINT32_MAX - 1: never older
+     * (t <= UINT32_MAX - 1, checked before a run). */
+    uint32_t near = w->near[acc_at(w, x, y, z)];
+    return near != ACC_NEAR_NONE && acc_older(UINT32_MAX - near, t, age_steps);
 }
 
 /* Sheltered from the wind (lee eddy): a solid at or above z in one of the
