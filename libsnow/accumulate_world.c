@@ -244,10 +244,20 @@ int acc_fall(const acc_world *w, int *px, int *py, int *pz)
  * over the slabs z <= height_max + 1 only (plus one slab of input above),
  * and the snow table over the slabs around the snow. */
 
+/* What a row (y, z) of the grid holds: flags ACC_ROW_SOLID (a solid voxel;
+ * most rows of a scene are all air, and the tables are zero around them)
+ * and ACC_ROW_SNOW (one of them is snow), and the x extent lo..hi of its
+ * solids (so the filters skip the air at the row's ends). */
+enum { ACC_ROW_SOLID = 1, ACC_ROW_SNOW = 2 };
+typedef struct acc_row {
+    uint8_t flags;
+    int32_t lo, hi;
+} acc_row;
+
 /* The 3x3x3 filters run slab by slab (slabs are independent, so OpenMP
  * splits them; the results are integers, the same for any thread count). */
 
-static void build_heights(acc_world *w, const uint8_t *rows)
+static void build_heights(acc_world *w, const acc_row *rows)
 {
     const size_t columns = (size_t)w->nx * (size_t)w->ny;
     int32_t hmax = ACC_NO_HEIGHT;
@@ -256,10 +266,11 @@ static void build_heights(acc_world *w, const uint8_t *rows)
     size_t left = columns;
     for (int z = w->nz - 1; z >= 0 && left > 0; --z)
         for (int y = 0; y < w->ny; ++y) {
-            if (!rows[(size_t)z * (size_t)w->ny + (size_t)y]) continue;
+            const acc_row *f = &rows[(size_t)z * (size_t)w->ny + (size_t)y];
+            if (!f->flags) continue;
             const uint8_t *row = w->mat + (size_t)z * w->sz + (size_t)y * w->sy;
             int32_t *h = w->height + (size_t)y * w->sy;
-            for (int x = 0; x < w->nx; ++x)
+            for (int x = f->lo; x <= f->hi; ++x)
                 if (h[x] == ACC_NO_HEIGHT && is_solid(row[x])) {
                     h[x] = z;
                     if (z > hmax) hmax = z;
@@ -293,12 +304,8 @@ static void build_heights(acc_world *w, const uint8_t *rows)
         }
 }
 
-/* rows[z * ny + y]: ACC_ROW_SOLID if row (y, z) holds a solid voxel (most
- * rows of a scene are all air, and the tables below are zero around them),
- * | ACC_ROW_SNOW if one of them is snow. */
-enum { ACC_ROW_SOLID = 1, ACC_ROW_SNOW = 2 };
 
-static void build_rows(const acc_world *w, uint8_t *rows)
+static void build_rows(const acc_world *w, acc_row *rows)
 {
     const int nz = w->nz, ny = w->ny, nx = w->nx;
 #pragma omp parallel for schedule(static)
@@ -310,7 +317,14 @@ static void build_rows(const acc_world *w, uint8_t *rows)
                 any |= r[x];
                 snow |= r[x] == SNOW_SNOW;
             }
-            rows[(size_t)z * (size_t)ny + (size_t)y] = (uint8_t)((any != 0 ? ACC_ROW_SOLID : 0) | (snow ? ACC_ROW_SNOW : 0));
+            acc_row *f = &rows[(size_t)z * (size_t)ny + (size_t)y];
+            f->flags = (uint8_t)((any != 0 ? ACC_ROW_SOLID : 0) | (snow ? ACC_ROW_SNOW : 0));
+            f->lo = 0;
+            f->hi = -1;
+            if (!any) continue;
+            while (r[f->lo] == SNOW_AIR) ++f->lo;
+            f->hi = nx - 1;
+            while (r[f->hi] == SNOW_AIR) --f->hi;
         }
 }
 
@@ -319,7 +333,7 @@ static void build_rows(const acc_world *w, uint8_t *rows)
  * take the max of their 9 input rows per x, then of three neighbouring x.
  * (The voxel itself is included: it matters only where it is solid, and no
  * particle is ever there.) */
-static void build_near(acc_world *w, const uint8_t *rows, int top, uint8_t *scratch)
+static void build_near(acc_world *w, const acc_row *rows, int top, uint8_t *scratch)
 {
     const int nz = w->nz, nx = w->nx, ny = w->ny;
     const size_t sz = w->sz, sy = w->sy;
@@ -328,34 +342,43 @@ static void build_near(acc_world *w, const uint8_t *rows, int top, uint8_t *scra
         const int z0 = z > 0 ? z - 1 : 0, z1 = z < nz - 1 ? z + 1 : nz - 1;
         for (int y = 0; y < ny; ++y) {
             const int y0 = y > 0 ? y - 1 : 0, y1 = y < ny - 1 ? y + 1 : ny - 1;
-            int need = 0;
-            for (int qz = z0; qz <= z1; ++qz)
-                for (int qy = y0; qy <= y1; ++qy) need |= rows[(size_t)qz * (size_t)ny + (size_t)qy];
-            if (!need) continue;
-            uint32_t *d = w->near + (size_t)z * sz + (size_t)y * sy;
-            uint8_t *solid = scratch + (size_t)omp_get_thread_num() * (size_t)nx;
-            memset(solid, 0, (size_t)nx);
+            /* The x extent lo..hi of the solids in the 9 input rows. */
+            int lo = nx, hi = -1;
             for (int qz = z0; qz <= z1; ++qz)
                 for (int qy = y0; qy <= y1; ++qy) {
-                    const uint8_t flags = rows[(size_t)qz * (size_t)ny + (size_t)qy];
+                    const acc_row *f = &rows[(size_t)qz * (size_t)ny + (size_t)qy];
+                    if (!f->flags) continue;
+                    lo = f->lo < lo ? f->lo : lo;
+                    hi = f->hi > hi ? f->hi : hi;
+                }
+            if (hi < 0) continue;
+            /* Output a..b: the extent and one voxel either side. */
+            const int a = lo > 0 ? lo - 1 : 0, b = hi < nx - 1 ? hi + 1 : nx - 1;
+            uint32_t *d = w->near + (size_t)z * sz + (size_t)y * sy;
+            uint8_t *solid = scratch + (size_t)omp_get_thread_num() * (size_t)nx;
+            memset(solid + a, 0, (size_t)(b - a + 1));
+            for (int qz = z0; qz <= z1; ++qz)
+                for (int qy = y0; qy <= y1; ++qy) {
+                    const uint8_t flags = rows[(size_t)qz * (size_t)ny + (size_t)qy].flags;
                     const size_t r = (size_t)qz * sz + (size_t)qy * sy;
                     const uint8_t *m = w->mat + r;
                     if (flags & ACC_ROW_SNOW) { /* marks of the snow: words */
                         const uint32_t *dep = w->dep + r;
-                        for (int x = 0; x < nx; ++x) {
+                        for (int x = lo; x <= hi; ++x) {
                             const uint32_t v = near_mark(m[x], dep[x]);
                             d[x] = v > d[x] ? v : d[x];
                         }
                     } else if (flags & ACC_ROW_SOLID) { /* no snow: 0 or 1, in bytes */
-                        for (int x = 0; x < nx; ++x) solid[x] |= m[x] != SNOW_AIR;
+                        for (int x = lo; x <= hi; ++x) solid[x] |= m[x] != SNOW_AIR;
                     }
                 }
-            /* d and solid hold the 3x3 column maxima; take the x neighbours in place. */
+            /* d and solid hold the 3x3 column maxima over lo..hi (0 outside);
+             * take the x neighbours in place. */
             uint32_t prev = 0;
-            for (int x = 0; x < nx; ++x) {
+            for (int x = a; x <= b; ++x) {
                 const uint32_t cur = d[x] > solid[x] ? d[x] : solid[x];
-                const uint32_t next = x < nx - 1 ? (d[x + 1] > solid[x + 1] ? d[x + 1] : solid[x + 1]) : 0;
-                uint32_t v = prev > cur ? prev : cur;
+                const uint32_t next = x < b ? (d[x + 1] > solid[x + 1] ? d[x + 1] : solid[x + 1]) : 0;
+                const uint32_t v = prev > cur ? prev : cur;
                 d[x] = next > v ? next : v;
                 prev = cur;
             }
@@ -382,7 +405,7 @@ snow_status acc_world_prepare(acc_world *w)
         return snow_fail(SNOW_ERR_NOMEM, "accumulate: out of memory for the fast path's %zu-voxel tables "
                                          "(use the reference path)", count);
     }
-    uint8_t *rows = malloc((size_t)w->nz * (size_t)w->ny);
+    acc_row *rows = malloc((size_t)w->nz * (size_t)w->ny * sizeof *rows);
     if (rows == NULL) {
         acc_world_release(w);
         return snow_fail(SNOW_ERR_NOMEM, "accumulate: out of memory for the fast path's row flags");

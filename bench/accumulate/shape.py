@@ -1,9 +1,19 @@
 """Shape measures of snow on the `post` scene (SPEC section 4, issue 4):
 cap width / post width, overhang voxels, cap fill fraction, snow on the top
-vs. on the ground. Used by fig6.py and the tests' expectations."""
+vs. on the ground. Used by figures.py, onset.py and tests/python/test_accumulate.py."""
 import numpy as np
 
-AIR, SNOW, OBJECT = 0, 1, 2
+AIR, SNOW, OBJECT, GROUND = 0, 1, 2, 3
+
+# A crown: at least this many overhanging voxels, half a ring of one voxel
+# around the 30-voxel top of the 100^3 post (docs/accumulate.md).
+CROWN_OVERHANG = 62
+
+
+def thesis_crown(tg, tc):
+    """What thesis Fig. 6 shows in a cell: a crown for Tg = 5 at every Tc and
+    for Tg = 0 at Tc >= -15; none at Tg = 0, Tc = -20 or on colder ground."""
+    return tg >= 5 or (tg == 0 and tc >= -15)
 
 
 def post_shape(material):
@@ -12,14 +22,25 @@ def post_shape(material):
     return x.min(), x.max() + 1, y.min(), y.max() + 1, z.max()
 
 
+def on_ground(m):
+    """Snow whose column of snow below it ends on GROUND (the heap at the foot)."""
+    base = np.zeros(m.shape, np.uint8)    # what the run of snow under each voxel rests on
+    base[0] = m[0]
+    for z in range(1, m.shape[0]):
+        base[z] = np.where(m[z - 1] == SNOW, base[z - 1], m[z - 1])
+    return (m == SNOW) & (base == GROUND)
+
+
 def measures(material):
     """Dict of shape measures of the snow above and around the post."""
     m = np.asarray(material)
     x0, x1, y0, y1, ztop = post_shape(m)
     snow = m == SNOW
-    # The cap: snow above the post's mid-height (a wet crown droops below the top).
+    # The cap: snow above the post's mid-height (a wet crown droops below the
+    # top) that does not stand on the ground: after 150 000 particles or so
+    # the heap at the foot rises past mid-height, and it is no part of the cap.
     zmid = (ztop + int(np.nonzero((m == OBJECT).any(axis=(1, 2)))[0].min())) // 2
-    cap = snow.copy()
+    cap = snow & ~on_ground(m)
     cap[:zmid + 1] = False
     above_top = snow.copy()
     above_top[:ztop + 1] = False

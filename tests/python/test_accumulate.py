@@ -58,6 +58,33 @@ def test_wet_snow_overhangs_and_dry_snow_does_not():
     assert wet > 40 and dry <= 5, (wet, dry)
 
 
+def _shape_measures():
+    """bench/accumulate/shape.py: the measures of the docs' Fig. 6 table."""
+    import importlib.util
+    import os
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "bench", "accumulate", "shape.py")
+    spec = importlib.util.spec_from_file_location("accumulate_shape", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_fig6_matrix_shows_the_thesis_pattern_at_100k_particles():
+    """Thesis Fig. 6 on the 100^3 post: crowns for Tg = 5 at every Tc and for
+    Tg = 0 at Tc >= -15, none at Tg = 0, Tc = -20 and on colder ground; the
+    caps dense (fill >= 0.85, SPEC section 4). 100 000 particles lie in the
+    window of run lengths where the model shows this (docs/accumulate.md)."""
+    shape = _shape_measures()
+    for tg in (5, 0, -5):
+        for tc in (-5, -10, -15, -20):
+            s = libsnow.Scene.builtin("post", size=100)
+            libsnow.accumulate(s, tc=tc, tg=tg, particles=100000)
+            m = shape.measures(s.material)
+            crown = m["overhang"] >= shape.CROWN_OVERHANG
+            assert crown == shape.thesis_crown(tg, tc), (tg, tc, m)
+            assert m["fill"] >= 0.85, (tg, tc, m)
+
+
 def test_bad_values_raise_value_error():
     s = libsnow.Scene.builtin("post", size=16)
     with pytest.raises(ValueError, match="tc"):
