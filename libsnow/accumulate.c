@@ -30,6 +30,7 @@ snow_accumulate_def snow_accumulate_def_default(void)
     def.slide_threshold = 0.3;
     def.catch_factor = 2.0;
     def.shelter_length = 16;
+    def.landing_fall = 4;
     def.cookie = SNOW_COOKIE;
     return def;
 }
@@ -68,6 +69,9 @@ static snow_status validate(const snow_accumulate_def *def, const snow_grid *g)
                    SNOW_ACCUMULATE_K_MAX);
     SNOW_FORWARD(check_range("slide_threshold", def->slide_threshold, 0, 10, " (units of |g|)"));
     SNOW_FORWARD(check_range("catch_factor", def->catch_factor, 1, SNOW_ACCUMULATE_CATCH_MAX, " (units of A)"));
+    SNOW_RETURN_IF(def->landing_fall < 0 || def->landing_fall > SNOW_ACCUMULATE_K_MAX, SNOW_ERR_ARGUMENT,
+                   "accumulate: landing_fall = %d is outside the allowed range 0..%d voxels", def->landing_fall,
+                   SNOW_ACCUMULATE_K_MAX);
     SNOW_RETURN_IF(def->shelter_length < 0 || def->shelter_length > SNOW_ACCUMULATE_SHELTER_MAX, SNOW_ERR_ARGUMENT,
                    "accumulate: shelter_length = %d is outside the allowed range 0..%d voxels", def->shelter_length,
                    SNOW_ACCUMULATE_SHELTER_MAX);
@@ -124,6 +128,7 @@ static snow_status record(snow_grid *g, const snow_accumulate_def *def, const sn
     SNOW_FORWARD(snow_history_set_double(e, "catch_factor", def->catch_factor));
     SNOW_FORWARD(snow_history_set_double(e, "catch_time", r->catch_time));
     SNOW_FORWARD(snow_history_set_int(e, "shelter_length", def->shelter_length));
+    SNOW_FORWARD(snow_history_set_int(e, "landing_fall", def->landing_fall));
     SNOW_FORWARD(snow_history_set_double(e, "migration_limit", r->migration_limit));
     SNOW_FORWARD(snow_history_set_double(e, "adhesion_time", r->adhesion_time));
     SNOW_FORWARD(snow_history_set_int(e, "first_step", r->first_step));
@@ -156,6 +161,7 @@ void acc_world_init(acc_world *w, snow_grid *g, const snow_accumulate_def *def)
     w->adhesion_steps = acc_age_steps(w->adhesion_time);
     w->catch_steps = acc_age_steps(w->catch_time);
     w->threshold = def->slide_threshold;
+    w->landing_fall = def->landing_fall;
     w->seed = def->seed;
     w->fast = !def->reference;
     /* The line stepper moves one voxel per step along the largest component. */

@@ -263,6 +263,21 @@ void acc_spawn(const acc_world *w, int64_t t, int start[3])
     spawn(w, t, &start[0], &start[1], &start[2]);
 }
 
+/* After a fall from z_from to z: a fall of at least landing_fall voxels that
+ * ends below the last landing is a new landing, and the particle slides
+ * anew (L = 0). Without it a particle that used up its moves on a ledge
+ * drops to the foot and stays wherever it lands, even on the one-voxel
+ * ridge such particles build along the drip line of an overhang
+ * (docs/accumulate.md). "Below the last landing" makes the landings descend,
+ * so a particle cannot cycle (climb with the wind, fall, restart) forever. */
+static void landed(const acc_world *w, int z_from, int z, int *landing_z, double *L)
+{
+    if (w->landing_fall > 0 && z_from - z >= w->landing_fall && z < *landing_z) {
+        *L = 0.0;
+        *landing_z = z;
+    }
+}
+
 int acc_particle(acc_world *w, int64_t t)
 {
     int x, y, z;
@@ -281,6 +296,7 @@ int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z)
     if (!acc_fall(w, &x, &y, &z)) return 0;
     const acc_offset *o = ACC_NEIGHBOURS;
     double L = 0.0;
+    int landing_z = z; /* where it last landed: after the fall from the sky */
     /* 3. migrate while not held by sticky snow, force above threshold, L <= D */
     for (;;) {
         /* Stop (1), read with two ages (docs/accumulate.md, "the Tc cut-off"):
@@ -301,12 +317,14 @@ int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z)
         if (!solid_below(w, x, y, z)) {
             /* 4. support: only a particle resting on something slides; one in
              * contact with air below drops straight down first (L unchanged). */
+            const int z_from = z;
             do {
                 if (--z < 0) return 0;
                 /* Out of contact nothing holds or supports it: the fast
                  * path jumps to the next voxel down that is in contact. */
                 if (w->fast && !acc_contact(w, x, y, z) && !acc_drop_to_contact(w, x, y, &z)) return 0;
             } while (!solid_below(w, x, y, z) && !acc_touches_older(w, x, y, z, t, hold_age));
+            landed(w, z_from, z, &landing_z, &L);
             continue;
         }
         if (L > w->migration_limit) break;
@@ -330,7 +348,11 @@ int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z)
         y += o[move].dy;
         z += o[move].dz;
         if (!acc_inside(w, x, y, z)) return 0;
-        if (!acc_contact(w, x, y, z) && !acc_fall(w, &x, &y, &z)) return 0;
+        if (!acc_contact(w, x, y, z)) {
+            const int z_from = z;
+            if (!acc_fall(w, &x, &y, &z)) return 0;
+            landed(w, z_from, z, &landing_z, &L);
+        }
     }
     /* 5. deposit */
     acc_deposit(w, x, y, z, t);

@@ -67,6 +67,7 @@ typedef struct acc_world {
     int64_t adhesion_steps;    /* floor(A), floor(catch_factor * A): t - t0 > age is t - t0 > floor(age) */
     int64_t catch_steps;       /* for whole steps, an integer compare on the hot path */
     double threshold;          /* slide threshold, |g| units */
+    int landing_fall;          /* a fall of this many voxels (0: none) below the last landing restarts L */
     double wind[3];            /* wind force, |g| units */
     double fall[3];            /* fall direction per line step: (wind + g) / max component */
     int straight_down;         /* fall == (0, 0, -1): columns can be jumped */

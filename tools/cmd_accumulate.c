@@ -34,6 +34,8 @@ int cmd_accumulate(int argc, char **argv)
          "a moving particle is caught only by snow older than F * A (1 = the thesis's single A)"},
         {"--shelter", CLI_INT, &def.shelter_length, 0, SNOW_ACCUMULATE_SHELTER_MAX, "VOXELS",
          "lee eddy: no wind on a particle with a solid at or above it this close upwind (0 = off)"},
+        {"--landing-fall", CLI_INT, &def.landing_fall, 0, SNOW_ACCUMULATE_K_MAX, "VOXELS",
+         "a fall this long below the last landing is a new landing: moves restart (0 = off)"},
     };
     const cli_command cmd = {"accumulate", "IN.h5 OUT.h5 [flags]",
                              "Drops virtual snow particles (thesis ch. 3) on a scene, on top of its snow.",

@@ -4,7 +4,8 @@
 
 Writes fig6.png (the 3 x 4 matrix Tg in {5, 0, -5} x Tc in {-5, -10, -15,
 -20} on a 100^3 post), accumulate_fig6_sections.png (the same cut through
-the middle, to show the snow is dense), accumulate_fig7.gif and .png (a
+the middle, to show the snow is dense), accumulate_fig6_200k.png (the
+matrix after twice as many particles), accumulate_fig7.gif and .png (a
 lantern accumulating over time, Tc = -10, Tg = 0), accumulate_wind.png, and prints the table of
 shape measures (shape.py) as Markdown.
 """
@@ -34,7 +35,7 @@ def section(material):
     return cut
 
 
-def fig6(out, particles, size):
+def fig6(out, particles, size, views="fig6.png", sections="accumulate_fig6_sections.png"):
     tiles, cuts, labels, rows = [], [], [], []
     for tg in TGS:
         for tc in TCS:
@@ -48,8 +49,9 @@ def fig6(out, particles, size):
             labels.append(f"Tg {tg:+d}  Tc {tc:+d}  (D {r['migration_limit']:.1f}, A {r['adhesion_time']:.0f})")
             rows.append((tg, tc, r, measures(m), dt))
             print(f"fig6 Tg={tg} Tc={tc}: {dt:.2f} s", file=sys.stderr, flush=True)
-    Image.fromarray(montage(tiles, 4, labels)).save(os.path.join(out, "fig6.png"))
-    Image.fromarray(montage(cuts, 4, labels)).save(os.path.join(out, "accumulate_fig6_sections.png"))
+    Image.fromarray(montage(tiles, 4, labels)).save(os.path.join(out, views))
+    if sections:
+        Image.fromarray(montage(cuts, 4, labels)).save(os.path.join(out, sections))
     print(f"\n{size}^3 post, {particles} particles, seed 1\n")
     print("| Tg | Tc | D | A | cap width / post width | overhang voxels | cap fill | snow on top | snow on ground | run s |")
     print("|---|---|---|---|---|---|---|---|---|---|")
@@ -98,6 +100,9 @@ def main(argv):
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     fig6(args.out, args.particles, args.size)
+    # Twice as long: past the window of run lengths where the matrix shows
+    # the thesis's pattern (docs/accumulate.md), every cell crowns.
+    fig6(args.out, 2 * args.particles, args.size, views="accumulate_fig6_200k.png", sections=None)
     fig7(args.out, args.size, 10, 15 * args.particles // 100)
     wind(args.out, args.size, args.particles)
 

@@ -31,6 +31,28 @@ def on_ground(m):
     return (m == SNOW) & (base == GROUND)
 
 
+def ridges_near_post(material, reach=8, step=3):
+    """One-voxel ridges on the ground snow within `reach` columns of the post:
+    columns whose heap stands `step` or more above both neighbours along x or
+    along y (each direction counted)."""
+    m = np.asarray(material)
+    ground = on_ground(m) | (m == GROUND)
+    z_index = np.arange(m.shape[0])[:, None, None]
+    h = np.where(ground, z_index, 0).max(axis=0).astype(int)
+    post = (m == OBJECT).any(axis=0)
+    ys, xs = np.nonzero(post)
+    near = np.zeros_like(post)
+    near[max(ys.min() - reach, 1):ys.max() + reach + 1, max(xs.min() - reach, 1):xs.max() + reach + 1] = True
+    near[-1, :] = near[:, -1] = False
+    near &= ~post
+    count = 0
+    for axis in (0, 1):
+        lo, hi = np.roll(h, 1, axis), np.roll(h, -1, axis)
+        beside_post = np.roll(post, 1, axis) | np.roll(post, -1, axis)
+        count += int((near & ~beside_post & (h - lo >= step) & (h - hi >= step)).sum())
+    return count
+
+
 def measures(material):
     """Dict of shape measures of the snow above and around the post."""
     m = np.asarray(material)

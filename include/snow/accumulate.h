@@ -51,6 +51,10 @@ typedef struct snow_accumulate_def {
     int shelter_length;     /* lee eddy: a particle with a solid at or above its height within
                                this many columns upwind feels no wind, voxels, 0..1024
                                (0 = off, the thesis); default 16 */
+    int landing_fall;       /* a fall (support drop, or off an edge) of at least this many voxels
+                               that ends below the particle's last landing is a new landing: its
+                               move count L restarts at 0 (docs/accumulate.md), voxels, 0..65536
+                               (0 = off: one L throughout, SPEC section 4); default 4 */
     snow_progress progress; /* called from the calling thread; default none */
     uint32_t cookie;        /* set by snow_accumulate_def_default; do not touch */
 } snow_accumulate_def;

@@ -9,7 +9,8 @@ def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.part
                wind=tuple(_DEFAULT.wind), seed=_DEFAULT.seed, reference=bool(_DEFAULT.reference),
                ts=_DEFAULT.ts, td=_DEFAULT.td, alpha=_DEFAULT.alpha, beta=_DEFAULT.beta,
                ka=_DEFAULT.ka, kb=_DEFAULT.kb, slide_threshold=_DEFAULT.slide_threshold,
-               catch_factor=_DEFAULT.catch_factor, shelter_length=_DEFAULT.shelter_length):
+               catch_factor=_DEFAULT.catch_factor, shelter_length=_DEFAULT.shelter_length,
+               landing_fall=_DEFAULT.landing_fall):
     """Drops `particles` virtual snow particles on `scene`, in place.
 
     tc, tg: cloud and ground temperatures (degrees C) that set the migration
@@ -20,7 +21,9 @@ def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.part
     eddy that makes a lee drift; 0 = off); catch_factor: a particle still
     moving (moves left) is caught only by snow older than catch_factor * A,
     one that has used up its moves by snow older than A (1 = one adhesion
-    time for both, the thesis's literal rule); reference: run the plain
+    time for both, the thesis's literal rule); landing_fall: a fall of at
+    least this many voxels below the particle's last landing is a new landing
+    and its moves restart (0 = off); reference: run the plain
     algorithm instead of the fast path (same result). Returns a dict with
     deposited, lost, migration_limit, adhesion_time, catch_time, first_step,
     last_step.
@@ -39,6 +42,7 @@ def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.part
     d.slide_threshold = slide_threshold
     d.catch_factor = catch_factor
     d.shelter_length = shelter_length
+    d.landing_fall = landing_fall
     r = ffi.new("snow_accumulate_result *")
     check(lib.snow_accumulate(scene._ptr, ffi.new("snow_accumulate_def *", d), r))
     return {"deposited": r.deposited, "lost": r.lost, "migration_limit": r.migration_limit,

@@ -444,6 +444,19 @@ START_TEST(bad_parameters_are_refused_with_their_name)
     d.particles = -1;
     ck_assert_int_eq(snow_accumulate(g, &d, NULL), SNOW_ERR_ARGUMENT);
     ck_assert_ptr_nonnull(strstr(snow_last_error(), "particles"));
+    const struct {
+        const char *name;
+        int *field;
+        int bad;
+    } ints[] = {{"shelter_length", &d.shelter_length, -1}, {"shelter_length", &d.shelter_length, 1025},
+                {"landing_fall", &d.landing_fall, -1}, {"landing_fall", &d.landing_fall, 65537}};
+    for (size_t i = 0; i < sizeof ints / sizeof ints[0]; ++i) {
+        d = snow_accumulate_def_default();
+        int *field = (int *)((char *)&d + ((char *)ints[i].field - (char *)&d));
+        *field = ints[i].bad;
+        ck_assert_int_eq(snow_accumulate(g, &d, NULL), SNOW_ERR_ARGUMENT);
+        ck_assert_msg(strstr(snow_last_error(), ints[i].name) != NULL, "%s: %s", ints[i].name, snow_last_error());
+    }
     d = snow_accumulate_def_default();
     d.tc = -100;
     d.alpha = 10; /* D = 3.99^950 overflows */

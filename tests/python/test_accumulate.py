@@ -12,7 +12,7 @@ def test_python_defaults_are_the_c_defaults():
     d = lib.snow_accumulate_def_default()
     params = inspect.signature(libsnow.accumulate).parameters
     for name in ("tc", "tg", "particles", "seed", "ts", "td", "alpha", "beta", "ka", "kb", "slide_threshold",
-                 "catch_factor", "shelter_length"):
+                 "catch_factor", "shelter_length", "landing_fall"):
         assert params[name].default == getattr(d, name), name
     assert tuple(params["wind"].default) == tuple(d.wind)
     assert params["reference"].default == bool(d.reference)
@@ -85,6 +85,20 @@ def test_fig6_matrix_shows_the_thesis_pattern_at_100k_particles():
             assert m["fill"] >= 0.85, (tg, tc, m)
 
 
+def test_a_long_fall_is_a_new_landing_no_ridges_along_the_drip_line():
+    """Particles that used up their moves on the cap and drop off its edge
+    built one-voxel ridges and slots on the ground along the post's walls
+    (warm cloud, D = 1); as a new landing after the fall they slide off such
+    a ridge. 100^3 post, Tg = -5, Tc = -5, 200 000 particles."""
+    shape = _shape_measures()
+    ridges = {}
+    for landing_fall in (0, 4):
+        s = libsnow.Scene.builtin("post", size=100)
+        libsnow.accumulate(s, tc=-5, tg=-5, particles=200000, landing_fall=landing_fall)
+        ridges[landing_fall] = shape.ridges_near_post(s.material)
+    assert ridges[0] >= 60 and ridges[4] <= 6, ridges
+
+
 def test_bad_values_raise_value_error():
     s = libsnow.Scene.builtin("post", size=16)
     with pytest.raises(ValueError, match="tc"):
@@ -97,6 +111,8 @@ def test_bad_values_raise_value_error():
         libsnow.accumulate(s, seed=-1)
     with pytest.raises(ValueError, match="particles"):
         libsnow.accumulate(s, particles=-3)
+    with pytest.raises(ValueError, match="landing_fall"):
+        libsnow.accumulate(s, landing_fall=-1)
     assert s.counts()["snow"] == 0
 
 
@@ -149,7 +165,8 @@ def test_snowtool_accumulate_bad_input(snowtool, tmp_path):
     assert proc.returncode == 2
     proc = snowtool("accumulate", "--help", check=0)
     for flag in ("--tc", "--tg", "--particles", "--wind", "--seed", "--reference", "--ts", "--td",
-                 "--alpha", "--beta", "--ka", "--kb", "--slide-threshold", "--catch-factor", "--shelter"):
+                 "--alpha", "--beta", "--ka", "--kb", "--slide-threshold", "--catch-factor", "--shelter",
+                 "--landing-fall"):
         assert flag in proc.stdout
 
 
@@ -173,7 +190,7 @@ def test_fast_equals_reference_on_random_scenes():
                   wind=(float(rng.uniform(-2, 2)), float(rng.uniform(-2, 2)), float(rng.uniform(-1, 0.5)))
                   if windy else (0.0, 0.0, 0.0),
                   shelter_length=int(rng.integers(0, 10)), slide_threshold=float(rng.uniform(0, 0.8)),
-                  catch_factor=float(rng.uniform(1, 3)))
+                  catch_factor=float(rng.uniform(1, 3)), landing_fall=int(rng.integers(0, 6)))
         a = libsnow.Scene.from_arrays(m, deposit_step=dep)
         b = a.copy()
         assert libsnow.accumulate(a, **kw) == libsnow.accumulate(b, reference=True, **kw)
