@@ -172,7 +172,6 @@ void acc_world_init(acc_world *w, snow_grid *g, const snow_accumulate_def *def)
         w->fall[a] = v[a] / vmax;
     }
     w->straight_down = v[0] == 0.0 && v[1] == 0.0;
-    w->calm = w->straight_down && v[2] == -1.0;
     double hmax = fmax(fabs(v[0]), fabs(v[1]));
     if (!w->straight_down && def->shelter_length > 0) {
         w->shelter_length = def->shelter_length;

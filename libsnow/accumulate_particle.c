@@ -278,13 +278,6 @@ static void landed(const acc_world *w, int z_from, int z, int *landing_z, double
     }
 }
 
-int acc_particle(acc_world *w, int64_t t)
-{
-    int x, y, z;
-    spawn(w, t, &x, &y, &z);
-    return acc_particle_from(w, t, x, y, z);
-}
-
 int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z)
 {
     uint64_t draw = 1;
@@ -316,7 +309,8 @@ int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z)
         }
         if (!solid_below(w, x, y, z)) {
             /* 4. support: only a particle resting on something slides; one in
-             * contact with air below drops straight down first (L unchanged). */
+             * contact with air below drops straight down first (L unchanged,
+             * unless the drop is long enough to be a new landing). */
             const int z_from = z;
             do {
                 if (--z < 0) return 0;

@@ -4,14 +4,12 @@
 
 #include "accumulate_world.h"
 
-/* Runs the particle of step t (spawn, fall, migrate, support, deposit);
- * returns 1 if it laid a voxel, 0 if it was lost. */
-int acc_particle(acc_world *w, int64_t t);
-
 /* The spawn voxel of step t (a pure function of the seed and t). */
 void acc_spawn(const acc_world *w, int64_t t, int start[3]);
 
-/* The same from a given start voxel instead of a random spawn (for tests). */
+/* Runs the particle of step t from its start voxel (acc_spawn, or one a
+ * test picks): fall, migrate, support, deposit; returns 1 if it laid a
+ * voxel, 0 if it was lost. */
 int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z);
 
 /* Migration force at an air voxel: the tangential part of gravity + wind

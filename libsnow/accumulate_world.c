@@ -239,10 +239,9 @@ int acc_fall(const acc_world *w, int *px, int *py, int *pz)
 
 /* ---- building the fast structures ---- */
 
-/* The fast tables matter only at air voxels that can be reached: nothing
- * above height_max + 1 has a solid neighbour, so the box filters below run
- * over the slabs z <= height_max + 1 only (plus one slab of input above),
- * and the snow table over the slabs around the snow. */
+/* The fast table matters only at air voxels that can be reached: nothing
+ * above height_max + 1 has a solid neighbour, so the box filter below runs
+ * over the slabs z <= height_max + 1 only (plus one slab of input above). */
 
 /* What a row (y, z) of the grid holds: flags ACC_ROW_SOLID (a solid voxel;
  * most rows of a scene are all air, and the tables are zero around them)
@@ -254,7 +253,7 @@ typedef struct acc_row {
     int32_t lo, hi;
 } acc_row;
 
-/* The 3x3x3 filters run slab by slab (slabs are independent, so OpenMP
+/* The 3x3x3 filter runs slab by slab (slabs are independent, so OpenMP
  * splits them; the results are integers, the same for any thread count). */
 
 static void build_heights(acc_world *w, const acc_row *rows)
@@ -303,7 +302,6 @@ static void build_heights(acc_world *w, const acc_row *rows)
             w->shelter[(size_t)y * (size_t)w->nx + (size_t)x] = h;
         }
 }
-
 
 static void build_rows(const acc_world *w, acc_row *rows)
 {

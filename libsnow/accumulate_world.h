@@ -71,7 +71,6 @@ typedef struct acc_world {
     double wind[3];            /* wind force, |g| units */
     double fall[3];            /* fall direction per line step: (wind + g) / max component */
     int straight_down;         /* fall == (0, 0, -1): columns can be jumped */
-    int calm;                  /* wind == 0 */
     int shelter_length;        /* S: columns upwind that shelter (0: none) */
     double upwind[2];          /* horizontal wind / its largest component: one column per step */
     uint64_t seed;
