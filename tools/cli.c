@@ -37,6 +37,23 @@ static int parse_int(const char *cmd, const cli_flag *f, const char *text, int *
     return EXIT_OK;
 }
 
+static int parse_seed(const char *cmd, const cli_flag *f, const char *text, uint64_t *out)
+{
+    char *end;
+    errno = 0;
+    /* strtoull would wrap a minus sign around; a seed has none. */
+    unsigned long long v = text[0] == '-' ? 0 : strtoull(text, &end, 10);
+    /* Up to 2^63 - 1: the file's history keeps integers as int64, so every
+     * seed given here reads back as itself. */
+    if (text[0] == '-' || end == text || *end != '\0' || errno == ERANGE || v > (unsigned long long)INT64_MAX) {
+        fprintf(stderr, "snowtool %s: %s '%s' is not an integer in the allowed range 0..%lld\n", cmd, f->name, text,
+                (long long)INT64_MAX);
+        return EXIT_USAGE;
+    }
+    *out = (uint64_t)v;
+    return EXIT_OK;
+}
+
 static int parse_double_text(const char *text, double *out)
 {
     char *end;
@@ -105,6 +122,7 @@ static int apply(const char *cmd, const cli_flag *f, void *target, const char *v
     case CLI_INT: return parse_int(cmd, f, value, target);
     case CLI_DOUBLE: return parse_double(cmd, f, value, target);
     case CLI_VEC3: return parse_vec3(cmd, f, value, target);
+    case CLI_SEED: return parse_seed(cmd, f, value, target);
     case CLI_STRING: *(const char **)target = value; return EXIT_OK;
     case CLI_SWITCH: *(int *)target = 1; return EXIT_OK;
     }
@@ -180,6 +198,8 @@ static void print_flag(const cli_flag *f)
         printf(" (default %d; %.0f..%.0f)", *(const int *)f->target, f->min, f->max);
     else if (f->kind == CLI_DOUBLE && f->target != NULL)
         printf(" (default %g; %g..%g)", *(const double *)f->target, f->min, f->max);
+    else if (f->kind == CLI_SEED && f->target != NULL)
+        printf(" (default %llu; 0..%lld)", (unsigned long long)*(const uint64_t *)f->target, (long long)INT64_MAX);
     else if (f->kind == CLI_VEC3 && f->target != NULL) {
         const double *v = f->target;
         printf(" (default %g,%g,%g)", v[0], v[1], v[2]);

@@ -13,12 +13,14 @@ enum {
     EXIT_BAD_INPUT = 3  /* an input file is missing or invalid */
 };
 
-typedef enum cli_kind { CLI_INT, CLI_DOUBLE, CLI_STRING, CLI_SWITCH, CLI_VEC3 } cli_kind;
+/* CLI_SEED: a uint64_t seed, 0..2^63 - 1 (the history's int64 holds it
+ * exactly); min and max unused. */
+typedef enum cli_kind { CLI_INT, CLI_DOUBLE, CLI_STRING, CLI_SWITCH, CLI_VEC3, CLI_SEED } cli_kind;
 
 typedef struct cli_flag {
     const char *name;     /* "--size" */
     cli_kind kind;
-    void *target;         /* int*, double*, const char**, int* (switch), double[3] */
+    void *target;         /* int*, double*, const char**, int* (switch), double[3], uint64_t* (seed) */
     double min, max;      /* allowed range for CLI_INT and CLI_DOUBLE */
     const char *metavar;  /* "N" */
     const char *help;     /* one line; the default is appended */

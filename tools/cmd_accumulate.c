@@ -9,7 +9,8 @@
 int cmd_accumulate(int argc, char **argv)
 {
     snow_accumulate_def def = snow_accumulate_def_default();
-    int particles = (int)def.particles, seed = (int)def.seed;
+    int particles = (int)def.particles;
+    uint64_t seed = def.seed;
     const cli_flag flags[] = {
         {"--tc", CLI_DOUBLE, &def.tc, SNOW_ACCUMULATE_TEMP_MIN, SNOW_ACCUMULATE_TEMP_MAX, "C",
          "cloud temperature Tc (sets the migration limit D, eq. 4)"},
@@ -18,7 +19,7 @@ int cmd_accumulate(int argc, char **argv)
         {"--particles", CLI_INT, &particles, 0, 2147483647, "N", "particles to drop (one per time step)"},
         {"--wind", CLI_VEC3, def.wind, -SNOW_ACCUMULATE_WIND_MAX, SNOW_ACCUMULATE_WIND_MAX, "WX,WY,WZ",
          "wind (east, north, up) in units of the fall speed; WZ <= 0.9"},
-        {"--seed", CLI_INT, &seed, 0, 2147483647, "S", "random seed"},
+        {"--seed", CLI_SEED, &seed, 0, 0, "S", "random seed"},
         {"--reference", CLI_SWITCH, &def.reference, 0, 0, NULL, "run the plain algorithm (same result, slower)"},
         {"--ts", CLI_DOUBLE, &def.ts, SNOW_ACCUMULATE_TEMP_MIN, SNOW_ACCUMULATE_TEMP_MAX, "C",
          "Ts, highest crystal-forming temperature (eq. 4)"},
@@ -53,7 +54,7 @@ int cmd_accumulate(int argc, char **argv)
     if (rc != EXIT_OK) return rc;
     cli_apply_threads(&common);
     def.particles = particles;
-    def.seed = (uint64_t)seed;
+    def.seed = seed;
 
     snow_grid *grid = NULL;
     rc = cli_load("accumulate", input, &grid);

@@ -40,14 +40,15 @@ int cmd_fall(int argc, char **argv)
     const char *integrator = snow_fall_integrator_name(def.integrator);
     const char *frames_dir = NULL, *view = "iso";
     snow_flake_grid_def flake_def = snow_flake_grid_def_default();
-    int seed = (int)def.seed, no_respawn = 0, log_profile = 0, frame_every = 10;
+    uint64_t seed = def.seed;
+    int no_respawn = 0, log_profile = 0, frame_every = 10;
     const cli_flag flags[] = {
         {"--preset", CLI_STRING, &preset, 0, 0, "NAME", "calm (thesis Fig. 3) or storm (Fig. 4), applied first"},
         {"--flakes", CLI_INT, &def.flakes, 1, SNOW_FALL_FLAKES_MAX, "N", "number of flakes"},
         {"--steps", CLI_INT, &def.steps, 0, 2147483647, "K", "time steps"},
         {"--dt", CLI_DOUBLE, &def.dt, 1e-9, 1e4, "S", "time step in seconds"},
         {"--integrator", CLI_STRING, &integrator, 0, 0, "NAME", "euler, semi-implicit, exponential or rk4"},
-        {"--seed", CLI_INT, &seed, 0, 2147483647, "S", "random seed"},
+        {"--seed", CLI_SEED, &seed, 0, 0, "S", "random seed"},
         {"--mass", CLI_DOUBLE, &def.mass, 1e-15, 1e3, "M", "flake mass in kg"},
         {"--drag", CLI_DOUBLE, &def.drag, 1e-15, 1e3, "C", "drag coefficient in kg/s (terminal speed M g / C)"},
         {"--gravity", CLI_DOUBLE, &def.gravity, 0, 1e3, "G", "gravity in m/s^2"},
@@ -102,7 +103,7 @@ int cmd_fall(int argc, char **argv)
         fprintf(stderr, "snowtool fall: --view '%s' is not one of front, iso, top\n", view);
         return EXIT_USAGE;
     }
-    def.seed = (uint64_t)seed;
+    def.seed = seed;
     def.respawn = !no_respawn;
     def.wind_profile = log_profile ? SNOW_FALL_PROFILE_LOG : SNOW_FALL_PROFILE_UNIFORM;
     def.use_start = has_flag(argc, argv, "--start");

@@ -62,7 +62,8 @@ int cmd_melt(int argc, char **argv)
         return EXIT_USAGE;
     }
     const char *preset_flag = NULL, *start = NULL, *frames = NULL;
-    int no_sun = 0, no_sky = 0, no_objects = 0, no_air = 0, no_collapse = 0, seed = (int)def.seed;
+    int no_sun = 0, no_sky = 0, no_objects = 0, no_air = 0, no_collapse = 0;
+    uint64_t seed = def.seed;
     const cli_flag flags[] = {
         {"--preset", CLI_STRING, &preset_flag, 0, 0, "NAME", "thesis Table 1 preset: sun (Fig. 12) or radiation (Fig. 13)"},
         {"--steps", CLI_INT, &def.steps, 0, SNOW_MELT_STEPS_MAX, "N", "steps to run"},
@@ -100,7 +101,7 @@ int cmd_melt(int argc, char **argv)
         {"--latent-heat-value", CLI_DOUBLE, &def.latent_heat_value, 1e-9, 1e8, "J/KG", "L"},
         {"--max-substeps", CLI_INT, &def.max_substeps, 1, SNOW_MELT_SUBSTEPS_MAX, "N", "refuse a dt needing more sub-steps"},
         {"--substep", CLI_DOUBLE, &def.substep, 1e-6, 1e7, "S", "longest sub-step of the default scheme (accuracy)"},
-        {"--seed", CLI_INT, &seed, 0, 2147483647, "N", "seed of the random rays (keep it when resuming)"},
+        {"--seed", CLI_SEED, &seed, 0, 0, "N", "seed of the random rays (keep it when resuming)"},
         {"--frames", CLI_STRING, &frames, 0, 0, "DIR", "also write DIR/melt_<step>.h5 after every step"},
     };
     const cli_command cmd = {"melt", "IN.h5 OUT.h5 [--preset sun|radiation] [flags]",
@@ -125,7 +126,7 @@ int cmd_melt(int argc, char **argv)
     def.objects = !no_objects;
     def.air = !no_air;
     def.collapse = !no_collapse;
-    def.seed = (uint64_t)seed;
+    def.seed = seed;
     if (snow_melt_def_validate(&def) != SNOW_OK) return cli_report("melt", SNOW_ERR_ARGUMENT);
     const char *input = common.positional[0], *output = common.positional[1];
     rc = cli_check_output("melt", output);

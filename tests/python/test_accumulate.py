@@ -116,6 +116,21 @@ def test_bad_values_raise_value_error():
     assert s.counts()["snow"] == 0
 
 
+def test_snowtool_seeds_span_int64_and_are_recorded_exactly(snowtool, tmp_path):
+    """--seed takes 0..2^63 - 1 in every stage (the history holds int64); a
+    seed past that, negative or not a number exits 2 naming the range."""
+    scene, out = tmp_path / "p.h5", tmp_path / "a.h5"
+    snowtool("scene", "post", "--size", 16, "--quiet", "-o", scene, check=0)
+    big = 2 ** 63 - 1
+    snowtool("accumulate", scene, out, "--particles", 50, "--seed", big, "--quiet", check=0)
+    with h5py.File(out) as f:
+        assert int(f["history/1_accumulate"].attrs["seed"]) == big
+    for stage in ("accumulate", "fall", "melt"):
+        for bad in (2 ** 63, -1, "7x"):
+            proc = snowtool(stage, scene, tmp_path / "b.h5", "--seed", bad, check=2)
+            assert "9223372036854775807" in proc.stderr and not (tmp_path / "b.h5").exists(), (stage, bad)
+
+
 def test_snowtool_accumulate_appends_and_records(snowtool, tmp_path):
     scene, once, twice = tmp_path / "p.h5", tmp_path / "a.h5", tmp_path / "b.h5"
     snowtool("scene", "post", "--size", 32, "--snow-depth", 1, "--quiet", "-o", scene, check=0)
