@@ -1,6 +1,7 @@
 /* Depth buffer of a scene for the flake compositor: the distance along each
  * pixel-centre ray to the first voxel that is not AIR (Amanatides-Woo
- * traversal), so flakes behind snow, objects and ground are hidden. */
+ * traversal), so flakes behind snow, objects and ground are hidden; the
+ * same traversal toward the sun puts flakes in the scene's shadows. */
 #include <math.h>
 #include <string.h>
 
@@ -16,8 +17,7 @@ static void normalize(double v[3])
     for (int k = 0; k < 3; ++k) v[k] /= l;
 }
 
-/* Distance in voxels from o (voxel frame) along unit d to the first solid voxel. */
-static double first_hit(const snow_grid *g, const double o[3], const double d[3])
+double flake_first_hit(const snow_grid *g, const double o[3], const double d[3])
 {
     const int n[3] = {g->nx, g->ny, g->nz};
     double t0 = 0.0, t1 = INFINITY;
@@ -95,7 +95,7 @@ snow_status snow_flake_depth(const snow_grid *grid, const snow_render_camera *ca
             double x = (2.0 * (px + 0.5) / w - 1.0) * th * aspect, y = (1.0 - 2.0 * (py + 0.5) / h) * th, d[3];
             for (int k = 0; k < 3; ++k) d[k] = f[k] + x * right[k] + y * u[k];
             normalize(d);
-            double t = first_hit(grid, o, d);
+            double t = flake_first_hit(grid, o, d);
             depth[(size_t)py * w + px] = (float)(t * grid->voxel_size);
         }
     return SNOW_OK;

@@ -4,6 +4,7 @@
  * libsnow.render(..., flakes=True) all go through snow_flake_render_grid,
  * so the reading of /flakes, the depth test and the habit choice exist
  * once. */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -178,6 +179,26 @@ static snow_status falling_flakes(const snow_grid *grid, float **pos, float **ve
     return SNOW_OK;
 }
 
+/* A flake is far smaller than a voxel, so its centre stands for all of it. */
+snow_status flake_sun_light(const snow_grid *g, const snow_flake_render_def *d, const float *pos, int64_t count,
+                            float **out)
+{
+    const double deg = 3.14159265358979323846 / 180.0;
+    const double sun[3] = {sin(d->sun_azimuth * deg) * cos(d->sun_elevation * deg),
+                           cos(d->sun_azimuth * deg) * cos(d->sun_elevation * deg), sin(d->sun_elevation * deg)};
+    float *light = malloc((size_t)(count > 0 ? count : 1) * sizeof *light);
+    SNOW_RETURN_IF(light == NULL, SNOW_ERR_NOMEM, "flake grid: out of memory for the sun light of %lld flakes",
+                   (long long)count);
+#pragma omp parallel for schedule(static)
+    for (int64_t i = 0; i < count; ++i) {
+        double o[3];
+        for (int k = 0; k < 3; ++k) o[k] = ((double)pos[3 * i + k] - g->origin[k]) / g->voxel_size;
+        light[i] = flake_first_hit(g, o, sun) == INFINITY ? 1.0f : 0.0f;
+    }
+    *out = light;
+    return SNOW_OK;
+}
+
 snow_status snow_flake_render_grid(const snow_grid *grid, const snow_render_def *rdef,
                                    const snow_flake_grid_def *fdef, uint8_t *rgb, snow_flake_stats *stats)
 {
@@ -188,7 +209,7 @@ snow_status snow_flake_render_grid(const snow_grid *grid, const snow_render_def 
     int64_t *ids = NULL, count = 0;
     SNOW_FORWARD(falling_flakes(grid, &pos, &vel, &ids, &count));
     const snow_render_camera *cam = &rdef->camera;
-    float *depth = NULL;
+    float *depth = NULL, *light = NULL;
     snow_flake_texel *built = NULL;
     snow_status rc = SNOW_OK;
     if (fdef->depth == NULL) {
@@ -202,9 +223,13 @@ snow_status snow_flake_render_grid(const snow_grid *grid, const snow_render_def 
     if (rc == SNOW_OK && count > 0 && fdef->texel == NULL) rc = snow_flake_grid_texel(fdef, &built);
     if (rc == SNOW_OK && count > 0) {
         d.texels[d.type] = fdef->texel != NULL ? fdef->texel : built;
-        snow_flake_scene scene = {count, pos, vel, NULL, NULL, NULL, ids};
+        rc = flake_sun_light(grid, &d, pos, count, &light);
+    }
+    if (rc == SNOW_OK && count > 0) {
+        snow_flake_scene scene = {count, pos, vel, NULL, NULL, NULL, ids, light};
         rc = snow_flake_render_srgb(&d, &scene, cam, rgb, fdef->depth != NULL ? fdef->depth : depth, stats);
     }
+    free(light);
     snow_flake_texel_free(built);
     free(depth);
     free(pos);

@@ -19,6 +19,18 @@
 #define FLAKE_TAG_BUNDLE 0x4642000000000000ull    /* "FB": registration bundle jitter (stream low bits: voxel << 8 | node) */
 #define FLAKE_BUNDLE_SEED 0x7465786c7265ull       /* registration is a pure function of the model */
 
+/* Distance in voxels from o (voxel frame, anywhere) along unit d to the
+ * first voxel of `g` that is not AIR (0 if o is in one), INFINITY if none:
+ * an Amanatides-Woo traversal clipped to the grid (flake_depth.c). */
+double flake_first_hit(const snow_grid *g, const double o[3], const double d[3]);
+
+/* The part of the direct sun (d's sun) that reaches each of `count` flakes
+ * at `pos` ([count][3] m): 0 where the line from its centre toward the sun
+ * meets a voxel of `g` that is not AIR (the shadows of objects and snow, of
+ * the ground for a sun below the horizon), else 1; *out is malloc'ed. */
+snow_status flake_sun_light(const snow_grid *g, const snow_flake_render_def *d, const float *pos, int64_t count,
+                            float **out);
+
 /* Early ray termination (SPEC section 6). */
 #define FLAKE_MIN_TRANSMITTANCE 1e-3
 /* D = -ln(1 - min(alpha, FLAKE_ALPHA_MAX)) / l (SPEC section 6). */

@@ -43,6 +43,7 @@ typedef struct instance {
     double imp_cx, imp_cy;                 /* splat centre (pixels) at mid-shutter */
     int imp_moving;                        /* 1: the centre moves during the shutter */
     double ambient;        /* mean two-sided albedo of its material */
+    double sun_light;      /* part of the direct sun that reaches it (scene shadows) */
     const snow_flake_texel *tex;
 } instance;
 
@@ -194,6 +195,8 @@ static snow_status setup_instance(const snow_flake_render_def *d, const snow_fla
     if (key < 0) return SNOW_ERR_ARGUMENT;
     in->radius = s->radius ? s->radius[id] : seeded_radius(d, key);
     if (!snow_is_finite(in->radius) || !(in->radius > 0.0)) return SNOW_ERR_ARGUMENT;
+    in->sun_light = s->sun_light ? s->sun_light[id] : 1.0;
+    if (!(in->sun_light >= 0.0 && in->sun_light <= 1.0)) return SNOW_ERR_ARGUMENT;
     if (s->rotation) {
         const float *q = &s->rotation[4 * id];
         double l = sqrt((double)q[0] * q[0] + (double)q[1] * q[1] + (double)q[2] * q[2] + (double)q[3] * q[3]);
@@ -318,7 +321,7 @@ static int draw_instance(const snow_flake_render_def *d, const view *v, const in
         flake_march(&fr, of, s0, s1, d->step * in->tex->h, offset, T, &sun_w, &amb_w);
     }
     for (int k = 0; k < 3; ++k)
-        col[k] += d->exposure * (d->sun_color[k] * sun_w + d->sky_color[k] * in->ambient * amb_w);
+        col[k] += d->exposure * (d->sun_color[k] * sun_w * in->sun_light + d->sky_color[k] * in->ambient * amb_w);
     return *T < FLAKE_MIN_TRANSMITTANCE;
 }
 
@@ -351,7 +354,7 @@ static snow_status report_instance(const snow_flake_render_def *d, const snow_fl
                    (long long)id, snow_flake_type_name(type), type);
     return snow_fail(SNOW_ERR_ARGUMENT,
                      "flake: flake %lld has a non-finite position or velocity, a radius that is not > 0, "
-                     "a zero rotation quaternion or a negative id",
+                     "a zero rotation quaternion, a negative id or a sun_light outside 0..1",
                      (long long)id);
 }
 

@@ -146,6 +146,8 @@ typedef struct snow_flake_scene {
     const uint8_t *type;    /* [count] snow_flake_type, or NULL: the def's type */
     const int64_t *id;      /* [count] ids >= 0 keying seeded rotations and radii, or NULL: the index
                                (lets a subset of flakes keep each flake's look from frame to frame) */
+    const float *sun_light; /* [count] 0..1, the part of the direct sun that reaches each flake (1: in
+                               the open, 0: in a shadow), or NULL: all of it everywhere */
 } snow_flake_scene;
 
 typedef struct snow_flake_render_def {

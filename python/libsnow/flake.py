@@ -161,7 +161,8 @@ def _default_texel(kind):
 
 
 def render_flakes(positions, *, camera, look_at, fov=40.0, width=640, height=480, background=None,
-                  depth=None, velocity=None, rotation=None, radius=None, types=None, texels=None, type="dendrite",
+                  depth=None, velocity=None, rotation=None, radius=None, types=None, sun_light=None, texels=None,
+                  type="dendrite",
                   sun=(_R.sun_azimuth, _R.sun_elevation), sun_color=tuple(_R.sun_color),
                   sky_color=tuple(_R.sky_color), radius_default=_R.radius, radius_spread=_R.radius_spread,
                   tilt_max=_R.tilt_max, exposure=_R.exposure, step=_R.step, impostor_pixels=_R.impostor_pixels,
@@ -174,8 +175,10 @@ def render_flakes(positions, *, camera, look_at, fov=40.0, width=640, height=480
     is not modified. depth: (height, width) float32 distances (m) that hide
     flakes behind the background (see :func:`depth`). velocity [n, 3]
     float32 (m/s) for motion blur with `shutter` > 0; rotation [n, 4] unit
-    quaternions (w, x, y, z); radius [n] float32 (m); types [n] uint8. Without
-    them rotations, radii and the one `type` come from the seed. texels:
+    quaternions (w, x, y, z); radius [n] float32 (m); types [n] uint8;
+    sun_light [n] float32 0..1, the part of the direct sun that reaches each
+    flake (0 in a shadow; default 1). Without them rotations, radii and the
+    one `type` come from the seed. texels:
     {type name: Texel}; missing types are built with defaults (once).
     """
     pos = np.asarray(positions)
@@ -200,6 +203,10 @@ def render_flakes(positions, *, camera, look_at, fov=40.0, width=640, height=480
         r = _array(radius, np.float32, (n,), "radius")
         s.radius = ffi.from_buffer("float[]", r)
         keep.append(r)
+    if sun_light is not None:
+        li = _array(sun_light, np.float32, (n,), "sun_light")
+        s.sun_light = ffi.from_buffer("float[]", li)
+        keep.append(li)
     needed = {_type_index(type)}
     if types is not None:
         t = _array(types, np.uint8, (n,), "types")

@@ -356,7 +356,7 @@ static double coverage(const snow_flake_texel *t, const float quat[4], double ra
     d.impostor_pixels = imp_px;
     float pos[3] = {0, 0, 0}, rad[1] = {(float)radius};
     uint8_t type[1] = {(uint8_t)t->type};
-    snow_flake_scene s = {1, pos, NULL, quat, rad, type, NULL};
+    snow_flake_scene s = {1, pos, NULL, quat, rad, type, NULL, NULL};
     snow_render_camera c = down_camera(size, span);
     float *img = malloc(sizeof(float) * 3 * size * size);
     for (int i = 0; i < 3 * size * size; ++i) img[i] = 1.0f;
@@ -406,7 +406,7 @@ START_TEST(depth_hides_flakes)
     d.type = t->type;
     d.impostor_pixels = 0.0;
     float pos[3] = {0, 0, 0}, rad[1] = {0.01f};
-    snow_flake_scene s = {1, pos, NULL, NULL, rad, NULL, NULL};
+    snow_flake_scene s = {1, pos, NULL, NULL, rad, NULL, NULL, NULL};
     snow_render_camera c = down_camera(32, 0.03);
     float img[32 * 32 * 3], depth[32 * 32];
     for (int k = 0; k < 2; ++k) {
@@ -432,6 +432,81 @@ START_TEST(depth_hides_flakes)
     for (int i = 0; i < 64; ++i) ck_assert_msg(fabs(dz[i] - 1.9) < 0.02, "depth %g", dz[i]);
     snow_grid_free(g);
     snow_flake_texel_free(t);
+}
+END_TEST
+
+/* sun_light scales the sun's term and nothing else: a flake with 0 is the
+ * flake under a black sun, one with 1 the flake without the array. */
+START_TEST(sun_light_scales_only_the_sun_term)
+{
+    snow_flake_texel *t = make_texel(SNOW_FLAKE_TYPE_SECTOR, 11, 4, 0);
+    snow_flake_render_def d = snow_flake_render_def_default();
+    d.texels[t->type] = t;
+    d.type = t->type;
+    d.impostor_pixels = 0.0;
+    float pos[3] = {0, 0, 0}, rad[1] = {0.01f}, zero[1] = {0.0f}, one[1] = {1.0f}, bad[1] = {1.5f};
+    snow_render_camera c = down_camera(32, 0.03);
+    enum { N = 32 * 32 * 3 };
+    static float plain[N], lit[N], shadowed[N], no_sun[N];
+    snow_flake_scene s = {1, pos, NULL, NULL, rad, NULL, NULL, NULL};
+    memset(plain, 0, sizeof plain);
+    ck_assert_int_eq(snow_flake_render(&d, &s, &c, plain, NULL, NULL), SNOW_OK);
+    s.sun_light = one;
+    memset(lit, 0, sizeof lit);
+    ck_assert_int_eq(snow_flake_render(&d, &s, &c, lit, NULL, NULL), SNOW_OK);
+    ck_assert(memcmp(plain, lit, sizeof lit) == 0);
+    s.sun_light = zero;
+    memset(shadowed, 0, sizeof shadowed);
+    ck_assert_int_eq(snow_flake_render(&d, &s, &c, shadowed, NULL, NULL), SNOW_OK);
+    snow_flake_render_def dark = d;
+    for (int k = 0; k < 3; ++k) dark.sun_color[k] = 0.0;
+    s.sun_light = NULL;
+    memset(no_sun, 0, sizeof no_sun);
+    ck_assert_int_eq(snow_flake_render(&dark, &s, &c, no_sun, NULL, NULL), SNOW_OK);
+    ck_assert(memcmp(shadowed, no_sun, sizeof no_sun) == 0);
+    double sum_lit = 0.0, sum_shadowed = 0.0;
+    for (int i = 0; i < N; ++i) sum_lit += lit[i], sum_shadowed += shadowed[i];
+    ck_assert_msg(sum_shadowed > 0.0 && sum_shadowed < 0.8 * sum_lit, "%g %g", sum_shadowed, sum_lit);
+    s.sun_light = bad;
+    ck_assert_int_eq(snow_flake_render(&d, &s, &c, lit, NULL, NULL), SNOW_ERR_ARGUMENT);
+    ck_assert_msg(strstr(snow_last_error(), "sun_light") != NULL, "%s", snow_last_error());
+    snow_flake_texel_free(t);
+}
+END_TEST
+
+/* The scene's shadow: a 2x2x1 roof (x, y in 0.3..0.5 m, z in 0.6..0.7 m)
+ * in an empty 8^3 grid of 0.1 m voxels. Sun overhead: flakes under the
+ * roof are in its shadow, one beside it and one above it are not. Sun from
+ * the east at 45 degrees: a flake under the roof's east half is lit (its
+ * line to the sun leaves from under the roof before rising to it), one
+ * west of the roof is shadowed, and so is one outside the grid whose line
+ * enters the grid and crosses the roof. */
+START_TEST(flakes_in_the_shadow_of_the_scene_get_no_sun)
+{
+    snow_grid *g = test_grid_new(8, 8, 8, 0.1);
+    uint8_t *mat = snow_grid_material(g);
+    for (int y = 3; y <= 4; ++y)
+        for (int x = 3; x <= 4; ++x) mat[snow_index(g, x, y, 6)] = SNOW_OBJECT;
+    snow_flake_render_def d = snow_flake_render_def_default();
+    d.sun_elevation = 90.0;
+    const float overhead[4][3] = {{0.40f, 0.40f, 0.35f}, {0.15f, 0.40f, 0.35f}, {0.40f, 0.40f, 0.75f},
+                                  {0.40f, 0.40f, 0.05f}};
+    const float want_overhead[4] = {0, 1, 1, 0};
+    float *light = NULL;
+    ck_assert_int_eq(flake_sun_light(g, &d, &overhead[0][0], 4, &light), SNOW_OK);
+    for (int i = 0; i < 4; ++i) ck_assert_msg(light[i] == want_overhead[i], "overhead %d: %g", i, light[i]);
+    free(light);
+    d.sun_azimuth = 90.0; /* from the east */
+    d.sun_elevation = 45.0;
+    /* The line x - x0 = z - z0: from (0.45, 0.45) it is at x = 0.60..0.70
+     * when z = 0.6..0.7 (east of the roof); from (0.05, 0.35) and from
+     * (-0.25, 0.05) at x = 0.30..0.40 (the roof). */
+    const float east[3][3] = {{0.45f, 0.40f, 0.45f}, {0.05f, 0.40f, 0.35f}, {-0.25f, 0.40f, 0.05f}};
+    const float want_east[3] = {1, 0, 0};
+    ck_assert_int_eq(flake_sun_light(g, &d, &east[0][0], 3, &light), SNOW_OK);
+    for (int i = 0; i < 3; ++i) ck_assert_msg(light[i] == want_east[i], "east %d: %g", i, light[i]);
+    free(light);
+    snow_grid_free(g);
 }
 END_TEST
 
@@ -482,7 +557,7 @@ START_TEST(errors)
 
     snow_flake_render_def r = snow_flake_render_def_default();
     float pos[3] = {0, 0, 0}, img[3] = {0, 0, 0};
-    snow_flake_scene s = {1, pos, NULL, NULL, NULL, NULL, NULL};
+    snow_flake_scene s = {1, pos, NULL, NULL, NULL, NULL, NULL, NULL};
     snow_render_camera c = down_camera(1, 0.1);
     ck_assert_int_eq(snow_flake_render(&r, &s, &c, img, NULL, NULL), SNOW_ERR_ARGUMENT);
     ck_assert_msg(strstr(snow_last_error(), "no texel") != NULL, "%s", snow_last_error());
@@ -491,7 +566,7 @@ START_TEST(errors)
     ck_assert(strstr(snow_last_error(), "spp") != NULL);
     r = snow_flake_render_def_default();
     c.fov = 0.0;
-    snow_flake_scene empty = {0, NULL, NULL, NULL, NULL, NULL, NULL};
+    snow_flake_scene empty = {0, NULL, NULL, NULL, NULL, NULL, NULL, NULL};
     ck_assert_int_eq(snow_flake_render(&r, &empty, &c, img, NULL, NULL), SNOW_ERR_ARGUMENT);
     ck_assert(strstr(snow_last_error(), "fov") != NULL);
     snow_flake_texel_free(NULL);
@@ -519,7 +594,7 @@ static void frame(const snow_flake_texel *const *tex, int threads, int spp, doub
     d.shutter = shutter;
     d.radius = 0.01;
     d.impostor_pixels = 1.3;
-    snow_flake_scene s = {N, pos, vel, NULL, NULL, type, NULL};
+    snow_flake_scene s = {N, pos, vel, NULL, NULL, type, NULL, NULL};
     snow_render_camera c = down_camera(80, 0.5);
     for (int i = 0; i < 80 * 80 * 3; ++i) img[i] = 0.1f;
     snow_flake_stats st;
@@ -680,7 +755,7 @@ START_TEST(render_grid)
     ck_assert_int_eq(snow_flake_depth(g, &r.camera, depth), SNOW_OK);
     float vel[3][3] = {{0}};
     int64_t ids[3] = {0, 1, 2};
-    snow_flake_scene s = {3, &WALL_FLAKES[0][0], &vel[0][0], NULL, NULL, NULL, ids};
+    snow_flake_scene s = {3, &WALL_FLAKES[0][0], &vel[0][0], NULL, NULL, NULL, ids, NULL};
     memset(ref, 90, sizeof ref);
     ck_assert_int_eq(snow_flake_render_srgb(&d, &s, &r.camera, ref, depth, NULL), SNOW_OK);
     ck_assert(memcmp(ref, img[0], sizeof ref) == 0);
@@ -709,6 +784,8 @@ Suite *make_suite(void)
     tcase_add_test(tc, folds);
     tcase_add_test(tc, render_plate_coverage);
     tcase_add_test(tc, depth_hides_flakes);
+    tcase_add_test(tc, sun_light_scales_only_the_sun_term);
+    tcase_add_test(tc, flakes_in_the_shadow_of_the_scene_get_no_sun);
     tcase_add_test(tc, nakaya);
     tcase_add_test(tc, errors);
     tcase_add_test(tc, determinism);

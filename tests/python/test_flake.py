@@ -86,6 +86,24 @@ def test_composite_depth_and_checks(plate):
                             types=np.array([9], np.uint8), texels={"plate": plate}, radius=np.array([0.01], np.float32))
 
 
+def test_sun_light_takes_away_the_sun_and_nothing_else(plate):
+    """A flake with sun_light 0 is the flake under a black sun; with 1 the
+    flake without the array (the scene's shadows reach flakes this way)."""
+    w = h = 32
+    pos = np.array([[0.0, 0.0, 0.0]], np.float32)
+    kw = dict(camera=(0, 0, 0.1), look_at=(0, 0, 0), fov=10, width=w, height=h, type="plate",
+              texels={"plate": plate}, rotation=np.array([[1, 0, 0, 0]], np.float32),
+              radius=np.array([0.004], np.float32), impostor_pixels=0,
+              background=np.zeros((h, w, 3), np.float32))
+    plain = flake.render_flakes(pos, **kw)
+    np.testing.assert_array_equal(flake.render_flakes(pos, sun_light=np.ones(1, np.float32), **kw), plain)
+    shadowed = flake.render_flakes(pos, sun_light=np.zeros(1, np.float32), **kw)
+    np.testing.assert_array_equal(shadowed, flake.render_flakes(pos, **{**kw, "sun_color": (0, 0, 0)}))
+    assert 0 < shadowed.sum() < 0.8 * plain.sum()
+    with pytest.raises(ValueError, match="sun_light"):
+        flake.render_flakes(pos, sun_light=np.full(1, 2.0, np.float32), **kw)
+
+
 def test_threads_identical(plate):
     rng = np.random.default_rng(1)
     pos = rng.uniform(-0.2, 0.2, (400, 3)).astype(np.float32)
