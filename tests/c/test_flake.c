@@ -398,13 +398,20 @@ START_TEST(render_plate_coverage)
 }
 END_TEST
 
-START_TEST(depth_hides_flakes)
+/* A render def that draws every flake of texel t's type by marching it. */
+static snow_flake_render_def marching_def(const snow_flake_texel *t)
 {
-    snow_flake_texel *t = make_texel(SNOW_FLAKE_TYPE_SECTOR, 11, 4, 0);
     snow_flake_render_def d = snow_flake_render_def_default();
     d.texels[t->type] = t;
     d.type = t->type;
     d.impostor_pixels = 0.0;
+    return d;
+}
+
+START_TEST(depth_hides_flakes)
+{
+    snow_flake_texel *t = make_texel(SNOW_FLAKE_TYPE_SECTOR, 11, 4, 0);
+    snow_flake_render_def d = marching_def(t);
     float pos[3] = {0, 0, 0}, rad[1] = {0.01f};
     snow_flake_scene s = {1, pos, NULL, NULL, rad, NULL, NULL, NULL};
     snow_render_camera c = down_camera(32, 0.03);
@@ -440,10 +447,7 @@ END_TEST
 START_TEST(sun_light_scales_only_the_sun_term)
 {
     snow_flake_texel *t = make_texel(SNOW_FLAKE_TYPE_SECTOR, 11, 4, 0);
-    snow_flake_render_def d = snow_flake_render_def_default();
-    d.texels[t->type] = t;
-    d.type = t->type;
-    d.impostor_pixels = 0.0;
+    snow_flake_render_def d = marching_def(t);
     float pos[3] = {0, 0, 0}, rad[1] = {0.01f}, zero[1] = {0.0f}, one[1] = {1.0f}, bad[1] = {1.5f};
     snow_render_camera c = down_camera(32, 0.03);
     enum { N = 32 * 32 * 3 };
