@@ -15,12 +15,7 @@
 
 static snow_grid *empty(int nx, int ny, int nz)
 {
-    snow_grid_def def = snow_grid_def_default();
-    def.nx = nx;
-    def.ny = ny;
-    def.nz = nz;
-    snow_grid *g = NULL;
-    ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_OK);
+    snow_grid *g = test_grid_new(nx, ny, nz, snow_grid_def_default().voxel_size);
     ck_assert_int_eq(snow_grid_add_deposit_step(g), SNOW_OK);
     return g;
 }

@@ -11,16 +11,6 @@
 #include "check_suite.h"
 #include "fall_internal.h"
 
-static snow_grid *air_grid(int n, double d)
-{
-    snow_grid_def def = snow_grid_def_default();
-    def.nx = def.ny = def.nz = n;
-    def.voxel_size = d;
-    snow_grid *g = NULL;
-    ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_OK);
-    return g;
-}
-
 static snow_fall *make(const snow_grid *g, const snow_fall_def *def)
 {
     snow_fall *sim = NULL;
@@ -60,7 +50,7 @@ static void rankine_reference(const snow_vortex *v, double k_cut, const double p
 
 START_TEST(rankine_profile)
 {
-    snow_grid *g = air_grid(16, 0.1);
+    snow_grid *g = test_grid_new(16, 16, 16, 0.1);
     snow_vortex v = {{0.8, 0.8, 0.8}, {0.0, 0.6, 0.8}, 0.2, 3.0, 1};
     snow_fall_def d = one_flake(0.05, 0.05, 1.55);
     d.fixed = &v;
@@ -163,7 +153,7 @@ END_TEST
  * v(t) = v_inf + (v0 - v_inf) e^(-t/tau), v_inf = u + tau g. */
 static double closed_form_error(int integrator, int steps, double total)
 {
-    snow_grid *g = air_grid(8, 10.0);
+    snow_grid *g = test_grid_new(8, 8, 8, 10.0);
     snow_fall_def d = one_flake(40, 40, 70);
     d.integrator = integrator;
     d.wind[0] = 1.0; d.wind[1] = -0.5; d.wind[2] = 0.2;
@@ -217,7 +207,7 @@ END_TEST
 START_TEST(terminal_velocity)
 {
     for (int integ = 0; integ < SNOW_FALL_INTEGRATOR_COUNT; ++integ) {
-        snow_grid *g = air_grid(8, 100.0);
+        snow_grid *g = test_grid_new(8, 8, 8, 100.0);
         snow_fall_def d = one_flake(400, 400, 790);
         d.integrator = integ;
         d.wind[0] = 0.7;
@@ -237,7 +227,7 @@ END_TEST
 
 START_TEST(stability_rule)
 {
-    snow_grid *g = air_grid(8, 100.0);
+    snow_grid *g = test_grid_new(8, 8, 8, 100.0);
     snow_fall_def d = one_flake(400, 400, 790);
     double limit = 2 * d.mass / d.drag;
     ck_assert_double_eq_tol(snow_fall_stability_limit(SNOW_FALL_EULER, d.mass, d.drag), limit, 1e-15);
@@ -411,7 +401,7 @@ END_TEST
  * which tends to sigma^2 / (2 M C) as dt -> 0 (independent of dt). */
 START_TEST(random_force_variance)
 {
-    snow_grid *g = air_grid(8, 1000.0);
+    snow_grid *g = test_grid_new(8, 8, 8, 1000.0);
     snow_fall_def d = snow_fall_def_default();
     d.flakes = 4000;
     d.vortices = 0;
@@ -438,7 +428,7 @@ END_TEST
 
 START_TEST(log_profile)
 {
-    snow_grid *g = air_grid(8, 1.0);
+    snow_grid *g = test_grid_new(8, 8, 8, 1.0);
     snow_fall_def d = one_flake(4, 4, 7);
     d.wind[0] = 2.0; d.wind[2] = 0.1;
     d.wind_profile = SNOW_FALL_PROFILE_LOG;
@@ -495,7 +485,7 @@ END_TEST
 
 START_TEST(bad_parameters_are_named)
 {
-    snow_grid *g = air_grid(8, 0.1);
+    snow_grid *g = test_grid_new(8, 8, 8, 0.1);
     snow_fall *sim = NULL;
     snow_fall_def d = snow_fall_def_default();
     d.cookie = 0;

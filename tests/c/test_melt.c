@@ -15,18 +15,6 @@
 
 static const double PI = 3.14159265358979323846;
 
-static snow_grid *grid_of(int nx, int ny, int nz, double d)
-{
-    snow_grid_def def = snow_grid_def_default();
-    def.nx = nx;
-    def.ny = ny;
-    def.nz = nz;
-    def.voxel_size = d;
-    snow_grid *g = NULL;
-    ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_OK);
-    return g;
-}
-
 /* Only conduction: every radiative and air term off, nothing falls. */
 static snow_melt_def conduction_only(void)
 {
@@ -46,7 +34,7 @@ static const double T_W = -10.0, AMP = -5.0, BOX = 0.62; /* m between the wall c
 /* n^3 grid, walls at i = 0 and n-1, snow between with T_W + AMP * mode. */
 static snow_grid *fourier_box(int n)
 {
-    snow_grid *g = grid_of(n, n, n, BOX / (n - 1));
+    snow_grid *g = test_grid_new(n, n, n, BOX / (n - 1));
     ck_assert_int_eq(snow_grid_add_temperature(g, (float)T_W), SNOW_OK);
     for (int z = 0; z < n; ++z)
         for (int y = 0; y < n; ++y)
@@ -158,7 +146,7 @@ END_TEST
 /* Flat open field: ground z = 0, one snow layer z = 1. */
 static snow_grid *field(void)
 {
-    snow_grid *g = grid_of(16, 16, 8, 0.02);
+    snow_grid *g = test_grid_new(16, 16, 8, 0.02);
     for (int y = 0; y < 16; ++y)
         for (int x = 0; x < 16; ++x) {
             g->material[snow_index(g, x, y, 0)] = SNOW_GROUND;
@@ -246,7 +234,7 @@ END_TEST
 START_TEST(enclosed_voxel_sees_no_sky)
 {
     /* A hollow object box with one snow voxel on its cavity floor. */
-    snow_grid *g = grid_of(9, 9, 9, 0.02);
+    snow_grid *g = test_grid_new(9, 9, 9, 0.02);
     for (int z = 1; z <= 7; ++z)
         for (int y = 1; y <= 7; ++y)
             for (int x = 1; x <= 7; ++x) {
@@ -274,7 +262,7 @@ END_TEST
 START_TEST(traversal_is_exact)
 {
     /* Against fine stepping along random rays in a random grid. */
-    snow_grid *g = grid_of(12, 10, 9, 1.0);
+    snow_grid *g = test_grid_new(12, 10, 9, 1.0);
     for (int64_t i = 0; i < g->count; ++i) {
         uint32_t w[4];
         snow_rng_u32x4(7, 1, (uint64_t)i, w);
@@ -376,7 +364,7 @@ static snow_melt_def cold_collapse(void)
 
 START_TEST(clump_falls_exactly_its_free_distance)
 {
-    snow_grid *g = grid_of(10, 10, 20, 0.02);
+    snow_grid *g = test_grid_new(10, 10, 20, 0.02);
     ck_assert_int_eq(snow_grid_add_temperature(g, 0.0f), SNOW_OK);
     ck_assert_int_eq(snow_grid_add_deposit_step(g), SNOW_OK);
     put_box(g, 0, 0, 0, 9, 9, 1, SNOW_GROUND, 1.0f);
@@ -407,7 +395,7 @@ END_TEST
 
 START_TEST(stacked_clumps_both_land)
 {
-    snow_grid *g = grid_of(10, 10, 24, 0.02);
+    snow_grid *g = test_grid_new(10, 10, 24, 0.02);
     ck_assert_int_eq(snow_grid_add_temperature(g, 0.0f), SNOW_OK);
     put_box(g, 0, 0, 0, 9, 9, 0, SNOW_GROUND, 1.0f);
     put_box(g, 2, 2, 6, 6, 6, 7, SNOW_SNOW, -5.0f);    /* lower, wide */
@@ -434,7 +422,7 @@ END_TEST
 
 START_TEST(clump_without_support_is_lost)
 {
-    snow_grid *g = grid_of(6, 6, 10, 0.02);
+    snow_grid *g = test_grid_new(6, 6, 10, 0.02);
     put_box(g, 1, 1, 4, 2, 2, 5, SNOW_SNOW, 0.0f);
     put_box(g, 4, 4, 0, 4, 4, 2, SNOW_OBJECT, 0.0f);
     put_box(g, 4, 4, 6, 4, 4, 6, SNOW_SNOW, 0.0f);
@@ -454,7 +442,7 @@ END_TEST
 /* Ground, random blocks and shelves (some floating), half the air snow. */
 static snow_grid *random_scene(int trial)
 {
-    snow_grid *g = grid_of(20, 20, 24, 0.02);
+    snow_grid *g = test_grid_new(20, 20, 24, 0.02);
     put_box(g, 0, 0, 0, 19, 19, 0, SNOW_GROUND, 0.0f);
     for (int b = 0; b < 6; ++b) {
         uint32_t w[4];

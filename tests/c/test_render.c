@@ -14,22 +14,10 @@
 
 static const double PI = 3.14159265358979323846;
 
-static snow_grid *grid_of(int nx, int ny, int nz)
-{
-    snow_grid_def def = snow_grid_def_default();
-    def.nx = nx;
-    def.ny = ny;
-    def.nz = nz;
-    def.voxel_size = 1.0;
-    snow_grid *g = NULL;
-    ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_OK);
-    return g;
-}
-
 /* Snow in layers z0..z1-1 over the whole footprint. */
 static snow_grid *slab(int n, int nz, int z0, int z1)
 {
-    snow_grid *g = grid_of(n, n, nz);
+    snow_grid *g = test_grid_new(n, n, nz, 1.0);
     for (int z = z0; z < z1; ++z)
         for (int y = 0; y < n; ++y)
             for (int x = 0; x < n; ++x) g->material[snow_index(g, x, y, z)] = SNOW_SNOW;
@@ -72,7 +60,7 @@ static snow_grid *small_lantern(void)
 
 START_TEST(empty_scene_is_background)
 {
-    snow_grid *g = grid_of(16, 16, 16);
+    snow_grid *g = test_grid_new(16, 16, 16, 1.0);
     snow_render_def d = snow_render_def_default();
     d.camera.position[0] = 8.0;
     d.camera.position[1] = -30.0;
@@ -148,7 +136,7 @@ static void check_slab(double sigma, int thickness, double g_phase, double step,
 START_TEST(light_sweep_is_mirror_symmetric)
 {
     const int n = 20, nz = 16;
-    snow_grid *g = grid_of(n, n, nz), *mx = grid_of(n, n, nz), *my = grid_of(n, n, nz);
+    snow_grid *g = test_grid_new(n, n, nz, 1.0), *mx = test_grid_new(n, n, nz, 1.0), *my = test_grid_new(n, n, nz, 1.0);
     for (int z = 0; z < nz; ++z)
         for (int y = 0; y < n; ++y)
             for (int x = 0; x < n; ++x) {
@@ -373,7 +361,7 @@ END_TEST
 
 START_TEST(noise_is_bounded_and_centred)
 {
-    snow_grid *g = grid_of(8, 8, 8);
+    snow_grid *g = test_grid_new(8, 8, 8, 1.0);
     snow_render_def d = snow_render_def_default();
     d.camera.position[0] = d.camera.position[1] = 4.0;
     d.camera.position[2] = 20.0;
@@ -405,7 +393,7 @@ static void sun_angles(double lat, int day, double hour, double *az, double *el)
 
 START_TEST(sun_from_the_melt_history)
 {
-    snow_grid *g = grid_of(8, 8, 8);
+    snow_grid *g = test_grid_new(8, 8, 8, 1.0);
     double az = -1, el = -1;
     ck_assert_int_eq(snow_render_sun_from_history(g, &az, &el), 0);
     ck_assert(az == -1 && el == -1);
