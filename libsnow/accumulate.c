@@ -46,12 +46,7 @@ double snow_accumulate_adhesion_time(const snow_accumulate_def *def, int nx)
     return kb * kb * pow(3.0, def->beta * (def->td - def->tg)); /* eq. 6 */
 }
 
-static snow_status check_range(const char *name, double v, double lo, double hi, const char *unit)
-{
-    SNOW_RETURN_IF(!snow_is_finite(v) || v < lo || v > hi, SNOW_ERR_ARGUMENT,
-                   "accumulate: %s = %g is outside the allowed range %g..%g%s", name, v, lo, hi, unit);
-    return SNOW_OK;
-}
+#define check_range(name, v, lo, hi, unit) snow_check_range("accumulate", name, v, lo, hi, unit)
 
 static snow_status validate(const snow_accumulate_def *def, const snow_grid *g)
 {
@@ -69,12 +64,8 @@ static snow_status validate(const snow_accumulate_def *def, const snow_grid *g)
                    SNOW_ACCUMULATE_K_MAX);
     SNOW_FORWARD(check_range("slide_threshold", def->slide_threshold, 0, 10, " (units of |g|)"));
     SNOW_FORWARD(check_range("catch_factor", def->catch_factor, 1, SNOW_ACCUMULATE_CATCH_MAX, " (units of A)"));
-    SNOW_RETURN_IF(def->landing_fall < 0 || def->landing_fall > SNOW_ACCUMULATE_K_MAX, SNOW_ERR_ARGUMENT,
-                   "accumulate: landing_fall = %d is outside the allowed range 0..%d voxels", def->landing_fall,
-                   SNOW_ACCUMULATE_K_MAX);
-    SNOW_RETURN_IF(def->shelter_length < 0 || def->shelter_length > SNOW_ACCUMULATE_SHELTER_MAX, SNOW_ERR_ARGUMENT,
-                   "accumulate: shelter_length = %d is outside the allowed range 0..%d voxels", def->shelter_length,
-                   SNOW_ACCUMULATE_SHELTER_MAX);
+    SNOW_FORWARD(check_range("landing_fall", def->landing_fall, 0, SNOW_ACCUMULATE_K_MAX, " voxels"));
+    SNOW_FORWARD(check_range("shelter_length", def->shelter_length, 0, SNOW_ACCUMULATE_SHELTER_MAX, " voxels"));
     SNOW_RETURN_IF(def->particles < 0 || def->particles > PARTICLES_MAX, SNOW_ERR_ARGUMENT,
                    "accumulate: particles = %lld is outside the allowed range 0..%d", (long long)def->particles,
                    PARTICLES_MAX);

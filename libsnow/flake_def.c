@@ -37,12 +37,7 @@ snow_flake_model_def snow_flake_model_def_default(void)
     return d;
 }
 
-static snow_status check_range(const char *what, double v, double lo, double hi)
-{
-    SNOW_RETURN_IF(!snow_is_finite(v) || v < lo || v > hi, SNOW_ERR_ARGUMENT,
-                   "flake: %s = %g is outside the allowed range %g..%g", what, v, lo, hi);
-    return SNOW_OK;
-}
+#define check_range(name, v, lo, hi) snow_check_range("flake", name, v, lo, hi, "")
 
 snow_status flake_check_model(const snow_flake_model_def *def)
 {

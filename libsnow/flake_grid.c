@@ -33,12 +33,7 @@ snow_flake_grid_def snow_flake_grid_def_default(void)
     return d;
 }
 
-static snow_status check_range(const char *what, double v, double lo, double hi)
-{
-    SNOW_RETURN_IF(!snow_is_finite(v) || v < lo || v > hi, SNOW_ERR_ARGUMENT,
-                   "flake grid: %s = %g is outside the allowed range %g..%g", what, v, lo, hi);
-    return SNOW_OK;
-}
+#define check_range(name, v, lo, hi) snow_check_range("flake grid", name, v, lo, hi, "")
 
 /* Range checks of the fields this file uses itself; the rest are checked
  * by the functions they are passed to (model, texel, render defs). */

@@ -7,6 +7,13 @@
 
 int snow_is_finite(double v) { return isfinite(v) != 0; }
 
+snow_status snow_check_range(const char *stage, const char *name, double v, double lo, double hi, const char *unit)
+{
+    SNOW_RETURN_IF(!snow_is_finite(v) || v < lo || v > hi, SNOW_ERR_ARGUMENT,
+                   "%s: %s = %g is outside the allowed range %g..%g%s", stage, name, v, lo, hi, unit);
+    return SNOW_OK;
+}
+
 snow_grid_def snow_grid_def_default(void)
 {
     snow_grid_def def;

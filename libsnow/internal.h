@@ -87,4 +87,9 @@ void snow_history_entry_clear(snow_history_entry *e);
 
 int snow_is_finite(double v);
 
+/* SNOW_ERR_ARGUMENT unless v is finite and in lo..hi: "<stage>: <name> = v is
+ * outside the allowed range lo..hi<unit>" (unit: "" or e.g. " voxels"). */
+snow_status snow_check_range(const char *stage, const char *name, double v, double lo, double hi,
+                             const char *unit);
+
 #endif
