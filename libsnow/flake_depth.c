@@ -20,20 +20,10 @@ static void normalize(double v[3])
 double flake_first_hit(const snow_grid *g, const double o[3], const double d[3])
 {
     const int n[3] = {g->nx, g->ny, g->nz};
-    double t0 = 0.0, t1 = INFINITY;
-    for (int k = 0; k < 3; ++k) {
-        if (d[k] == 0.0) {
-            if (o[k] < 0.0 || o[k] > n[k]) return INFINITY;
-            continue;
-        }
-        double a = (0.0 - o[k]) / d[k], b = (n[k] - o[k]) / d[k];
-        if (a > b) {
-            double c = a;
-            a = b, b = c;
-        }
-        if (a > t0) t0 = a;
-        if (b < t1) t1 = b;
-    }
+    const double lo[3] = {0.0, 0.0, 0.0}, hi[3] = {n[0], n[1], n[2]};
+    double t0, t1;
+    if (!flake_ray_box(o, d, lo, hi, &t0, &t1)) return INFINITY;
+    if (t0 < 0.0) t0 = 0.0;
     if (!(t0 < t1)) return INFINITY;
     int c[3], step[3];
     double next[3], delta[3];

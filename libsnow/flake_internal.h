@@ -148,7 +148,11 @@ void flake_ray_init(flake_ray *r, const snow_flake_texel *t, const double dir[3]
 /* D and H at flake-frame point p; returns 0 where the texel stores nothing
  * (outside the box, an empty voxel or brick). */
 int flake_ray_sample(flake_ray *r, const double p[3], double *density, double *shade);
-/* Clips origin + s dir to the texel box; returns 0 if it misses. */
+/* The line o + t d against the axis box lo..hi: *t0, *t1 where it enters
+ * and leaves (unbounded in t); returns 0 if it misses. */
+int flake_ray_box(const double o[3], const double d[3], const double lo[3], const double hi[3], double *t0,
+                  double *t1);
+/* Clips origin + s dir to the texel box [-1, 1]^3; returns 0 if it misses. */
 int flake_clip_box(const double o[3], const double d[3], double *s0, double *s1);
 /* Marches o + s dir for s in [s0, s1] (flake radii) with step `step` (flake
  * radii) starting at s0 + offset*step; composites front to back into *T

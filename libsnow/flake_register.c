@@ -44,28 +44,6 @@ static void normals_add(normal_set *s, int key, const double n[3])
     s->w[best] += 1.0;
 }
 
-/* Segment q + t w, t in [*t0, *t1], against the axis box lo..hi. */
-static int clip_box(const double q[3], const double w[3], const double lo[3], const double hi[3], double *t0,
-                    double *t1)
-{
-    double a = -INFINITY, b = INFINITY;
-    for (int k = 0; k < 3; ++k) {
-        if (w[k] == 0.0) {
-            if (q[k] < lo[k] || q[k] > hi[k]) return 0;
-            continue;
-        }
-        double s0 = (lo[k] - q[k]) / w[k], s1 = (hi[k] - q[k]) / w[k];
-        if (s0 > s1) {
-            double s = s0;
-            s0 = s1, s1 = s;
-        }
-        if (s0 > a) a = s0;
-        if (s1 < b) b = s1;
-    }
-    *t0 = a, *t1 = b;
-    return a < b;
-}
-
 /* Does the piece overlap the box? Conservative: no plane separates them. */
 static int piece_touches(const flake_piece *p, const double lo[3], const double hi[3])
 {
@@ -125,7 +103,7 @@ static double bundle(const flake_geom *g, const int *cand, int nc, const double 
             double q[3];
             for (int k = 0; k < 3; ++k) q[k] = c[k] + a1 * e1[k] + a2 * e2[k];
             double t0, t1;
-            if (!clip_box(q, w, lo, hi, &t0, &t1)) continue;
+            if (!flake_ray_box(q, w, lo, hi, &t0, &t1)) continue;
             ++through;
             int hit = 0, inside = 0, best_piece = -1, best_plane = -1;
             double best = INFINITY;
@@ -246,7 +224,7 @@ static double self_transmittance(const snow_flake_texel *t, int i, int j, int k,
     double p0[3] = {-1.0 + h * (i + 0.5), -1.0 + h * (j + 0.5), -1.0 + h * (k + 0.5)};
     for (int a = 0; a < 3; ++a) p0[a] += side * (0.5 + 1e-6) * h * ax[a];
     double lo[3] = {-1.0, -1.0, -1.0}, hi[3] = {1.0, 1.0, 1.0}, s0, s1;
-    if (!clip_box(p0, l, lo, hi, &s0, &s1) || s1 <= 0.0) return 1.0;
+    if (!flake_ray_box(p0, l, lo, hi, &s0, &s1) || s1 <= 0.0) return 1.0;
     double step = 0.5 * h, tau = 0.0;
     for (double s = (s0 > 0.0 ? s0 : 0.0) + 0.5 * step; s < s1; s += step) {
         int c[3];

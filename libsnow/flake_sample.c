@@ -86,15 +86,16 @@ int flake_ray_sample(flake_ray *r, const double p[3], double *density, double *s
     return 1;
 }
 
-int flake_clip_box(const double o[3], const double d[3], double *s0, double *s1)
+int flake_ray_box(const double o[3], const double d[3], const double lo[3], const double hi[3], double *t0,
+                  double *t1)
 {
     double a = -INFINITY, b = INFINITY;
     for (int k = 0; k < 3; ++k) {
         if (d[k] == 0.0) {
-            if (o[k] < -1.0 || o[k] > 1.0) return 0;
+            if (o[k] < lo[k] || o[k] > hi[k]) return 0;
             continue;
         }
-        double u = (-1.0 - o[k]) / d[k], v = (1.0 - o[k]) / d[k];
+        double u = (lo[k] - o[k]) / d[k], v = (hi[k] - o[k]) / d[k];
         if (u > v) {
             double w = u;
             u = v, v = w;
@@ -102,8 +103,14 @@ int flake_clip_box(const double o[3], const double d[3], double *s0, double *s1)
         if (u > a) a = u;
         if (v < b) b = v;
     }
-    *s0 = a, *s1 = b;
+    *t0 = a, *t1 = b;
     return a < b;
+}
+
+int flake_clip_box(const double o[3], const double d[3], double *s0, double *s1)
+{
+    static const double lo[3] = {-1.0, -1.0, -1.0}, hi[3] = {1.0, 1.0, 1.0};
+    return flake_ray_box(o, d, lo, hi, s0, s1);
 }
 
 void flake_march(flake_ray *r, const double o[3], double s0, double s1, double step, double offset, double *T,
