@@ -235,13 +235,8 @@ static void spawn(const acc_world *w, int64_t t, int *x, int *y, int *z)
     if (pick < top || (side_x == 0.0 && side_y == 0.0)) {
         int64_t i = (int64_t)(u[1] * ((double)w->nx * w->ny));
         if (i >= (int64_t)w->nx * w->ny) i = (int64_t)w->nx * w->ny - 1;
-        if (i <= UINT32_MAX) { /* the same quotient, from a shorter division */
-            *x = (int)((uint32_t)i % (uint32_t)w->nx);
-            *y = (int)((uint32_t)i / (uint32_t)w->nx);
-        } else {
-            *x = (int)(i % w->nx);
-            *y = (int)(i / w->nx);
-        }
+        *x = (int)(i % w->nx);
+        *y = (int)(i / w->nx);
         *z = w->nz - 1;
     } else if (pick < top + side_x) {
         int64_t i = (int64_t)(u[1] * ((double)w->ny * w->nz));
@@ -313,10 +308,7 @@ int acc_particle_from(acc_world *w, int64_t t, int x, int y, int z)
              * unless the drop is long enough to be a new landing). */
             const int z_from = z;
             do {
-                if (--z < 0) return 0;
-                /* Out of contact nothing holds or supports it: the fast
-                 * path jumps to the next voxel down that is in contact. */
-                if (w->fast && !acc_contact(w, x, y, z) && !acc_drop_to_contact(w, x, y, &z)) return 0;
+                if (!acc_drop_step(w, x, y, &z)) return 0;
             } while (!solid_below(w, x, y, z) && !acc_touches_older(w, x, y, z, t, hold_age));
             landed(w, z_from, z, &landing_z, &L);
             continue;

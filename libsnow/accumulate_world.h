@@ -159,6 +159,16 @@ void acc_deposit(acc_world *w, int x, int y, int z, int64_t t);
  * z updated), or out through the bottom (0). */
 int acc_drop_to_contact(const acc_world *w, int x, int y, int *z);
 
+/* One step of a support drop from (x, y, *z): one voxel down (returns 0 if
+ * that leaves the grid). Fast: a voxel out of contact can neither hold nor
+ * support a particle, so the drop goes on to the next voxel in contact,
+ * which is where the plain steps would first ask again. */
+static inline int acc_drop_step(const acc_world *w, int x, int y, int *z)
+{
+    if (--*z < 0) return 0;
+    return !w->fast || acc_contact(w, x, y, *z) || acc_drop_to_contact(w, x, y, z);
+}
+
 /* Falls from (x, y, z) along w->fall (straight down once sheltered) until in contact (returns 1, position
  * updated) or out of the grid (returns 0). */
 int acc_fall(const acc_world *w, int *x, int *y, int *z);
