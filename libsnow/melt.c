@@ -256,6 +256,7 @@ void snow_melt_free(snow_melt *m)
     free(m->ray_hit);
     free(m->ray_weight);
     free(m->free_slots);
+    free(m->brick_changed);
     free(m->changed);
     free(m->changed_list);
     free(m->stamp);

@@ -28,7 +28,8 @@ typedef struct melt_surface {
     int64_t pos;       /* position in the packed snow order */
     int32_t slot;      /* its ray cache slot */
     uint8_t air_mask;  /* bit k: 6-neighbour k is air (k = -x,+x,-y,+y,-z,+z) */
-    uint8_t n_air;     /* air 6-neighbours, 1..6 */
+    uint8_t n_air;     /* air 6-neighbours, 1..6 (the faces that exchange heat with the air) */
+    uint8_t b;         /* exposure B of eq. 8-9, 1..5 (melt_exposure) */
     double t_s, t_b;   /* eq. 8 and eq. 9 of this step, C */
     double k_relax;    /* relaxation rate (nu + xi + n_air h d) / C, 1/s */
     double t_eq;       /* the temperature it relaxes toward, C */
@@ -45,7 +46,9 @@ typedef struct melt_bounds {
 /* Cached hemisphere samples of one surface voxel. */
 typedef struct melt_slot {
     int64_t idx;       /* voxel it belongs to, -1 if free */
-    uint8_t air_mask;  /* neighbourhood the rays were cast for */
+    double normal[3];  /* smoothed outward normal of the voxel (melt_normal) */
+    uint8_t normal_ok; /* normal holds for the current geometry unless its window changed */
+    uint8_t rays_ok;   /* the cached rays were cast around `normal` */
     double sky;        /* mean over samples of cos(theta) for rays reaching the dome */
     double obj_sum;    /* sum over object rays hitting OBJECT/GROUND of weight * U */
     float obj_min;     /* coldest U among those hits (INFINITY: none); all count while T < obj_min */
@@ -91,6 +94,8 @@ struct snow_melt {
     int32_t *free_slots;
     int32_t free_count;
     int samples;              /* rays per slot */
+    uint32_t *brick_changed;  /* [bricks]: melt_step of the step that last changed a voxel in the brick */
+    int bx, by, bz;           /* bricks of MELT_BRICK^3 voxels per axis */
 
     /* Change tracking of this step (for the cache and the labelling). */
     uint32_t *changed;        /* [count]: melt_step + 1 of the step that last changed the voxel */
@@ -111,6 +116,21 @@ struct snow_melt {
     snow_status failed;       /* an allocation failure inside melt_mark_changed */
     snow_melt_profile profile;
 };
+
+/* melt_normal.c: the surface geometry of a snow voxel (docs/melt.md,
+ * "Surface geometry"). The normal is the gradient of the solid occupancy
+ * blurred by a Gaussian of MELT_NORMAL_SIGMA voxels (cut at a cube of
+ * +-MELT_NORMAL_RADIUS), pointing into the air; straight up where it
+ * vanishes. Depends only on the voxels of that cube (sides and bottom
+ * mirrored, air above the top). */
+enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3 };
+#define MELT_NORMAL_SIGMA 2.0
+void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z, double n[3]);
+/* Exposure B from the air 6-neighbours `mask` (bit k: -x,+x,-y,+y,-z,+z):
+ * 2 per axis open on both sides, +1 if another face is open, in 1..5. A
+ * digital plane never has air on both sides along an axis, so B = 1 on
+ * every plane whatever its angle. */
+int melt_exposure(uint8_t mask);
 
 /* melt_rays.c */
 snow_status melt_rays_init(snow_melt *m);

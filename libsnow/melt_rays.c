@@ -34,25 +34,6 @@ static uint8_t neighbour(const snow_melt *m, const uint8_t *mat, int64_t idx, in
     }
 }
 
-static const int DIRS[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
-
-/* Normal of eq. 8: the normalised sum of the directions toward the air
- * neighbours; straight up where they cancel. */
-static void normal_of(uint8_t mask, double n[3])
-{
-    int s[3] = {0, 0, 0};
-    for (int k = 0; k < 6; ++k)
-        if (mask >> k & 1)
-            for (int a = 0; a < 3; ++a) s[a] += DIRS[k][a];
-    double len = sqrt((double)(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]));
-    if (len == 0) {
-        n[0] = n[1] = 0;
-        n[2] = 1;
-        return;
-    }
-    for (int a = 0; a < 3; ++a) n[a] = s[a] / len;
-}
-
 static void ray_origin(int64_t idx, const snow_melt *m, const double n[3], double o[3])
 {
     int x = (int)(idx % m->nx), y = (int)(idx / m->nx % m->ny), z = (int)(idx / m->plane);
@@ -243,7 +224,8 @@ static snow_status take_slot(snow_melt *m, int64_t idx, int32_t *out)
         s = m->slot_count++;
     }
     m->slots[s].idx = idx;
-    m->slots[s].air_mask = 0xff; /* no neighbourhood yet: cast everything */
+    m->slots[s].normal_ok = 0; /* no normal yet: compute it and cast everything */
+    m->slots[s].rays_ok = 0;
     m->slot_of[idx] = s;
     *out = s;
     return SNOW_OK;
@@ -256,6 +238,11 @@ snow_status melt_rays_init(snow_melt *m)
     m->slot_of = malloc((size_t)m->count * sizeof *m->slot_of);
     SNOW_RETURN_IF(m->slot_of == NULL, SNOW_ERR_NOMEM, "melt: out of memory for the ray cache index");
     for (int64_t i = 0; i < m->count; ++i) m->slot_of[i] = -1;
+    m->bx = ((m->nx - 1) >> MELT_BRICK_SHIFT) + 1;
+    m->by = ((m->ny - 1) >> MELT_BRICK_SHIFT) + 1;
+    m->bz = ((m->nz - 1) >> MELT_BRICK_SHIFT) + 1;
+    m->brick_changed = calloc((size_t)m->bx * m->by * m->bz, sizeof *m->brick_changed);
+    SNOW_RETURN_IF(m->brick_changed == NULL, SNOW_ERR_NOMEM, "melt: out of memory for the normal cache");
     return SNOW_OK;
 }
 
@@ -291,6 +278,7 @@ static snow_status find_surface(snow_melt *m, float *min_t)
             sv->pos = run->start + (x - run->x0);
             sv->air_mask = mask;
             sv->n_air = (uint8_t)n_air;
+            sv->b = (uint8_t)melt_exposure(mask);
             if (m->slot_of[idx] < 0) SNOW_FORWARD(take_slot(m, idx, &sv->slot));
             sv->slot = m->slot_of[idx];
             if (temp[idx] < *min_t) *min_t = temp[idx];
@@ -321,7 +309,7 @@ static int64_t refresh_slot(snow_melt *m, melt_surface *sv, const double n[3], c
     int count = m->samples;
     int32_t *hit = m->ray_hit + (size_t)sv->slot * count;
     float *w = m->ray_weight + (size_t)sv->slot * count;
-    int all = m->def.fresh_rays || m->def.full_work || slot->air_mask != sv->air_mask;
+    int all = m->def.fresh_rays || m->def.full_work || !slot->rays_ok;
     /* Nothing changed in the last step: every cached ray still holds. */
     if (!all && m->changed_count == 0 && !m->filled_any) return 0;
     uint32_t now = (uint32_t)m->melt_step; /* stamp of the changes made by the previous step */
@@ -346,7 +334,7 @@ static int64_t refresh_slot(snow_melt *m, melt_surface *sv, const double n[3], c
         for (int j = 0; j < n_sky; ++j)
             if (hit[j] == MELT_RAY_SKY) sum += w[j];
         slot->sky = sum / n_sky;
-        slot->air_mask = sv->air_mask;
+        slot->rays_ok = 1;
         /* Objects keep their temperatures, so this sum holds until a ray changes. */
         int n_obj = m->def.fresh_rays ? m->def.object_rays : count;
         const float *temp = m->grid->temperature;
@@ -364,10 +352,58 @@ static int64_t refresh_slot(snow_melt *m, melt_surface *sv, const double n[3], c
     return traced;
 }
 
+/* Stamps the bricks holding a voxel the previous step changed. */
+static void mark_changed_bricks(snow_melt *m)
+{
+    uint32_t now = (uint32_t)m->melt_step;
+    for (int64_t i = 0; i < m->changed_count; ++i) {
+        int64_t idx = m->changed_list[i];
+        int x = (int)(idx % m->nx), y = (int)(idx / m->nx % m->ny), z = (int)(idx / m->plane);
+        int64_t b = ((int64_t)(z >> MELT_BRICK_SHIFT) * m->by + (y >> MELT_BRICK_SHIFT)) * m->bx + (x >> MELT_BRICK_SHIFT);
+        m->brick_changed[b] = now;
+    }
+}
+
+/* Did a voxel in the normal's window of (x, y, z) change in the previous step? */
+static int window_changed(const snow_melt *m, int x, int y, int z)
+{
+    enum { R = MELT_NORMAL_RADIUS, S = MELT_BRICK_SHIFT };
+    uint32_t now = (uint32_t)m->melt_step;
+    int lo[3] = {x - R, y - R, z - R}, hi[3] = {x + R, y + R, z + R};
+    const int n[3] = {m->nx, m->ny, m->nz};
+    for (int a = 0; a < 3; ++a) {
+        lo[a] = lo[a] < 0 ? 0 : lo[a];
+        hi[a] = hi[a] > n[a] - 1 ? n[a] - 1 : hi[a];
+    }
+    for (int bz = lo[2] >> S; bz <= hi[2] >> S; ++bz)
+        for (int by = lo[1] >> S; by <= hi[1] >> S; ++by)
+            for (int bx = lo[0] >> S; bx <= hi[0] >> S; ++bx)
+                if (m->brick_changed[((int64_t)bz * m->by + by) * m->bx + bx] == now) return 1;
+    return 0;
+}
+
+/* The smoothed normal of a surface voxel, recomputed only where its window
+ * changed; a new normal invalidates the cached rays. */
+static void update_normal(snow_melt *m, const melt_surface *sv, melt_slot *slot)
+{
+    int x = (int)(sv->idx % m->nx), y = (int)(sv->idx / m->nx % m->ny), z = (int)(sv->idx / m->plane);
+    if (slot->normal_ok && !m->def.full_work && (m->changed_count == 0 || !window_changed(m, x, y, z))) return;
+    double n[3];
+    melt_normal(m->grid->material, m->nx, m->ny, m->nz, x, y, z, n);
+    if (!slot->normal_ok || n[0] != slot->normal[0] || n[1] != slot->normal[1] || n[2] != slot->normal[2]) {
+        slot->normal[0] = n[0];
+        slot->normal[1] = n[1];
+        slot->normal[2] = n[2];
+        slot->rays_ok = 0;
+    }
+    slot->normal_ok = 1;
+}
+
 snow_status melt_rays_update(snow_melt *m, const double sun[3])
 {
     float min_t;
     SNOW_FORWARD(find_surface(m, &min_t));
+    mark_changed_bricks(m);
     const snow_melt_def *d = &m->def;
     const uint8_t *mat = m->grid->material;
     const float *temp = m->grid->temperature;
@@ -382,13 +418,15 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
 #pragma omp parallel for schedule(dynamic, 64) reduction(+ : rays) if (count > 256)
     for (int64_t i = 0; i < count; ++i) {
         melt_surface *sv = &m->surf[i];
-        double n[3], o[3];
-        normal_of(sv->air_mask, n);
+        melt_slot *slot = &m->slots[sv->slot];
+        update_normal(m, sv, slot);
+        const double *n = slot->normal;
+        double o[3];
         ray_origin(sv->idx, m, n, o);
-        int b = sv->n_air < 1 ? 1 : sv->n_air > 5 ? 5 : sv->n_air;
+        int b = sv->b;
         double t = temp[sv->idx];
         if (need_hemisphere) rays += refresh_slot(m, sv, n, o);
-        else m->slots[sv->slot].air_mask = 0xff; /* changes go unseen now: recast when next needed */
+        else slot->rays_ok = 0; /* changes go unseen now: recast when next needed */
         /* Eq. 8 with the sky's weight fixed by n (SPEC section 5). */
         double seen = 0.0;
         if (sun_up) {

@@ -9,7 +9,7 @@ libsnow_sources = files(
   'io_read.c',
   'io_write.c',
   'io_xdmf.c',
-  'melt_def.c', 'melt_sun.c', 'melt_rays.c', 'melt_heat.c', 'melt_collapse.c', 'melt.c',
+  'melt_def.c', 'melt_sun.c', 'melt_normal.c', 'melt_rays.c', 'melt_heat.c', 'melt_collapse.c', 'melt.c',
   'accumulate.c', 'accumulate_world.c', 'accumulate_particle.c',
   'fall_def.c', 'fall_field.c', 'fall_flakes.c', 'fall_sim.c',
   'render.c', 'render_camera.c', 'render_field.c', 'render_light.c', 'render_march.c', 'render_png.c',

@@ -510,7 +510,7 @@ static int same_state(const snow_grid *a, const snow_grid *b)
 }
 
 /* Runs `steps` steps on two copies, the second with full_work, comparing every step. */
-static void compare_full_work(snow_grid *g, snow_melt_def d, int steps, int64_t *melted, int64_t *drops)
+static void compare_full_work(snow_grid *g, snow_melt_def d, int steps, int saves_rays, int64_t *melted, int64_t *drops)
 {
     snow_grid *h = NULL;
     ck_assert_int_eq(snow_grid_clone(g, &h), SNOW_OK);
@@ -527,7 +527,10 @@ static void compare_full_work(snow_grid *g, snow_melt_def d, int steps, int64_t 
     snow_melt_profile pa, pb;
     snow_melt_get_profile(a, &pa);
     snow_melt_get_profile(b, &pb);
-    ck_assert_int_lt(pa.rays, pb.rays);
+    /* Fewer rays, except where every surface voxel's normal window changes
+     * every step (the random shelves under a hot sun): then as many. */
+    if (saves_rays) ck_assert_int_lt(pa.rays, pb.rays);
+    else ck_assert_int_le(pa.rays, pb.rays);
     ck_assert_int_le(pa.labelled, pb.labelled);
     *melted = pa.melted;
     *drops = pa.drops;
@@ -542,18 +545,18 @@ START_TEST(shortcuts_equal_the_full_work)
     /* Sun on the lantern: cached rays and incremental labelling. */
     snow_grid *g = test_scene_new("lantern", 40, 3);
     snow_melt_def d = snow_melt_def_default();
-    compare_full_work(g, d, 45, &melted, &drops);
+    compare_full_work(g, d, 45, 1, &melted, &drops);
     ck_assert_msg(melted > 1000, "melted %lld", (long long)melted);
     snow_grid_free(g);
     /* Random shelves under a hot sun: clumps break off and fall. */
     g = random_scene(0);
-    compare_full_work(g, hot_sun(), 12, &melted, &drops);
+    compare_full_work(g, hot_sun(), 12, 0, &melted, &drops);
     ck_assert_msg(melted > 0 && drops > 0, "melted %lld drops %lld", (long long)melted, (long long)drops);
     snow_grid_free(g);
     /* A warm cylinder: object rays in use. */
     g = test_scene_new("cylinder", 32, 3);
     ck_assert_int_eq(snow_melt_preset(&d, "radiation"), SNOW_OK);
-    compare_full_work(g, d, 20, &melted, &drops);
+    compare_full_work(g, d, 20, 1, &melted, &drops);
     ck_assert(melted > 0);
     snow_grid_free(g);
     /* Objects colder than the snow: no object rays (and no sky: no hemisphere rays). */
@@ -561,7 +564,7 @@ START_TEST(shortcuts_equal_the_full_work)
     d.t_object = d.t_ground = -30.0;
     d.sky = 0;
     d.t_sun = 40.0;
-    compare_full_work(g, d, 20, &melted, &drops);
+    compare_full_work(g, d, 20, 1, &melted, &drops);
     ck_assert(melted > 0);
     snow_grid_free(g);
 }

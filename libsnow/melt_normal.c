@@ -1,0 +1,93 @@
+/* The surface geometry of a snow voxel from the surface, not from the voxel
+ * staircase (docs/melt.md, "Surface geometry"): the normal is the gradient
+ * of a Gaussian-blurred solid occupancy, and the exposure B counts only the
+ * air faces no plane can produce.
+ *
+ * Why a blur of sigma = 2 voxels cut at +-4: on digital planes of 0-50
+ * degrees it gives normals within 4.2 degrees of the true ones (mean 1.4);
+ * a Sobel of the occupancy (3^3) is off by up to 22 degrees, sigma = 1.5 by
+ * 6.4 (bench/melt/normals.py, bench/results/melt_normals.csv). */
+#include <math.h>
+
+#include "melt_internal.h"
+
+/* exp(-i^2 / (2 sigma^2)) for i = -4..4, sigma = 2. */
+static const double W[2 * MELT_NORMAL_RADIUS + 1] = {
+    0.1353352832366127, 0.32465246735834974, 0.6065306597126334, 0.8824969025845955, 1.0,
+    0.8824969025845955, 0.6065306597126334, 0.32465246735834974, 0.1353352832366127};
+
+static int clampi(int v, int hi) { return v < 0 ? 0 : v > hi ? hi : v; }
+
+void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z, double n[3])
+{
+    enum { R = MELT_NORMAL_RADIUS };
+    /* Columns of the window, mirrored at the sides (the voxel itself, as the
+     * 6-neighbour rule of the rest of the stage). */
+    int xs[2 * R + 1];
+    for (int i = -R; i <= R; ++i) xs[i + R] = clampi(x + i, nx - 1);
+    const int interior = x >= R && x < nx - R;
+    /* First moment of the solid in the window, sum w(v - c) occ(v) (v - c):
+     * it points into the solid. The weight is separable, so per row the sums
+     * of w and i w, per plane those of the rows; mirrored pairs are
+     * subtracted first, so a symmetric window gives exactly zero. */
+    double p0[2 * R + 1], px[2 * R + 1], py[2 * R + 1];
+    for (int dz = -R; dz <= R; ++dz) {
+        int zz = z + dz;
+        p0[dz + R] = px[dz + R] = py[dz + R] = 0.0;
+        if (zz >= nz) continue; /* air above the top */
+        zz = zz < 0 ? 0 : zz;
+        double s0[2 * R + 1], s1[2 * R + 1];
+        for (int dy = -R; dy <= R; ++dy) {
+            const uint8_t *row = mat + ((int64_t)zz * ny + clampi(y + dy, ny - 1)) * nx;
+            int b[2 * R + 1];
+            if (interior) {
+                for (int i = 0; i <= 2 * R; ++i) b[i] = row[x - R + i] != SNOW_AIR;
+            } else {
+                for (int i = 0; i <= 2 * R; ++i) b[i] = row[xs[i]] != SNOW_AIR;
+            }
+            double a0 = W[R] * b[R], a1 = 0.0;
+            for (int i = 1; i <= R; ++i) {
+                a0 += W[R + i] * (b[R + i] + b[R - i]);
+                a1 += i * W[R + i] * (b[R + i] - b[R - i]);
+            }
+            s0[dy + R] = a0;
+            s1[dy + R] = a1;
+        }
+        double q0 = W[R] * s0[R], qx = W[R] * s1[R], qy = 0.0;
+        for (int i = 1; i <= R; ++i) {
+            q0 += W[R + i] * (s0[R + i] + s0[R - i]);
+            qx += W[R + i] * (s1[R + i] + s1[R - i]);
+            qy += i * W[R + i] * (s0[R + i] - s0[R - i]);
+        }
+        p0[dz + R] = q0;
+        px[dz + R] = qx;
+        py[dz + R] = qy;
+    }
+    double mx = W[R] * px[R], my = W[R] * py[R], mz = 0.0;
+    for (int i = 1; i <= R; ++i) {
+        mx += W[R + i] * (px[R + i] + px[R - i]);
+        my += W[R + i] * (py[R + i] + py[R - i]);
+        mz += i * W[R + i] * (p0[R + i] - p0[R - i]);
+    }
+    double len = sqrt(mx * mx + my * my + mz * mz);
+    if (len == 0.0) {
+        n[0] = n[1] = 0.0;
+        n[2] = 1.0;
+        return;
+    }
+    n[0] = -mx / len;
+    n[1] = -my / len;
+    n[2] = -mz / len;
+}
+
+int melt_exposure(uint8_t mask)
+{
+    int both = 0, one = 0;
+    for (int a = 0; a < 3; ++a) {
+        int lo = mask >> (2 * a) & 1, hi = mask >> (2 * a + 1) & 1;
+        both += lo & hi;
+        one += lo ^ hi;
+    }
+    int b = 2 * both + (one > 0);
+    return b < 1 ? 1 : b > 5 ? 5 : b;
+}
