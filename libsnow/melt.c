@@ -222,7 +222,7 @@ snow_status snow_melt_record(snow_melt *m)
         {"full_work", d->full_work}, {"latent_heat", d->latent_heat}, {"max_substeps", d->max_substeps},
         {"seed", (int64_t)d->seed}, {"melt_step", m->melt_step}, {"substeps", m->profile.substeps},
         {"initial_snow", m->profile.initial_snow}, {"melted", m->profile.melted}, {"lost", m->profile.lost},
-        {"remaining", m->profile.remaining},
+        {"remaining", m->profile.remaining}, {"interrupted", m->interrupted},
     };
     for (size_t i = 0; i < sizeof reals / sizeof reals[0]; ++i)
         SNOW_FORWARD(snow_history_set_double(e, reals[i].key, reals[i].v));
@@ -271,13 +271,23 @@ snow_status snow_melt_run(snow_grid *grid, const snow_melt_def *def, snow_melt_p
     snow_melt *m;
     SNOW_FORWARD(snow_melt_create(grid, def, &m));
     snow_status rc = SNOW_OK;
-    for (int s = 0; rc == SNOW_OK && s < def->steps; ++s) {
+    int done = 0;
+    for (; rc == SNOW_OK && done < def->steps && !m->interrupted; ++done) {
         rc = snow_melt_step(m);
-        if (rc == SNOW_OK && def->progress.fn != NULL &&
-            def->progress.fn(def->progress.user, "melt", s + 1, def->steps) != 0)
-            rc = snow_fail(SNOW_ERR_STATE, "melt: interrupted after %d of %d steps", s + 1, def->steps);
+        /* The hook sees a whole step, synced: it may save the grid as a frame. */
+        if (rc == SNOW_OK && def->progress.fn != NULL) {
+            rc = snow_melt_sync(m);
+            if (rc == SNOW_OK && def->progress.fn(def->progress.user, "melt", done + 1, def->steps) != 0)
+                m->interrupted = 1;
+        }
     }
+    /* Interrupted or not, the grid holds whole steps: record them (and the
+     * clock), so that the rest can be run on it (docs/melt.md, "Interrupted runs"). */
     if (rc == SNOW_OK) rc = snow_melt_record(m);
+    if (rc == SNOW_OK && m->interrupted)
+        rc = snow_fail(SNOW_ERR_STATE,
+                       "melt: interrupted after %d of %d steps (the grid holds them and its history says so)", done,
+                       def->steps);
     if (profile != NULL) snow_melt_get_profile(m, profile);
     snow_melt_free(m);
     return rc;

@@ -29,7 +29,7 @@ typedef struct melt_surface {
     int32_t slot;      /* its ray cache slot */
     uint8_t air_mask;  /* bit k: 6-neighbour k is air (k = -x,+x,-y,+y,-z,+z) */
     uint8_t n_air;     /* air 6-neighbours, 1..6 (the faces that exchange heat with the air) */
-    uint8_t b;         /* exposure B of eq. 8-9, 1..5 (melt_exposure) */
+    double b;          /* exposure B of eq. 8-9, 1..5 (melt_exposure), of this step */
     double t_s, t_b;   /* eq. 8 and eq. 9 of this step, C */
     double k_relax;    /* relaxation rate (nu + xi + n_air h d) / C, 1/s */
     double t_eq;       /* the temperature it relaxes toward, C */
@@ -114,6 +114,7 @@ struct snow_melt {
     float object_max_t;       /* warmest object/ground voxel: object rays only when above the coldest surface snow */
 
     snow_status failed;       /* an allocation failure inside melt_mark_changed */
+    int interrupted;          /* the progress hook asked to stop (recorded in the history) */
     snow_melt_profile profile;
 };
 
@@ -126,11 +127,14 @@ struct snow_melt {
 enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3 };
 #define MELT_NORMAL_SIGMA 2.0
 void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z, double n[3]);
-/* Exposure B from the air 6-neighbours `mask` (bit k: -x,+x,-y,+y,-z,+z):
- * 2 per axis open on both sides, +1 if another face is open, in 1..5. A
- * digital plane never has air on both sides along an axis, so B = 1 on
- * every plane whatever its angle. */
-int melt_exposure(uint8_t mask);
+/* Exposure B (1..5) of a surface voxel with air 6-neighbours `mask` (bit k:
+ * -x,+x,-y,+y,-z,+z) and smoothed normal `n`: where no axis has air on both
+ * sides (what every plane looks like), the thesis's face count averaged over
+ * the staircase of the plane with normal n, |n|_1 / |n|_inf (1 flat, 2 at
+ * 45 degrees or a box edge, 3 on the diagonal or a box corner); where an
+ * axis is open on both sides (a feature thinner than a voxel), the thesis's
+ * count 2 per such axis + 1 if another face is open, clamped to 5. */
+double melt_exposure(uint8_t mask, const double n[3]);
 
 /* melt_rays.c */
 snow_status melt_rays_init(snow_melt *m);

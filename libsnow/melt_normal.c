@@ -1,7 +1,7 @@
 /* The surface geometry of a snow voxel from the surface, not from the voxel
  * staircase (docs/melt.md, "Surface geometry"): the normal is the gradient
- * of a Gaussian-blurred solid occupancy, and the exposure B counts only the
- * air faces no plane can produce.
+ * of a Gaussian-blurred solid occupancy, and the exposure B is the thesis's
+ * face count of the plane with that normal, averaged over its staircase.
  *
  * Why a blur of sigma = 2 voxels cut at +-4: on digital planes of 0-50
  * degrees it gives normals within 4.2 degrees of the true ones (mean 1.4);
@@ -80,7 +80,7 @@ void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z
     n[2] = -mz / len;
 }
 
-int melt_exposure(uint8_t mask)
+double melt_exposure(uint8_t mask, const double n[3])
 {
     int both = 0, one = 0;
     for (int a = 0; a < 3; ++a) {
@@ -88,6 +88,14 @@ int melt_exposure(uint8_t mask)
         both += lo & hi;
         one += lo ^ hi;
     }
-    int b = 2 * both + (one > 0);
-    return b < 1 ? 1 : b > 5 ? 5 : b;
+    if (both > 0) {
+        int b = 2 * both + (one > 0);
+        return b > 5 ? 5.0 : (double)b;
+    }
+    /* A plane with normal n has |n|_inf surface voxels and |n|_1 air faces
+     * per unit area (its projections on the axes). */
+    double ax = fabs(n[0]), ay = fabs(n[1]), az = fabs(n[2]);
+    double inf = ax > ay ? ax : ay;
+    inf = az > inf ? az : inf;
+    return (ax + ay + az) / inf;
 }

@@ -278,7 +278,6 @@ static snow_status find_surface(snow_melt *m, float *min_t)
             sv->pos = run->start + (x - run->x0);
             sv->air_mask = mask;
             sv->n_air = (uint8_t)n_air;
-            sv->b = (uint8_t)melt_exposure(mask);
             if (m->slot_of[idx] < 0) SNOW_FORWARD(take_slot(m, idx, &sv->slot));
             sv->slot = m->slot_of[idx];
             if (temp[idx] < *min_t) *min_t = temp[idx];
@@ -423,7 +422,8 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
         const double *n = slot->normal;
         double o[3];
         ray_origin(sv->idx, m, n, o);
-        int b = sv->b;
+        double b = melt_exposure(sv->air_mask, n);
+        sv->b = b;
         double t = temp[sv->idx];
         if (need_hemisphere) rays += refresh_slot(m, sv, n, o);
         else slot->rays_ok = 0; /* changes go unseen now: recast when next needed */

@@ -1,6 +1,7 @@
 /* snowtool melt IN.h5 OUT.h5 [--preset sun|radiation] [flags] (SPEC section 5).
  * A preset is applied first, whatever its place on the line; the other flags
  * then override it. Temperatures in the input file win over the --t-* values. */
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -43,14 +44,39 @@ static void print_breakdown(const snow_melt_profile *p)
             (long long)p->lost, (long long)p->drops);
 }
 
-static int save_frame(const char *dir, snow_melt *m, snow_grid *grid)
+/* Ctrl-C: set by the handler, read by the hook after a whole step. A signal
+ * handler can only reach a static of this type (C99 7.14.1.1). */
+static volatile sig_atomic_t interrupt_requested = 0;
+
+static void on_sigint(int sig)
 {
-    char path[4096];
-    snprintf(path, sizeof path, "%s/melt_%05lld.h5", dir, (long long)snow_grid_step(grid));
-    snow_status st = snow_melt_sync(m);
-    if (st == SNOW_OK) st = snow_grid_save(grid, path);
-    if (st != SNOW_OK) fprintf(stderr, "snowtool melt: frame %s: %s\n", path, snow_last_error());
-    return st == SNOW_OK ? EXIT_OK : EXIT_RUNTIME;
+    (void)sig;
+    interrupt_requested = 1;
+}
+
+/* The progress hook of snow_melt_run: frames, the progress line, and the
+ * answer "stop" after Ctrl-C or a failed frame. */
+typedef struct melt_hook {
+    snow_progress print;
+    const char *frames;
+    snow_grid *grid;
+    int rc;
+} melt_hook;
+
+static int melt_progress(void *user, const char *stage, int64_t done, int64_t total)
+{
+    melt_hook *h = user;
+    if (h->frames != NULL) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/melt_%05lld.h5", h->frames, (long long)snow_grid_step(h->grid));
+        if (snow_grid_save(h->grid, path) != SNOW_OK) {
+            fprintf(stderr, "snowtool melt: frame %s: %s\n", path, snow_last_error());
+            h->rc = EXIT_RUNTIME;
+            return 1;
+        }
+    }
+    int stop = h->print.fn(h->print.user, stage, done, total);
+    return stop || interrupt_requested;
 }
 
 int cmd_melt(int argc, char **argv)
@@ -143,31 +169,30 @@ int cmd_melt(int argc, char **argv)
     rc = cli_load("melt", input, &grid);
     if (rc != EXIT_OK) return rc;
 
-    snow_melt *m = NULL;
-    snow_status st = snow_melt_create(grid, &def, &m);
-    if (st != SNOW_OK) {
-        rc = cli_report("melt", st);
-        snow_grid_free(grid);
-        return rc;
-    }
     cli_progress progress;
     cli_progress_init(&progress, &common);
-    snow_progress hook = cli_progress_hook(&progress);
-    for (int s = 0; st == SNOW_OK && rc == EXIT_OK && s < def.steps; ++s) {
-        st = snow_melt_step(m);
-        if (st == SNOW_OK && frames != NULL) rc = save_frame(frames, m, grid);
-        if (st == SNOW_OK) hook.fn(hook.user, "melt", s + 1, def.steps);
-    }
-    cli_progress_done(&progress);
-    if (st == SNOW_OK && rc == EXIT_OK) st = snow_melt_record(m);
+    melt_hook hook = {cli_progress_hook(&progress), frames, grid, EXIT_OK};
+    def.progress.fn = melt_progress;
+    def.progress.user = &hook;
+    /* Ctrl-C stops after the step in progress: OUT.h5 then holds the whole
+     * steps done, with the history entry marked interrupted (docs/melt.md). A
+     * second Ctrl-C kills at once: the atomic save leaves no OUT.h5. */
+    interrupt_requested = 0;
+    void (*previous)(int) = signal(SIGINT, on_sigint);
     snow_melt_profile profile;
-    snow_melt_get_profile(m, &profile);
-    snow_melt_free(m);
-    if (st != SNOW_OK) rc = cli_report("melt", st);
+    snow_status st = snow_melt_run(grid, &def, &profile);
+    signal(SIGINT, previous == SIG_ERR ? SIG_DFL : previous);
+    cli_progress_done(&progress);
+    int interrupted = st == SNOW_ERR_STATE && hook.rc == EXIT_OK && interrupt_requested;
+    if (hook.rc != EXIT_OK) rc = hook.rc;
+    else if (st != SNOW_OK && !interrupted) rc = cli_report("melt", st);
+    if (interrupted) fprintf(stderr, "snowtool melt: %s; writing them to %s\n", snow_last_error(), output);
     if (rc == EXIT_OK) {
         st = snow_grid_save(grid, output);
         if (st != SNOW_OK) {
             fprintf(stderr, "snowtool melt: %s\n", snow_last_error());
+            rc = EXIT_RUNTIME;
+        } else if (interrupted) {
             rc = EXIT_RUNTIME;
         }
     }

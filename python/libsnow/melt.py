@@ -63,31 +63,39 @@ def _make_def(preset, params):
     return d
 
 
-def _profile(m):
-    p = ffi.new("snow_melt_profile *")
-    lib.snow_melt_get_profile(m, p)
-    return {name: getattr(p, name) for name in PROFILE_FIELDS}
-
-
 def melt(scene, preset=None, *, on_step=None, **params):
     """Melts `scene` in place; returns the profile: per-phase seconds
     (rays_s, conduction_s, melting_s, collapse_s, total_s) and voxel counts
-    (initial_snow, melted, lost, remaining, ...).
+    (initial_snow, melted, lost, remaining, ...), and `interrupted`.
 
-    on_step(step, scene): called after every step (step counts from 1);
-    returning True stops early (the history is still recorded)."""
+    on_step(step, scene): called after every whole step (step counts from 1,
+    the scene synced); returning True stops there: the scene keeps the steps
+    done, its history entry says `interrupted` (recorded by the C library,
+    snow_melt_run), and melting it on continues exactly."""
     d = _make_def(preset, params)
-    out = ffi.new("snow_melt **")
-    check(lib.snow_melt_create(scene._ptr, d, out))
-    m = ffi.gc(out[0], lib.snow_melt_free)
-    for step in range(1, d.steps + 1):
-        check(lib.snow_melt_step(m))
-        if on_step is not None:
-            check(lib.snow_melt_sync(m))
-            if on_step(step, scene):
-                break
-    check(lib.snow_melt_record(m))
-    return _profile(m)
+    failure = []
+
+    def hook(user, stage, done, total):
+        try:
+            return 1 if on_step(int(done), scene) else 0
+        except BaseException as e:  # re-raised below, after the C run has recorded the steps done
+            failure.append(e)
+            return 1
+
+    callback = None
+    if on_step is not None:
+        callback = ffi.callback("int(void *, const char *, int64_t, int64_t)", hook)
+        d.progress.fn = callback
+    p = ffi.new("snow_melt_profile *")
+    rc = lib.snow_melt_run(scene._ptr, d, p)
+    if failure:
+        raise failure[0]
+    interrupted = rc == lib.SNOW_ERR_STATE and on_step is not None
+    if not interrupted:
+        check(rc)
+    profile = {name: getattr(p, name) for name in PROFILE_FIELDS}
+    profile["interrupted"] = interrupted
+    return profile
 
 
 melt.__signature__ = inspect.Signature(

@@ -1,8 +1,9 @@
 /* Melt geometry from the surface (issue 13, docs/melt.md "Surface
- * geometry"): planes of snow at any angle get their true normal and a
- * uniform exposure B, the sun leaves a slope that faces away from it and is
- * steeper than the sun is high in shade, and thin features keep the
- * thesis's face count. */
+ * geometry"): planes of snow at any angle get their true normal and the
+ * exposure B of the plane on every voxel, the sun leaves a slope that faces
+ * away from it and is steeper than the sun is high in shade, edges, corners
+ * and thin features keep the thesis's face count; interrupted runs resume
+ * exactly. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -38,6 +39,14 @@ static snow_grid *snow_plane(const double n[3])
     return g;
 }
 
+/* The thesis's face count averaged over the staircase of a plane. */
+static double plane_exposure(const double n[3])
+{
+    double ax = fabs(n[0]), ay = fabs(n[1]), az = fabs(n[2]);
+    double inf = ax > ay ? (ax > az ? ax : az) : (ay > az ? ay : az);
+    return (ax + ay + az) / inf;
+}
+
 static int interior(const snow_melt *m, int64_t idx)
 {
     int x = (int)(idx % m->nx), y = (int)(idx / m->nx % m->ny);
@@ -47,7 +56,7 @@ static int interior(const snow_melt *m, int64_t idx)
 START_TEST(planes_get_true_normals_and_uniform_exposure)
 {
     static const double ANGLES[4] = {0, 20, 35, 50};
-    double worst = 0.0;
+    double worst = 0.0, b_spread = 0.0;
     for (int a = 0; a < 4; ++a)
         for (int f = 0; f < 4; ++f) {
             double n[3];
@@ -61,6 +70,7 @@ START_TEST(planes_get_true_normals_and_uniform_exposure)
             ck_assert_int_eq(melt_rays_update(m, sun), SNOW_OK);
             int64_t checked = 0;
             int stair = 0;
+            double b_true = plane_exposure(n), b_lo = INFINITY, b_hi = -INFINITY;
             for (int64_t i = 0; i < m->surf_count; ++i) {
                 const melt_surface *sv = &m->surf[i];
                 if (!interior(m, sv->idx)) continue;
@@ -70,17 +80,20 @@ START_TEST(planes_get_true_normals_and_uniform_exposure)
                 if (err > worst) worst = err;
                 ck_assert_msg(err < 5.0, "plane %g deg facing %d: voxel %lld normal off by %.2f deg", ANGLES[a], f,
                               (long long)sv->idx, err);
-                ck_assert_msg(sv->b == 1, "plane %g deg facing %d: voxel %lld has B = %d", ANGLES[a], f,
-                              (long long)sv->idx, sv->b);
+                ck_assert_msg(fabs(sv->b - b_true) <= 0.08 * b_true, "plane %g deg facing %d: voxel %lld has B = %g, the plane %g",
+                              ANGLES[a], f, (long long)sv->idx, sv->b, b_true);
+                if (sv->b < b_lo) b_lo = sv->b;
+                if (sv->b > b_hi) b_hi = sv->b;
                 stair |= sv->n_air > 1; /* the staircase the old rule counted as corners */
                 ++checked;
             }
             ck_assert_int_gt(checked, 100);
             ck_assert_int_eq(stair, ANGLES[a] > 0);
+            if (b_hi - b_lo > b_spread) b_spread = b_hi - b_lo;
             snow_melt_free(m);
             snow_grid_free(g);
         }
-    fprintf(stderr, "planes: worst normal error %.2f deg\n", worst);
+    fprintf(stderr, "planes: worst normal error %.2f deg, widest B range on one plane %.3f\n", worst, b_spread);
 }
 END_TEST
 
@@ -119,31 +132,49 @@ START_TEST(sun_leaves_steep_slopes_facing_away_in_shade)
         static const double STEEP[3] = {20, 35, 50};
         sun_terms(STEEP[s], 0, sun, &lo, &hi); /* facing north, steeper than the sun */
         ck_assert_msg(hi == 0.0, "north slope %g deg: T_s up to %g", STEEP[s], hi);
-        /* Facing south the same slope sees the sun at cos = sin(el + slope),
-         * to the normal's 5 degrees. */
+        /* Facing south the same slope sees the sun at cos = sin(el + slope)
+         * with B of the plane on every voxel, to the normal's 5 degrees. */
         sun_terms(STEEP[s], 2, sun, &lo, &hi);
-        double a = el + STEEP[s] * PI / 180.0, tol = 5.0 * PI / 180.0;
-        ck_assert_msg(hi <= t_sun * sin(a + tol) / (n_sky + 1) && hi >= t_sun * sin(a - tol) / (n_sky + 1),
-                      "south slope %g deg: T_s max %g, expected %g", STEEP[s], hi, t_sun * sin(a) / (n_sky + 1));
+        double n[3];
+        plane_normal(STEEP[s], 2, n);
+        double a = el + STEEP[s] * PI / 180.0, want = plane_exposure(n) * t_sun * sin(a) / (n_sky + 1);
+        ck_assert_msg(lo >= 0.85 * want && hi <= 1.15 * want, "south slope %g deg: T_s %g..%g, expected %g", STEEP[s],
+                      lo, hi, want);
     }
     /* A gentle north slope (10 deg) under the 15-degree sun still gets it, weakly. */
     sun_terms(10, 0, sun, &lo, &hi);
-    double want = t_sun * sin(el - 10 * PI / 180.0) / (n_sky + 1);
+    double n10[3];
+    plane_normal(10, 0, n10);
+    double want = plane_exposure(n10) * t_sun * sin(el - 10 * PI / 180.0) / (n_sky + 1);
     ck_assert_msg(hi > 0.5 * want && hi < 2.0 * want, "north slope 10 deg: T_s max %g, expected about %g", hi, want);
 }
 END_TEST
 
-START_TEST(thin_features_keep_the_face_count)
+START_TEST(exposure_keeps_the_face_count)
 {
     /* bits -x,+x,-y,+y,-z,+z */
-    ck_assert_int_eq(melt_exposure(1 << 5), 1);                          /* flat top */
-    ck_assert_int_eq(melt_exposure(1 << 5 | 1 << 1), 1);                 /* stair edge or box edge: a facet */
-    ck_assert_int_eq(melt_exposure(1 << 5 | 1 << 1 | 1 << 3), 1);        /* stair corner or box corner */
-    ck_assert_int_eq(melt_exposure(1 << 0 | 1 << 1), 2);                 /* side of a one-voxel wall */
-    ck_assert_int_eq(melt_exposure(1 << 0 | 1 << 1 | 1 << 5), 3);        /* top of a one-voxel wall */
-    ck_assert_int_eq(melt_exposure(0x0f), 4);                            /* side of a one-voxel post */
-    ck_assert_int_eq(melt_exposure(0x0f | 1 << 5), 5);                   /* top of a one-voxel post */
-    ck_assert_int_eq(melt_exposure(0x3f), 5);                            /* a lone voxel, clamped */
+    const double up[3] = {0, 0, 1}, edge[3] = {0.7071067811865476, 0, 0.7071067811865476};
+    const double corner[3] = {0.5773502691896258, 0.5773502691896258, 0.5773502691896258};
+    ck_assert(melt_exposure(1 << 5, up) == 1.0);                       /* flat */
+    ck_assert(melt_exposure(1 << 5 | 1 << 1, edge) == 2.0);            /* box edge or 45-degree stairs */
+    ck_assert(fabs(melt_exposure(1 << 5, corner) - 3.0) < 1e-12);      /* box corner or diagonal stairs */
+    ck_assert(melt_exposure(1 << 0 | 1 << 1, up) == 2.0);              /* side of a one-voxel wall */
+    ck_assert(melt_exposure(1 << 0 | 1 << 1 | 1 << 5, up) == 3.0);     /* top of a one-voxel wall */
+    ck_assert(melt_exposure(0x0f, up) == 4.0);                         /* side of a one-voxel post */
+    ck_assert(melt_exposure(0x0f | 1 << 5, up) == 5.0);                /* top of a one-voxel post */
+    ck_assert(melt_exposure(0x3f, up) == 5.0);                         /* a lone voxel, clamped */
+    /* On a thick block the smoothed normal makes its edges 2 and corners 3. */
+    snow_grid *g = test_grid_new(24, 24, 24, 0.02);
+    for (int z = 0; z < 12; ++z)
+        for (int y = 6; y < 18; ++y)
+            for (int x = 6; x < 18; ++x) g->material[snow_index(g, x, y, z)] = SNOW_SNOW;
+    double n[3];
+    melt_normal(g->material, 24, 24, 24, 17, 12, 11, n);
+    double b_edge = melt_exposure(1 << 1 | 1 << 5, n);
+    melt_normal(g->material, 24, 24, 24, 17, 17, 11, n);
+    double b_corner = melt_exposure(1 << 1 | 1 << 3 | 1 << 5, n);
+    ck_assert_msg(fabs(b_edge - 2.0) < 0.1 && fabs(b_corner - 3.0) < 0.2, "edge B %g, corner B %g", b_edge, b_corner);
+    snow_grid_free(g);
 }
 END_TEST
 
@@ -164,6 +195,67 @@ START_TEST(normal_of_a_lone_voxel_is_up)
 }
 END_TEST
 
+/* ---- Interrupted runs (docs/melt.md, "Interrupted runs"). */
+
+static int stop_at(void *user, const char *stage, int64_t done, int64_t total)
+{
+    (void)stage;
+    (void)total;
+    return done == *(const int64_t *)user;
+}
+
+static int64_t last_melt_int(const snow_grid *g, const char *key)
+{
+    const snow_history_entry *e = snow_grid_history_entry(g, snow_grid_history_count(g) - 1);
+    ck_assert_str_eq(strchr(snow_history_name(e), '_') + 1, "melt");
+    int i = snow_history_find(e, key);
+    ck_assert_int_ge(i, 0);
+    return snow_history_attr_int(e, i);
+}
+
+START_TEST(interrupted_run_resumes_exactly)
+{
+    enum { N = 30, K = 12 };
+    snow_grid *once = test_scene_new("lantern", 32, 3), *twice = NULL;
+    ck_assert_int_eq(snow_grid_clone(once, &twice), SNOW_OK);
+    snow_melt_def d = snow_melt_def_default();
+    d.steps = N;
+    ck_assert_int_eq(snow_melt_run(once, &d, NULL), SNOW_OK);
+    ck_assert_int_eq(last_melt_int(once, "interrupted"), 0);
+    /* Stopped by the hook after step K of N: an error, but whole steps, the
+     * clock and the history entry kept. */
+    int64_t k = K;
+    d.progress.fn = stop_at;
+    d.progress.user = &k;
+    snow_melt_profile p;
+    ck_assert_int_eq(snow_melt_run(twice, &d, &p), SNOW_ERR_STATE);
+    ck_assert_int_eq(p.steps, K);
+    ck_assert_int_eq(snow_grid_step(twice), K);
+    ck_assert_int_eq(last_melt_int(twice, "interrupted"), 1);
+    ck_assert_int_eq(last_melt_int(twice, "melt_step"), K);
+    ck_assert_int_eq(last_melt_int(twice, "steps"), K);
+    snow_dtype dt;
+    int ndim;
+    int64_t shape[4];
+    const double *clock = snow_grid_array(twice, "melt/clock", &dt, &ndim, shape);
+    ck_assert_ptr_nonnull(clock);
+    ck_assert(clock[0] == K * d.dt && clock[1] == K);
+    int64_t counts[4];
+    snow_grid_count_materials(twice, counts);
+    ck_assert_int_eq(counts[SNOW_SNOW], p.remaining);
+    /* The rest of the run on it equals the run in one go, bitwise. */
+    d.progress.fn = NULL;
+    d.steps = N - K;
+    ck_assert_int_eq(snow_melt_run(twice, &d, NULL), SNOW_OK);
+    ck_assert_int_eq(last_melt_int(twice, "interrupted"), 0);
+    ck_assert(memcmp(once->material, twice->material, (size_t)once->count) == 0);
+    ck_assert(memcmp(once->temperature, twice->temperature, (size_t)once->count * sizeof(float)) == 0);
+    ck_assert(snow_grid_time(once) == snow_grid_time(twice) && snow_grid_step(once) == snow_grid_step(twice));
+    snow_grid_free(once);
+    snow_grid_free(twice);
+}
+END_TEST
+
 Suite *make_suite(void)
 {
     Suite *s = suite_create("melt_shade");
@@ -171,8 +263,9 @@ Suite *make_suite(void)
     tcase_set_timeout(tc, 300);
     tcase_add_test(tc, planes_get_true_normals_and_uniform_exposure);
     tcase_add_test(tc, sun_leaves_steep_slopes_facing_away_in_shade);
-    tcase_add_test(tc, thin_features_keep_the_face_count);
+    tcase_add_test(tc, exposure_keeps_the_face_count);
     tcase_add_test(tc, normal_of_a_lone_voxel_is_up);
+    tcase_add_test(tc, interrupted_run_resumes_exactly);
     suite_add_tcase(s, tc);
     return s;
 }

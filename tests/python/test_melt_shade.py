@@ -1,0 +1,82 @@
+"""Interrupted melts (docs/melt.md, "Interrupted runs"): a run stopped by
+on_step or by Ctrl-C in snowtool keeps whole steps, records its history entry
+(interrupted, by the C library) and the melt clock, and resumes exactly."""
+import os
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+import libsnow
+from conftest import BIN
+
+
+def small():
+    return libsnow.Scene.builtin("lantern", size=32, snow_depth=3)
+
+
+def last_melt(scene):
+    name, attrs = scene.history[-1]
+    assert name.endswith("_melt")
+    return attrs
+
+
+def same(a, b):
+    return np.array_equal(a.material, b.material) and np.array_equal(a.temperature, b.temperature)
+
+
+def test_on_step_stop_records_and_resumes_exactly():
+    once = small()
+    p = libsnow.melt(once, steps=30)
+    assert not p["interrupted"] and last_melt(once)["interrupted"] == 0
+    twice = small()
+    p = libsnow.melt(twice, steps=30, on_step=lambda step, sc: step == 12)
+    assert p["interrupted"] and p["steps"] == 12 and twice.step == 12
+    h = last_melt(twice)
+    assert h["interrupted"] == 1 and h["steps"] == 12 and h["melt_step"] == 12
+    assert [name for name, _ in twice.history].count(twice.history[-1][0]) == 1  # one entry, not two
+    libsnow.melt(twice, steps=18)
+    assert same(once, twice) and once.time == twice.time and once.step == twice.step == 30
+
+
+def test_an_error_in_on_step_still_leaves_whole_steps():
+    scene = small()
+
+    def boom(step, sc):
+        if step == 4:
+            raise KeyError("from the callback")
+
+    with pytest.raises(KeyError, match="from the callback"):
+        libsnow.melt(scene, steps=10, on_step=boom)
+    assert scene.step == 4 and last_melt(scene)["interrupted"] == 1
+
+
+def test_ctrl_c_writes_the_whole_steps_done(tmp_path):
+    """snowtool melt: Ctrl-C stops after the step in progress and writes OUT
+    with those steps (history interrupted), exit code 1; the same number of
+    steps run without interruption gives the same file contents."""
+    src = tmp_path / "in.h5"
+    small().save(src)
+    frames, out = tmp_path / "frames", tmp_path / "out.h5"
+    env = {**os.environ, "OMP_NUM_THREADS": "2"}
+    proc = subprocess.Popen([str(BIN / "snowtool"), "melt", str(src), str(out), "--steps", "100000",
+                             "--frames", str(frames)], stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(frames.glob("melt_*.h5"))) < 3:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    assert "interrupted after" in err and "Traceback" not in err
+    got = libsnow.Scene.load(out)
+    k = got.step
+    assert k >= 3 and last_melt(got)["interrupted"] == 1 and last_melt(got)["steps"] == k
+    ref = libsnow.Scene.load(src)
+    libsnow.melt(ref, steps=k)
+    assert same(got, ref)
+    # and melting on from OUT continues the clock
+    nxt = tmp_path / "next.h5"
+    subprocess.run([str(BIN / "snowtool"), "melt", str(out), str(nxt), "--steps", "2", "--quiet"], check=True, env=env)
+    assert libsnow.Scene.load(nxt).step == k + 2
