@@ -1,0 +1,59 @@
+"""The rays phase against an older build, measured in the same run (issue 13, point 4).
+
+    python bench/melt/rays_vs_base.py BASE_SNOWTOOL [SIZE:STEPS ...] [--repeat N] [--out CSV]
+
+Builds the lantern scene (snow depth 10) once per size, then runs
+`snowtool melt --preset sun --steps STEPS` with this tree's snowtool (the
+venv's) and with BASE_SNOWTOOL (e.g. the previous commit built beside it:
+git archive <commit> | tar -x -C /tmp/base && meson setup ... && meson install),
+alternating, and reads the phase breakdown they print. Writes
+size, steps, build, run, total_s, rays_s, rays, remaining to
+bench/results/melt_rays.csv (default sizes 128:81 and 256:81).
+"""
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+NEW = Path(sys.prefix) / "bin" / "snowtool"
+LINE = re.compile(r"melt: (\d+) steps .* in ([\d.]+) s: rays ([\d.]+) s .*; (\d+) rays")
+COUNTS = re.compile(r"snow voxels (\d+) -> (\d+)")
+
+
+def melt(tool, src, steps, out):
+    env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "2")}
+    p = subprocess.run([str(tool), "melt", str(src), str(out), "--preset", "sun", "--steps", str(steps)],
+                       capture_output=True, text=True, env=env, check=True)
+    m, c = LINE.search(p.stderr), COUNTS.search(p.stderr)
+    return float(m.group(2)), float(m.group(3)), int(m.group(4)), int(c.group(2))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("base")
+    ap.add_argument("sizes", nargs="*", default=["128:81", "256:81"])
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "melt_rays.csv"))
+    a = ap.parse_args()
+    rows = ["size,steps,build,run,total_s,rays_s,rays,remaining"]
+    with tempfile.TemporaryDirectory() as tmp:
+        for spec in a.sizes:
+            size, steps = map(int, spec.split(":"))
+            src = Path(tmp) / f"lantern{size}.h5"
+            subprocess.run([str(NEW), "scene", "lantern", "--size", str(size), "--snow-depth", "10", "--quiet",
+                            "-o", str(src)], check=True)
+            for r in range(a.repeat):
+                for build, tool in (("base", a.base), ("new", NEW)):
+                    total, rays_s, rays, remaining = melt(tool, src, steps, Path(tmp) / "out.h5")
+                    rows.append(f"{size},{steps},{build},{r},{total:.3f},{rays_s:.3f},{rays},{remaining}")
+                    print(rows[-1], flush=True)
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.out).write_text("\n".join(rows) + "\n")
+
+
+if __name__ == "__main__":
+    main()
