@@ -6,7 +6,8 @@
  * (seed, voxel index, ray index): their result depends only on the geometry,
  * so it is cached per surface voxel and a ray is traced again only when its
  * blocker changed, when new snow appeared in its path's reach, or when the
- * voxel's own neighbourhood (hence its normal) changed. With fresh_rays the
+ * voxel's smoothed normal (melt_normal.c: a function of its 9^3 window)
+ * changed. With fresh_rays the
  * thesis's n + m unstratified random rays are drawn anew every step. */
 #include <math.h>
 #include <stdlib.h>
