@@ -1,6 +1,6 @@
 install_headers(
   'snow/snow.h', 'snow/export.h', 'snow/status.h', 'snow/rng.h', 'snow/grid.h',
-  'snow/history.h', 'snow/scene.h', 'snow/io.h', 'snow/progress.h',
+  'snow/history.h', 'snow/scene.h', 'snow/surface.h', 'snow/mesh.h', 'snow/io.h', 'snow/progress.h',
   'snow/accumulate.h',
   'snow/fall.h',
   'snow/melt.h',

@@ -611,6 +611,7 @@ static snow_status read_scene(reader *r)
     snow_status rc = read_arrays(r, &top);
     snow_h5_names_free(&top);
     SNOW_FORWARD(rc);
+    SNOW_FORWARD(snow_surface_validate(r->g)); /* the object surfaces' own checks (libsnow/surface.c) */
     return read_history(r);
 }
 

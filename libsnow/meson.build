@@ -5,6 +5,7 @@ libsnow_sources = files(
   'history.c',
   'scene_shapes.c',
   'scene_builtin.c',
+  'surface.c', 'mesh_tess.c', 'mesh_core.c', 'mesh_load.c', 'mesh_voxel.c', 'mesh_scene.c',
   'io_common.c',
   'io_read.c',
   'io_write.c',
@@ -16,7 +17,7 @@ libsnow_sources = files(
   'flake_def.c', 'flake_dir.c', 'flake_model.c', 'flake_register.c', 'flake_sample.c', 'flake_impostor.c', 'flake_texel.c', 'flake_render.c', 'flake_depth.c', 'flake_grid.c',
 )
 
-libsnow_deps = [openmp_dep, hdf5_dep, m_dep, dependency('libpng')]
+libsnow_deps = [openmp_dep, hdf5_dep, m_dep, dependency('libpng'), dependency('assimp')]
 
 libsnow_lib = shared_library('snow', libsnow_sources,
   include_directories: [public_inc, config_inc, include_directories('../data')],

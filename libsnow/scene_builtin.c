@@ -2,9 +2,10 @@
 #include <math.h>
 #include <string.h>
 
-#include "internal.h"
+#include "mesh_internal.h"
 
 enum shape { BOX, FRUSTUM, SPHERE };
+enum part_use { VOXELS_ONLY = 1, SURFACE_ONLY = 2 };
 
 typedef struct part {
     const char *scene;
@@ -68,6 +69,7 @@ static int scene_index(const char *name)
 static snow_status paint(snow_grid *g, const part *pt, double edge, double ground_top)
 {
     const double *p = pt->p;
+    if (p[7] == SURFACE_ONLY) return SNOW_OK;
     if (pt->shape == BOX) {
         const double lo[3] = {p[0] * edge, p[1] * edge, ground_top + p[2] * edge};
         const double hi[3] = {p[3] * edge, p[4] * edge, ground_top + p[5] * edge};
@@ -77,6 +79,44 @@ static snow_status paint(snow_grid *g, const part *pt, double edge, double groun
     if (pt->shape == FRUSTUM)
         return snow_grid_fill_frustum(g, at, p[3] * edge, p[4] * edge, p[5] * edge, pt->material);
     return snow_grid_fill_sphere(g, at, p[3] * edge, pt->material);
+}
+
+/* The part's surface, in the same metres as paint() uses. */
+static void tessellate(snow_tris *s, const part *pt, double edge, double ground_top, double voxel)
+{
+    const double *p = pt->p;
+    if (p[7] == VOXELS_ONLY || pt->material == SNOW_AIR) return;
+    snow_tris_part(s, pt->material);
+    if (pt->shape == BOX) {
+        const double lo[3] = {p[0] * edge, p[1] * edge, ground_top + p[2] * edge};
+        const double hi[3] = {p[3] * edge, p[4] * edge, ground_top + p[5] * edge};
+        snow_tess_box(s, lo, hi);
+        return;
+    }
+    const double at[3] = {p[0] * edge, p[1] * edge, ground_top + p[2] * edge};
+    double r = (p[3] > p[4] || pt->shape == SPHERE ? p[3] : p[4]) * edge;
+    int segments = snow_tess_segments(r / voxel);
+    if (pt->shape == FRUSTUM) snow_tess_frustum(s, at, p[3] * edge, p[4] * edge, p[5] * edge, segments);
+    else snow_tess_sphere(s, at, p[3] * edge, segments);
+}
+
+/* The ground slab and every part as triangles in the grid's surface arrays. */
+static snow_status write_surface(snow_grid *g, const char *name, double edge, double ground_top)
+{
+    snow_tris s;
+    memset(&s, 0, sizeof s);
+    const double lo[3] = {0, 0, 0}, hi[3] = {edge, edge, ground_top};
+    snow_tris_part(&s, SNOW_GROUND);
+    snow_tess_box(&s, lo, hi);
+    for (size_t i = 0; i < sizeof parts / sizeof parts[0]; ++i)
+        if (strcmp(parts[i].scene, name) == 0) tessellate(&s, &parts[i], edge, ground_top, g->voxel_size);
+    snow_status rc = snow_tris_status(&s);
+    if (rc == SNOW_OK) {
+        snow_surface_view v = snow_tris_view(&s);
+        rc = snow_surface_set(g, &v);
+    }
+    snow_tris_free(&s);
+    return rc;
 }
 
 snow_status snow_scene_build(const snow_scene_def *def, snow_grid **out)
@@ -111,6 +151,7 @@ snow_status snow_scene_build(const snow_scene_def *def, snow_grid **out)
     snow_status rc = snow_grid_fill_box(g, lo, hi, SNOW_GROUND);
     for (size_t i = 0; rc == SNOW_OK && i < sizeof parts / sizeof parts[0]; ++i)
         if (strcmp(parts[i].scene, def->name) == 0) rc = paint(g, &parts[i], edge, ground_top);
+    if (rc == SNOW_OK) rc = write_surface(g, def->name, edge, ground_top);
     if (rc == SNOW_OK) rc = snow_grid_lay_snow(g, def->snow_depth);
     snow_history_entry *h = NULL;
     if (rc == SNOW_OK) rc = snow_grid_history_append(g, "scene", &h);

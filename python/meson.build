@@ -4,6 +4,7 @@ py = import('python').find_installation(pure: false)
 ffi_headers = files(
   '../include/snow/status.h', '../include/snow/rng.h', '../include/snow/grid.h',
   '../include/snow/history.h', '../include/snow/progress.h', '../include/snow/scene.h',
+  '../include/snow/surface.h', '../include/snow/mesh.h',
   '../include/snow/io.h',
   '../include/snow/render.h',
   '../include/snow/melt.h',

@@ -8,6 +8,8 @@
 #include "snow/grid.h"
 #include "snow/history.h"
 #include "snow/scene.h"
+#include "snow/surface.h"
+#include "snow/mesh.h"
 #include "snow/io.h"
 #include "snow/progress.h"
 #include "snow/accumulate.h"
