@@ -12,8 +12,8 @@
  * not; an odd count (a hole on the ray) or, for a wound part, a non-zero
  * total makes that column abstain. The three axes then vote for each voxel.
  * Where the mesh is thinner than a voxel no centre may be inside: a voxel
- * its triangles' planes pass through (within the triangle's box) becomes
- * solid if no voxel of its 3x3x3 block is, so thin parts never vanish while
+ * one of its triangles passes through becomes solid if no voxel of its
+ * 3x3x3 block is, so thin parts never vanish while
  * thick ones keep the exact centre rule. */
 #include <math.h>
 #include <stdlib.h>
@@ -252,18 +252,39 @@ static int solid_block(const voxelizer *z, const int c[3])
     return 0;
 }
 
-/* The thin-part rule (bit 1): voxels the triangle's plane passes through,
- * inside its bounding box, with no solid voxel in their 3x3x3 block. */
+/* Triangle-box overlap for a unit box at integer centre c (separating axes:
+ * the plane, the box's faces through the caller's ranges, and the nine edge
+ * axes as 2-D edge tests in the three axis projections). */
+static int overlaps(const double *p[3], const double n[3], const int c[3])
+{
+    double reach = 0.5 * (fabs(n[0]) + fabs(n[1]) + fabs(n[2]));
+    double dist = n[0] * (c[0] - p[0][0]) + n[1] * (c[1] - p[0][1]) + n[2] * (c[2] - p[0][2]);
+    if (fabs(dist) > reach) return 0;
+    for (int q = 0; q < 3; ++q) {
+        const int u = (q + 1) % 3, w = (q + 2) % 3;
+        double s = n[q] >= 0 ? 1.0 : -1.0;
+        for (int i = 0; i < 3; ++i) {
+            const double *a = p[i], *b = p[(i + 1) % 3];
+            double nu = -s * (b[w] - a[w]), nw = s * (b[u] - a[u]); /* inward edge normal */
+            double f = nu * (c[u] - a[u]) + nw * (c[w] - a[w]) + 0.5 * (fabs(nu) + fabs(nw));
+            if (f < 0) return 0;
+        }
+    }
+    return 1;
+}
+
+/* The thin-part rule (bit 1): voxels the triangle passes through with no
+ * solid voxel in their 3x3x3 block. */
 static void thin_parts(voxelizer *z, int64_t i)
 {
     const int32_t *t = z->m->t + 3 * i;
-    const double *p0 = z->gv + 3 * t[0], *p1 = z->gv + 3 * t[1], *p2 = z->gv + 3 * t[2];
+    const double *p[3] = {z->gv + 3 * t[0], z->gv + 3 * t[1], z->gv + 3 * t[2]};
     double e[3], f[3], n[3], lo[3], hi[3];
     for (int k = 0; k < 3; ++k) {
-        e[k] = p1[k] - p0[k];
-        f[k] = p2[k] - p0[k];
-        lo[k] = fmin(p0[k], fmin(p1[k], p2[k]));
-        hi[k] = fmax(p0[k], fmax(p1[k], p2[k]));
+        e[k] = p[1][k] - p[0][k];
+        f[k] = p[2][k] - p[0][k];
+        lo[k] = fmin(p[0][k], fmin(p[1][k], p[2][k]));
+        hi[k] = fmax(p[0][k], fmax(p[1][k], p[2][k]));
     }
     n[0] = e[1] * f[2] - e[2] * f[1];
     n[1] = e[2] * f[0] - e[0] * f[2];
@@ -271,7 +292,6 @@ static void thin_parts(voxelizer *z, int64_t i)
     int a = fabs(n[0]) >= fabs(n[1]) && fabs(n[0]) >= fabs(n[2]) ? 0 : fabs(n[1]) >= fabs(n[2]) ? 1 : 2;
     const int u = (a + 1) % 3, w = (a + 2) % 3;
     if (n[a] == 0) return;
-    double reach = 0.5 * (fabs(n[0]) + fabs(n[1]) + fabs(n[2])); /* plane-box overlap: |n.(c-p0)| <= reach */
     int r0[3], r1[3];
     for (int k = 0; k < 3; ++k) {
         double a0 = floor(lo[k] + 0.5), a1 = floor(hi[k] + 0.5);
@@ -282,13 +302,12 @@ static void thin_parts(voxelizer *z, int64_t i)
     for (c[w] = r0[w]; c[w] <= r1[w]; ++c[w])
         for (c[u] = r0[u]; c[u] <= r1[u]; ++c[u]) {
             /* The plane's depth over this column's square, then the few voxels it spans. */
-            double mid = p0[a] - (n[u] * (c[u] - p0[u]) + n[w] * (c[w] - p0[w])) / n[a];
+            double mid = p[0][a] - (n[u] * (c[u] - p[0][u]) + n[w] * (c[w] - p[0][w])) / n[a];
             double spread = 0.5 * (fabs(n[u]) + fabs(n[w])) / fabs(n[a]);
             double k0 = fmax(r0[a], floor(mid - spread + 0.5)), k1 = fmin(r1[a], floor(mid + spread + 0.5));
             for (int k = (int)k0; k <= (int)k1; ++k) {
                 c[a] = k;
-                double dist = n[0] * (c[0] - p0[0]) + n[1] * (c[1] - p0[1]) + n[2] * (c[2] - p0[2]);
-                if (fabs(dist) > reach) continue;
+                if (!overlaps(p, n, c)) continue;
                 size_t idx = vindex(z, c);
                 if (z->vote[idx] & 3) continue;
                 if (solid_block(z, c)) continue;
