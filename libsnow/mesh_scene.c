@@ -148,8 +148,9 @@ snow_status snow_mesh_scene_build(const snow_mesh_scene_def *def, const snow_mes
     snow_tris s;
     memset(&s, 0, sizeof s);
     snow_status rc = SNOW_OK;
-    if (warm) {
-        rc = snow_grid_add_temperature(g, NAN);
+    if (warm) { /* NaN marks "melt's default": filled once the snow is laid */
+        rc = snow_grid_add_temperature(g, 0.0f);
+        for (int64_t i = 0; rc == SNOW_OK && i < g->count; ++i) g->temperature[i] = NAN;
     }
     if (rc == SNOW_OK && slab) {
         const double blo[3] = {gd.origin[0], gd.origin[1], gd.origin[2]};

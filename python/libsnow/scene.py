@@ -53,6 +53,56 @@ def _require(array, dtype, shape, name):
     return np.ascontiguousarray(array)
 
 
+class _Mesh:
+    """Owns one snow_mesh*."""
+
+    def __init__(self, ptr):
+        self.ptr = ffi.gc(ptr, lib.snow_mesh_free)
+
+
+def _mesh_def(options):
+    d = lib.snow_mesh_def_default()
+    ups = {"y": lib.SNOW_MESH_UP_Y, "z": lib.SNOW_MESH_UP_Z}
+    materials = {"object": OBJECT, "ground": GROUND}
+    if options["up"] not in ups:
+        raise SnowValueError(f"up: {options['up']!r}, allowed 'y' or 'z'")
+    if options["material"] not in materials:
+        raise SnowValueError(f"material: {options['material']!r}, allowed 'object' or 'ground'")
+    d.up, d.material, d.scale = ups[options["up"]], materials[options["material"]], options["scale"]
+    d.temperature = float("nan") if options["temperature"] is None else options["temperature"]
+    return ffi.new("snow_mesh_def *", d)
+
+
+def _load_mesh(item, defaults):
+    options = dict(defaults)
+    if isinstance(item, dict):
+        unknown = set(item) - {"source", *defaults}
+        if unknown or "source" not in item:
+            raise SnowValueError(f"mesh dict: keys {sorted(item)}, expected 'source' and any of {sorted(defaults)}")
+        options.update({k: v for k, v in item.items() if k != "source"})
+        item = item["source"]
+    d = _mesh_def(options)
+    out = ffi.new("snow_mesh **")
+    if isinstance(item, (tuple, list)):
+        if len(item) != 2:
+            raise SnowValueError("a mesh given as arrays is a (vertices, triangles) pair")
+        vertices = np.ascontiguousarray(item[0], dtype=np.float64)
+        triangles = np.asarray(item[1])
+        if triangles.dtype.kind not in "iu":
+            raise SnowValueError(f"triangles: dtype {triangles.dtype}, expected integers")
+        triangles = np.ascontiguousarray(triangles, dtype=np.int32)
+        if vertices.ndim != 2 or vertices.shape[1] != 3:
+            raise SnowValueError(f"vertices: shape {vertices.shape}, expected [n, 3]")
+        if triangles.ndim != 2 or triangles.shape[1] != 3:
+            raise SnowValueError(f"triangles: shape {triangles.shape}, expected [m, 3]")
+        check(lib.snow_mesh_from_arrays(ffi.from_buffer("double[]", vertices), len(vertices),
+                                        ffi.from_buffer("int32_t[]", triangles), len(triangles),
+                                        b"arrays", d, out))
+    else:
+        check(lib.snow_mesh_load(_fspath(item), d, out))
+    return _Mesh(out[0])
+
+
 class Scene:
     """A scene state: materials, optional temperatures and deposit steps, clock, history.
 
@@ -103,6 +153,39 @@ class Scene:
         check(lib.snow_grid_history_append(scene._ptr, b"arrays", entry))
         check(lib.snow_history_set_doubles(entry[0], b"voxel_size", 1, [voxel_size]))
         return scene
+
+    @classmethod
+    def from_mesh(cls, mesh, size=128, voxel_size=None, margin=None, ground="auto", snow_depth=0, up="y",
+                  scale=1.0, material="object", temperature=None):
+        """A scene from polygon models (docs/mesh.md), the same call as `snowtool scene --mesh`.
+
+        `mesh`: a model file path (OBJ, PLY, STL, glTF/GLB), a (vertices [n, 3], triangles [m, 3]) pair,
+        or a list of those; a list item may also be a dict {"source": ..., "up": ..., "scale": ...,
+        "material": ..., "temperature": ...} overriding the per-mesh keywords for that mesh.
+        `up` "y" (glTF's axis, the default) or "z"; `size`: voxels along the longest edge unless
+        `voxel_size` (m) is given; `margin` m of air beside and above (None: automatic);
+        `ground` "auto" or "none"; `material` "object" or "ground"; `temperature` in C or None."""
+        items = mesh if isinstance(mesh, list) else [mesh]
+        if not items:
+            raise SnowValueError("from_mesh: no mesh given")
+        defaults = {"up": up, "scale": scale, "material": material, "temperature": temperature}
+        meshes = [_load_mesh(item, defaults) for item in items]
+        if ground not in ("auto", "none"):
+            raise SnowValueError(f"ground: {ground!r}, allowed 'auto' or 'none'")
+        d = lib.snow_mesh_scene_def_default()
+        d.size = size
+        d.voxel_size = 0.0 if voxel_size is None else voxel_size
+        d.margin = -1.0 if margin is None else margin
+        d.ground = lib.SNOW_MESH_GROUND_AUTO if ground == "auto" else lib.SNOW_MESH_GROUND_NONE
+        d.snow_depth = snow_depth
+        array = ffi.new("snow_mesh *[]", [m.ptr for m in meshes])
+        out = ffi.new("snow_grid **")
+        check(lib.snow_mesh_scene_build(ffi.new("snow_mesh_scene_def *", d), array, len(meshes), out))
+        return cls(out[0])
+
+    def lay_snow(self, depth):
+        """Lays `depth` voxels of snow on every solid surface open to the sky (snow_grid_lay_snow)."""
+        check(lib.snow_grid_lay_snow(self._ptr, depth))
 
     def save(self, path):
         check(lib.snow_grid_save(self._ptr, _fspath(path)))
