@@ -65,42 +65,54 @@ void snow_mesh_bounds(const snow_mesh *m, double lo[3], double hi[3])
     memcpy(hi, m->hi, sizeof m->hi);
 }
 
-/* ---- welding: vertices at exactly the same position become one */
+/* ---- welding: vertices at exactly the same position become one (a hash
+ * table; new indices in order of first appearance, so deterministic) */
 
-typedef struct keyed {
-    double p[3];
-    int64_t i;
-} keyed;
-
-static int cmp_keyed(const void *a, const void *b)
+static uint64_t hash_position(const double p[3])
 {
-    const keyed *x = a, *y = b;
-    for (int k = 0; k < 3; ++k)
-        if (x->p[k] != y->p[k]) return x->p[k] < y->p[k] ? -1 : 1;
-    return (x->i > y->i) - (x->i < y->i);
+    uint64_t h = 1469598103934665603ull;
+    for (int k = 0; k < 3; ++k) {
+        double x = p[k] == 0 ? 0.0 : p[k]; /* -0 and +0 are one position */
+        uint64_t b;
+        memcpy(&b, &x, sizeof b);
+        h = (h ^ b) * 1099511628211ull;
+        h ^= h >> 29;
+    }
+    return h;
 }
 
 static snow_status weld(snow_mesh *m)
 {
-    keyed *k = malloc((size_t)(m->nv ? m->nv : 1) * sizeof *k);
+    int64_t cap = 16;
+    while (cap < 2 * m->nv) cap *= 2;
+    int32_t *table = malloc((size_t)cap * sizeof *table);
     int32_t *remap = malloc((size_t)(m->nv ? m->nv : 1) * sizeof *remap);
     double *v = malloc((size_t)(m->nv ? m->nv : 1) * 3 * sizeof *v);
-    if (k == NULL || remap == NULL || v == NULL) {
-        free(k), free(remap), free(v);
+    if (table == NULL || remap == NULL || v == NULL) {
+        free(table), free(remap), free(v);
         return snow_fail(SNOW_ERR_NOMEM, "%s: out of memory welding %lld vertices", m->name, (long long)m->nv);
     }
-    for (int64_t i = 0; i < m->nv; ++i) {
-        memcpy(k[i].p, m->v + 3 * i, sizeof k[i].p);
-        k[i].i = i;
-    }
-    qsort(k, (size_t)m->nv, sizeof *k, cmp_keyed);
+    memset(table, 0xff, (size_t)cap * sizeof *table);
     int64_t nv = 0;
     for (int64_t i = 0; i < m->nv; ++i) {
-        if (i == 0 || memcmp(k[i].p, k[i - 1].p, sizeof k[i].p) != 0) memcpy(v + 3 * nv++, k[i].p, sizeof k[i].p);
-        remap[k[i].i] = (int32_t)(nv - 1);
+        const double *p = m->v + 3 * i;
+        uint64_t h = hash_position(p) & (uint64_t)(cap - 1);
+        for (;; h = (h + 1) & (uint64_t)(cap - 1)) {
+            int32_t o = table[h];
+            if (o < 0) {
+                memcpy(v + 3 * nv, p, 3 * sizeof *p);
+                table[h] = remap[i] = (int32_t)nv++;
+                break;
+            }
+            const double *q = v + 3 * o;
+            if (q[0] == p[0] && q[1] == p[1] && q[2] == p[2]) {
+                remap[i] = o;
+                break;
+            }
+        }
     }
     for (int64_t i = 0; i < 3 * m->nt; ++i) m->t[i] = remap[m->t[i]];
-    free(k);
+    free(table);
     free(remap);
     free(m->v);
     m->v = v;
@@ -142,11 +154,35 @@ typedef struct half_edge {
     int32_t dir;   /* +1: low -> high */
 } half_edge;
 
-static int cmp_edge(const void *a, const void *b)
+/* Sorts by key: least significant digit first, 16 bits a pass, passes whose
+ * digit is the same for every edge skipped (stable, so deterministic). */
+static int radix_sort(half_edge **e, int64_t n)
 {
-    const half_edge *x = a, *y = b;
-    if (x->part != y->part) return x->part < y->part ? -1 : 1;
-    return (x->key > y->key) - (x->key < y->key);
+    half_edge *tmp = malloc((size_t)(n ? n : 1) * sizeof *tmp);
+    int64_t *count = malloc(65536 * sizeof *count);
+    if (tmp == NULL || count == NULL) {
+        free(tmp), free(count);
+        return 0;
+    }
+    half_edge *a = *e, *b = tmp;
+    for (int shift = 0; shift < 64; shift += 16) {
+        memset(count, 0, 65536 * sizeof *count);
+        for (int64_t i = 0; i < n; ++i) count[(a[i].key >> shift) & 0xffff]++;
+        if (n == 0 || count[(a[0].key >> shift) & 0xffff] == n) continue;
+        int64_t sum = 0;
+        for (int d = 0; d < 65536; ++d) {
+            int64_t c = count[d];
+            count[d] = sum;
+            sum += c;
+        }
+        for (int64_t i = 0; i < n; ++i) b[count[(a[i].key >> shift) & 0xffff]++] = a[i];
+        half_edge *t = a;
+        a = b, b = t;
+    }
+    *e = a;
+    free(b);
+    free(count);
+    return 1;
 }
 
 static snow_status find_consistency(snow_mesh *m)
@@ -166,12 +202,25 @@ static snow_status find_consistency(snow_mesh *m)
             h->dir = a < b ? 1 : -1;
             h->part = m->part[i];
         }
-    qsort(e, (size_t)(3 * m->nt), sizeof *e, cmp_edge);
-    for (int64_t i = 0; i < 3 * m->nt;) {
+    const int64_t n = 3 * m->nt;
+    if (!radix_sort(&e, n)) {
+        free(e);
+        return snow_fail(SNOW_ERR_NOMEM, "%s: out of memory sorting %lld edges", m->name, (long long)n);
+    }
+    for (int64_t i = 0; i < n;) {
         int64_t j = i;
-        int sum = 0;
-        for (; j < 3 * m->nt && e[j].key == e[i].key && e[j].part == e[i].part; ++j) sum += e[j].dir;
-        if (sum != 0 && j - i >= 2) m->consistent[e[i].part] = 0; /* a lone edge is a hole, not a flip */
+        while (j < n && e[j].key == e[i].key) ++j;
+        /* Per part among the edge's uses: as often each way. A lone edge is a hole, not a flip. */
+        for (int64_t a = i; a < j; ++a) {
+            int sum = 0, uses = 0, first = 1;
+            for (int64_t b = i; b < j; ++b)
+                if (e[b].part == e[a].part) {
+                    if (b < a) first = 0;
+                    sum += e[b].dir;
+                    uses++;
+                }
+            if (first && sum != 0 && uses >= 2) m->consistent[e[a].part] = 0;
+        }
         i = j;
     }
     free(e);

@@ -126,7 +126,8 @@ snow_status snow_mesh_scene_build(const snow_mesh_scene_def *def, const snow_mes
     SNOW_RETURN_IF(!(d > 0), SNOW_ERR_ARGUMENT, "the models have no extent (longest edge %g m)", longest);
     double margin = def->margin >= 0 ? def->margin : fmax(MARGIN_FRACTION * longest, MARGIN_VOXELS * d);
     double n[3];
-    for (int k = 0; k < 3; ++k) n[k] = ceil((hi[k] - lo[k] + (k < 2 ? 2 : 1) * margin) / d - 1e-9);
+    /* Extents within 1e-4 voxel of a whole number (float model files) round down. */
+    for (int k = 0; k < 3; ++k) n[k] = ceil((hi[k] - lo[k] + (k < 2 ? 2 : 1) * margin) / d - 1e-4);
     int slab = def->ground == SNOW_MESH_GROUND_AUTO && !ground_mesh;
     double ground = slab ? fmax(1, round(GROUND_FRACTION * fmax(n[0], n[1]))) : 0;
     n[2] += ground;

@@ -21,6 +21,10 @@
 
 #include "mesh_internal.h"
 
+/* Inline minimum and maximum (fmin/fmax are library calls here). */
+#define MIN2(a, b) ((a) < (b) ? (a) : (b))
+#define MAX2(a, b) ((a) > (b) ? (a) : (b))
+
 typedef struct crossing {
     double t;       /* depth along the ray, grid units */
     int32_t part;
@@ -82,11 +86,11 @@ static void raster(const voxelizer *z, int64_t i, int a, int mode, int32_t *coun
     }
     double lo[2], hi[2];
     for (int k = 0; k < 2; ++k) {
-        lo[k] = fmin(P[0][k], fmin(P[1][k], P[2][k]));
-        hi[k] = fmax(P[0][k], fmax(P[1][k], P[2][k]));
+        lo[k] = MIN2(P[0][k], MIN2(P[1][k], P[2][k]));
+        hi[k] = MAX2(P[0][k], MAX2(P[1][k], P[2][k]));
     }
-    int u0 = (int)fmax(0, ceil(lo[0])), u1 = (int)fmin(z->n[u] - 1, floor(hi[0]));
-    int w0 = (int)fmax(0, ceil(lo[1])), w1 = (int)fmin(z->n[w] - 1, floor(hi[1]));
+    int u0 = (int)MAX2(0, ceil(lo[0])), u1 = (int)MIN2(z->n[u] - 1, floor(hi[0]));
+    int w0 = (int)MAX2(0, ceil(lo[1])), w1 = (int)MIN2(z->n[w] - 1, floor(hi[1]));
     const int tl0 = top_left(P[1], P[2]), tl1 = top_left(P[2], P[0]), tl2 = top_left(P[0], P[1]);
     for (int jw = w0; jw <= w1; ++jw)
         for (int ju = u0; ju <= u1; ++ju) {
@@ -226,16 +230,16 @@ static snow_status cast_axis(voxelizer *z, int a)
     return SNOW_OK;
 }
 
-/* Votes to solid (bit 0): inside if more rays say inside than outside; a tie
- * with at least one inside vote is inside. */
-static void count_votes(voxelizer *z, int64_t count)
+/* A voxel's votes (bits 0-3: inside votes, abstentions x 4) make it solid
+ * if more rays say inside than outside; a tie with an inside vote is inside. */
+static inline int voted_solid(uint8_t v)
 {
-#pragma omp parallel for schedule(static)
-    for (int64_t i = 0; i < count; ++i) {
-        int in = z->vote[i] & 3, abstain = z->vote[i] >> 2, out = 3 - in - abstain;
-        z->vote[i] = (uint8_t)(in > out || (in == out && in > 0));
-    }
+    int in = v & 3, abstain = (v >> 2) & 3, out = 3 - in - abstain;
+    return in > out || (in == out && in > 0);
 }
+
+/* Bit 4: made solid by the thin-part rule. */
+enum { THIN = 16 };
 
 static int solid_block(const voxelizer *z, const int c[3])
 {
@@ -248,7 +252,7 @@ static int solid_block(const voxelizer *z, const int c[3])
     for (p[2] = lo[2]; p[2] <= hi[2]; ++p[2])
         for (p[1] = lo[1]; p[1] <= hi[1]; ++p[1])
             for (p[0] = lo[0]; p[0] <= hi[0]; ++p[0])
-                if (z->vote[vindex(z, p)] & 1) return 1;
+                if (voted_solid(z->vote[vindex(z, p)])) return 1;
     return 0;
 }
 
@@ -273,7 +277,7 @@ static int overlaps(const double *p[3], const double n[3], const int c[3])
     return 1;
 }
 
-/* The thin-part rule (bit 1): voxels the triangle passes through with no
+/* The thin-part rule (THIN): voxels the triangle passes through with no
  * solid voxel in their 3x3x3 block. */
 static void thin_parts(voxelizer *z, int64_t i)
 {
@@ -283,8 +287,8 @@ static void thin_parts(voxelizer *z, int64_t i)
     for (int k = 0; k < 3; ++k) {
         e[k] = p[1][k] - p[0][k];
         f[k] = p[2][k] - p[0][k];
-        lo[k] = fmin(p[0][k], fmin(p[1][k], p[2][k]));
-        hi[k] = fmax(p[0][k], fmax(p[1][k], p[2][k]));
+        lo[k] = MIN2(p[0][k], MIN2(p[1][k], p[2][k]));
+        hi[k] = MAX2(p[0][k], MAX2(p[1][k], p[2][k]));
     }
     n[0] = e[1] * f[2] - e[2] * f[1];
     n[1] = e[2] * f[0] - e[0] * f[2];
@@ -304,15 +308,14 @@ static void thin_parts(voxelizer *z, int64_t i)
             /* The plane's depth over this column's square, then the few voxels it spans. */
             double mid = p[0][a] - (n[u] * (c[u] - p[0][u]) + n[w] * (c[w] - p[0][w])) / n[a];
             double spread = 0.5 * (fabs(n[u]) + fabs(n[w])) / fabs(n[a]);
-            double k0 = fmax(r0[a], floor(mid - spread + 0.5)), k1 = fmin(r1[a], floor(mid + spread + 0.5));
+            double k0 = MAX2(r0[a], floor(mid - spread + 0.5)), k1 = MIN2(r1[a], floor(mid + spread + 0.5));
             for (int k = (int)k0; k <= (int)k1; ++k) {
                 c[a] = k;
                 if (!overlaps(p, n, c)) continue;
                 size_t idx = vindex(z, c);
-                if (z->vote[idx] & 3) continue;
-                if (solid_block(z, c)) continue;
+                if (voted_solid(z->vote[idx]) || solid_block(z, c)) continue;
 #pragma omp atomic update
-                z->vote[idx] |= 2;
+                z->vote[idx] |= THIN;
             }
         }
 }
@@ -341,12 +344,11 @@ snow_status snow_mesh_paint(const snow_mesh *m, snow_grid *g, uint8_t material, 
     snow_status rc = SNOW_OK;
     for (int a = 0; a < 3 && rc == SNOW_OK; ++a) rc = cast_axis(&z, a);
     if (rc == SNOW_OK) {
-        count_votes(&z, g->count);
 #pragma omp parallel for schedule(dynamic, 1024)
         for (int64_t i = 0; i < m->nt; ++i) thin_parts(&z, i);
 #pragma omp parallel for schedule(static)
         for (int64_t i = 0; i < g->count; ++i)
-            if (z.vote[i]) {
+            if ((z.vote[i] & THIN) || voted_solid(z.vote[i])) {
                 g->material[i] = material;
                 if (temperature && g->temperature) g->temperature[i] = *temperature;
             }
