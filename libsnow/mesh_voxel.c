@@ -217,8 +217,12 @@ static snow_status cast_axis(voxelizer *z, int a)
 #pragma omp atomic write
             failed = 1;
         }
+        /* Visit columns with x varying fastest so that neighbouring columns
+         * write neighbouring bytes (for rays along y, x is w, not u). */
+        const int x_is_w = w == 0;
 #pragma omp for schedule(dynamic, 256)
-        for (int64_t c = 0; c < cols; ++c) {
+        for (int64_t visit = 0; visit < cols; ++visit) {
+            int64_t c = x_is_w ? (visit % z->n[w]) * z->n[u] + visit / z->n[w] : visit;
             if (col == NULL || count[c] == 0) continue;
             sort_crossings(x + offset[c], count[c]);
             decide_column(z, a, (int)(c % z->n[u]), (int)(c / z->n[u]), x + offset[c], count[c], col);
@@ -313,7 +317,15 @@ static void thin_parts(voxelizer *z, int64_t i)
                 c[a] = k;
                 if (!overlaps(p, n, c)) continue;
                 size_t idx = vindex(z, c);
-                if (voted_solid(z->vote[idx]) || solid_block(z, c)) continue;
+                if (voted_solid(z->vote[idx])) continue;
+                /* Thick parts: a neighbour across the plane is solid (cheap, first); else the block. */
+                int across = 0;
+                for (int side = -1; side <= 1 && !across; side += 2) {
+                    int q[3] = {c[0], c[1], c[2]};
+                    q[a] += side;
+                    across = q[a] >= 0 && q[a] < z->n[a] && voted_solid(z->vote[vindex(z, q)]);
+                }
+                if (across || solid_block(z, c)) continue;
 #pragma omp atomic update
                 z->vote[idx] |= THIN;
             }

@@ -68,28 +68,30 @@ def main():
     mdef = lib.snow_mesh_def_default()
     mdef.up = lib.SNOW_MESH_UP_Z
     out = ffi.new("snow_mesh **")
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     check(lib.snow_mesh_from_arrays(ffi.from_buffer("double[]", v), len(v), ffi.from_buffer("int32_t[]", t),
                                     len(t), b"torus", ffi.new("snow_mesh_def *", mdef), out))
     t1 = time.perf_counter()
     check(lib.snow_mesh_voxelize(out[0], scene._ptr, lib.SNOW_OBJECT))
-    t2 = time.perf_counter()
+    t2, c2 = time.perf_counter(), time.process_time()
     lib.snow_mesh_free(out[0])
     ours = scene.material == lib.SNOW_OBJECT  # [z, y, x]
-    print(f"libsnow: prepare {t1 - t0:.2f} s, voxelize {t2 - t1:.2f} s, total {t2 - t0:.2f} s, {ours.sum()} voxels")
+    print(f"libsnow: prepare {t1 - t0:.2f} s, voxelize {t2 - t1:.2f} s, total {t2 - t0:.2f} s "
+          f"(CPU {c2 - c0:.2f} s), {ours.sum()} voxels")
 
     # trimesh, same grid: voxel (i, j, k) centred at origin + d (i + 0.5)
     mesh = trimesh.Trimesh(v, t, process=False)
-    t3 = time.perf_counter()
+    c3, t3 = time.process_time(), time.perf_counter()
     surface = mesh.voxelized(pitch=d)
     t4 = time.perf_counter()
     filled = surface.fill()
-    t5 = time.perf_counter()
+    t5, c5 = time.perf_counter(), time.process_time()
     theirs = np.zeros((n, n, n), bool)
     idx = np.round((filled.points - origin) / d - 0.5).astype(int)
     ok = np.all((idx >= 0) & (idx < n), axis=1)
     theirs[idx[ok, 2], idx[ok, 1], idx[ok, 0]] = True
-    print(f"trimesh: voxelized {t4 - t3:.2f} s, fill {t5 - t4:.2f} s, total {t5 - t3:.2f} s, {theirs.sum()} voxels")
+    print(f"trimesh: voxelized {t4 - t3:.2f} s, fill {t5 - t4:.2f} s, total {t5 - t3:.2f} s "
+          f"(CPU {c5 - c3:.2f} s), {theirs.sum()} voxels")
 
     # agreement with the analytic solid, slab by slab (memory)
     far_total = far_agree = 0
@@ -113,11 +115,13 @@ def main():
         w = csv.writer(f)
         if new:
             w.writerow(["date", "host", "threads", "triangles", "grid", "libsnow_prepare_s", "libsnow_voxelize_s",
-                        "libsnow_total_s", "trimesh_voxelized_s", "trimesh_fill_s", "trimesh_total_s",
+                        "libsnow_total_s", "libsnow_cpu_s", "trimesh_voxelized_s", "trimesh_fill_s",
+                        "trimesh_total_s", "trimesh_cpu_s", "load_average",
                         "libsnow_vs_analytic_far_pct", "libsnow_vs_trimesh_pct"])
         w.writerow([time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), platform.node(),
                     os.environ.get("OMP_NUM_THREADS", ""), len(t), n, f"{t1 - t0:.3f}", f"{t2 - t1:.3f}",
-                    f"{t2 - t0:.3f}", f"{t4 - t3:.3f}", f"{t5 - t4:.3f}", f"{t5 - t3:.3f}", f"{agree_far * 100:.4f}",
+                    f"{t2 - t0:.3f}", f"{c2 - c0:.3f}", f"{t4 - t3:.3f}", f"{t5 - t4:.3f}", f"{t5 - t3:.3f}",
+                    f"{c5 - c3:.3f}", f"{os.getloadavg()[0]:.1f}", f"{agree_far * 100:.4f}",
                     f"{both * 100:.3f}"])
 
 
