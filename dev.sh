@@ -95,7 +95,7 @@ main_job() {
   "$tool" render out/fig12_sun.h5 out/fig12_sun.png --width 960 --height 720 --quality final --sun 150,35 --quiet
   "$tool" render out/fig13_radiation.h5 out/fig13_radiation.png --width 960 --height 720 --quality final --quiet
   log "a scene from a model file (docs/mesh.md): the garden of data/garden.glb through accumulation, melt, render"
-  "$tool" scene --mesh data/garden.glb --size 128 --snow-depth 2 -o out/garden.h5
+  "$tool" scene --mesh data/garden.glb --size 96 --snow-depth 2 -o out/garden.h5
   "$tool" accumulate out/garden.h5 out/garden_acc.h5 --tc -10 --tg 2 --particles 100000 --seed 1
   "$tool" melt out/garden_acc.h5 out/garden_melt.h5 --preset sun
   "$tool" render out/garden_acc.h5 out/garden_acc_render.png --width 1280 --height 720 --quality final --no-flakes --quiet

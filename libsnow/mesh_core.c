@@ -362,9 +362,9 @@ void snow_mesh_surface(const snow_mesh *m, const uint8_t *flip, uint8_t material
         for (int k = 0; k < 3; ++k) around[fill[m->t[3 * i + k]]++] = i;
     }
     free(fill);
-    /* Each corner's normal: the area... of the faces around its vertex within
-     * the crease angle of its own face (angle-free: unit normals, summed).
-     * Corners of one vertex with the same normal share an output vertex. */
+    /* Each corner's normal: the sum of the unit normals of the faces around
+     * its vertex that lie within the crease angle of its own face. Corners of
+     * one vertex with the same normal share an output vertex. */
     for (int64_t v = 0; v < m->nv && !s->oom; ++v) {
         int64_t first_out = s->nv;
         for (int64_t a = start[v]; a < start[v + 1]; ++a) {
