@@ -177,6 +177,7 @@ enum { ACC_SPAWN_BATCH = 64 };
 snow_status snow_accumulate(snow_grid *g, const snow_accumulate_def *def, snow_accumulate_result *result)
 {
     SNOW_RETURN_IF(g == NULL, SNOW_ERR_ARGUMENT, "accumulate: grid is NULL");
+    SNOW_FORWARD(snow_grid_validate(g)); /* a caller may have written any code into the arrays */
     SNOW_FORWARD(validate(def, g));
     const double started = now_s();
     SNOW_FORWARD(snow_grid_add_deposit_step(g));

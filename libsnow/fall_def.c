@@ -130,6 +130,7 @@ snow_status fall_validate(const snow_fall_def *d, const snow_grid *grid)
 {
     SNOW_CHECK_DEF(d, "fall def");
     SNOW_RETURN_IF(grid == NULL, SNOW_ERR_ARGUMENT, "fall: grid is NULL");
+    SNOW_FORWARD(snow_grid_validate(grid)); /* a caller may have written any code into the arrays */
     FALL_RANGE(d->flakes >= 1 && d->flakes <= SNOW_FALL_FLAKES_MAX, "fall: flakes %d is outside 1..%d", d->flakes,
                SNOW_FALL_FLAKES_MAX);
     FALL_RANGE(d->steps >= 0, "fall: steps %d is outside 0..2147483647", d->steps);
@@ -188,6 +189,18 @@ snow_status fall_validate(const snow_fall_def *d, const snow_grid *grid)
                        "fall: start[%d] = %g m is outside the grid [%g, %g)", k, d->start[k], lo[k], hi[k]);
         }
     }
+    /* E[R^3] of R uniform in [radius_min, radius_max]. */
+    double r0 = d->radius_min, r1 = d->radius_max;
+    double r3 = r1 > r0 ? (r1 * r1 * r1 * r1 - r0 * r0 * r0 * r0) / (4.0 * (r1 - r0)) : r0 * r0 * r0;
+    double box = snow_grid_voxel_size(grid) * snow_grid_voxel_size(grid) * snow_grid_voxel_size(grid) *
+                 (double)snow_grid_voxel_count(grid);
+    /* A window larger than the box covers it at most once. */
+    double window_volume = 4.0 / 3.0 * 3.141592653589793 * d->window * d->window * d->window * r3;
+    double overlap = d->vortices * (window_volume < box ? window_volume / box : 1.0);
+    FALL_RANGE(overlap <= SNOW_FALL_OVERLAP_MAX,
+               "fall: %d vortices of radius %g..%g m with window %g overlap %.0f-fold in this %g m^3 grid "
+               "(allowed <= %d: a step costs vortices x overlap); use fewer or smaller vortices or a larger grid",
+               d->vortices, r0, r1, d->window, overlap, box, SNOW_FALL_OVERLAP_MAX);
     double limit = snow_fall_stability_limit(d->integrator, d->mass, d->drag);
     if (limit > 0 && d->dt > limit && !d->allow_unstable)
         return snow_fail(SNOW_ERR_UNSTABLE,

@@ -169,6 +169,9 @@ snow_status snow_fall_advance(snow_fall *sim, int64_t steps)
 {
     SNOW_RETURN_IF(sim == NULL, SNOW_ERR_ARGUMENT, "fall: simulation is NULL");
     SNOW_RETURN_IF(steps < 0, SNOW_ERR_ARGUMENT, "fall: steps %lld is negative (allowed >= 0)", (long long)steps);
+    /* The grid is read at every step; a caller may have changed it since
+     * the last call (one cheap pass). */
+    SNOW_FORWARD(snow_grid_validate(sim->grid));
     const snow_fall_def *d = &sim->def;
     for (int64_t s = 0; s < steps; ++s) {
         SNOW_FORWARD(fall_field_update(&sim->field, sim, d->dt));

@@ -1,4 +1,5 @@
 /* The voxel grid: creation, accessors, optional arrays, validation. */
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -88,6 +89,7 @@ static snow_status copy_block(void **dst, const void *src, size_t bytes)
 snow_status snow_grid_clone(const snow_grid *src, snow_grid **out)
 {
     SNOW_RETURN_IF(src == NULL || out == NULL, SNOW_ERR_ARGUMENT, "snow_grid_clone: NULL argument");
+    SNOW_FORWARD(snow_grid_validate(src)); /* a copy of a broken state would only fail later */
     snow_grid_def def = snow_grid_def_default();
     def.nx = src->nx;
     def.ny = src->ny;
@@ -215,25 +217,42 @@ void snow_grid_count_materials(const snow_grid *g, int64_t counts[4])
     for (int m = 0; m < SNOW_MATERIAL_COUNT; ++m) counts[m] = c[m];
 }
 
+/* Voxels per block of the validation pass: both arrays of a block are
+ * checked while they are in cache; the bad voxel is searched for only in a
+ * block that failed. */
+enum { VALIDATE_BLOCK = 4096 };
+
+static snow_status bad_voxel(const snow_grid *g, int64_t i)
+{
+    int64_t x = i % g->nx, y = (i / g->nx) % g->ny, z = i / ((int64_t)g->nx * g->ny);
+    if (g->material[i] >= SNOW_MATERIAL_COUNT)
+        return snow_fail(SNOW_ERR_FORMAT,
+                         "/voxels/material: code %u at [z=%lld, y=%lld, x=%lld] is not a material (allowed 0..3: AIR, SNOW, OBJECT, GROUND)",
+                         (unsigned)g->material[i], (long long)z, (long long)y, (long long)x);
+    return snow_fail(SNOW_ERR_FORMAT, "/voxels/temperature: value %g at [z=%lld, y=%lld, x=%lld] is not finite",
+                     (double)g->temperature[i], (long long)z, (long long)y, (long long)x);
+}
+
 snow_status snow_grid_validate(const snow_grid *g)
 {
-    for (int64_t i = 0; i < g->count; ++i) {
-        if (g->material[i] >= SNOW_MATERIAL_COUNT) {
-            int64_t x = i % g->nx, y = (i / g->nx) % g->ny, z = i / ((int64_t)g->nx * g->ny);
-            return snow_fail(SNOW_ERR_FORMAT,
-                             "/voxels/material: code %u at [z=%lld, y=%lld, x=%lld] is not a material (allowed 0..3: AIR, SNOW, OBJECT, GROUND)",
-                             (unsigned)g->material[i], (long long)z, (long long)y, (long long)x);
+    SNOW_RETURN_IF(g == NULL, SNOW_ERR_ARGUMENT, "snow_grid_validate: grid is NULL");
+    const uint8_t *m = g->material;
+    const float *t = g->temperature;
+    for (int64_t b = 0; b < g->count; b += VALIDATE_BLOCK) {
+        int64_t e = b + VALIDATE_BLOCK < g->count ? b + VALIDATE_BLOCK : g->count;
+        /* Branch-free reductions (they vectorise): any code >= 4 sets a bit
+         * above the low two; |t| <= FLT_MAX is false for NaN and inf. */
+        unsigned high = 0;
+        for (int64_t i = b; i < e; ++i) high |= m[i];
+        int bad = (high & ~3u) != 0;
+        if (t != NULL) {
+            int finite = 1;
+            for (int64_t i = b; i < e; ++i) finite &= fabsf(t[i]) <= FLT_MAX;
+            bad |= !finite;
         }
-    }
-    if (g->temperature != NULL) {
-        for (int64_t i = 0; i < g->count; ++i) {
-            if (!snow_is_finite(g->temperature[i])) {
-                int64_t x = i % g->nx, y = (i / g->nx) % g->ny, z = i / ((int64_t)g->nx * g->ny);
-                return snow_fail(SNOW_ERR_FORMAT,
-                                 "/voxels/temperature: value %g at [z=%lld, y=%lld, x=%lld] is not finite",
-                                 (double)g->temperature[i], (long long)z, (long long)y, (long long)x);
-            }
-        }
+        if (!bad) continue;
+        for (int64_t i = b; i < e; ++i)
+            if (m[i] >= SNOW_MATERIAL_COUNT || (t != NULL && !snow_is_finite(t[i]))) return bad_voxel(g, i);
     }
     return SNOW_OK;
 }

@@ -347,6 +347,7 @@ done:
 snow_status snow_grid_save(const snow_grid *grid, const char *path)
 {
     SNOW_RETURN_IF(grid == NULL, SNOW_ERR_ARGUMENT, "snow_grid_save: grid is NULL");
+    SNOW_FORWARD(snow_grid_validate(grid)); /* never write a file that load would refuse */
     SNOW_FORWARD(snow_check_output_path(path));
     char *tmp = NULL;
     snow_status rc = make_temp(path, &tmp);

@@ -235,6 +235,7 @@ snow_status melt_collapse(snow_melt *m, int full)
         qsort(groups, (size_t)group_count, sizeof *groups, cmp_group);
         uint32_t moved = next_stamp(m);
         seed_count = 0;
+        int64_t drops_before = m->profile.drops;
         for (int64_t gi = 0; rc == SNOW_OK && gi < group_count; ++gi) {
             group *g = &groups[gi];
             int64_t *v = m->members + g->first;
@@ -257,6 +258,12 @@ snow_status melt_collapse(snow_melt *m, int full)
             seed_count += g->count;
         }
         m->snow_dirty = 2;
+        /* Every pass moves a clump down or out, so the sum of the snow's
+         * heights falls and the loop ends within the grid; a pass that moved
+         * none would repeat forever (only a grid broken mid-step does that). */
+        if (rc == SNOW_OK && m->profile.drops == drops_before)
+            rc = snow_fail(SNOW_ERR_INTERNAL, "melt collapse: %lld floating clumps cannot move (a material code "
+                           "outside 0..3 written during the step?)", (long long)group_count);
     }
     free(seeds);
     free(groups);

@@ -141,6 +141,7 @@ snow_status snow_render_prepare(const snow_grid *grid, const snow_render_def *de
     SNOW_RETURN_IF(out == NULL, SNOW_ERR_ARGUMENT, "snow_render_prepare: out is NULL");
     *out = NULL;
     SNOW_RETURN_IF(grid == NULL, SNOW_ERR_ARGUMENT, "snow_render_prepare: grid is NULL");
+    SNOW_FORWARD(snow_grid_validate(grid)); /* a caller may have written any code into the arrays */
     SNOW_FORWARD(check_def(def));
     snow_render_ctx *c = calloc(1, sizeof *c);
     SNOW_RETURN_IF(c == NULL, SNOW_ERR_NOMEM, "render: out of memory");

@@ -52,6 +52,11 @@ typedef enum snow_flake_state {
 enum snow_fall_limits {
     SNOW_FALL_FLAKES_MAX = 100000000,   /* flakes per simulation */
     SNOW_FALL_VORTICES_MAX = 100000,    /* target vortex population */
+    /* Mean number of newborn vortex windows over a point of the grid box
+     * (vortices x min(1, mean window volume / box volume)): each vortex is moved by
+     * all whose window reaches it, so a step costs about vortices x this;
+     * a denser population is refused (docs/fall.md, "Cost"). */
+    SNOW_FALL_OVERLAP_MAX = 1000,
     SNOW_FALL_FIXED_MAX = 10000         /* fixed vortices */
 };
 
