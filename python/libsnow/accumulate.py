@@ -1,5 +1,5 @@
 """Accumulation (SPEC section 4): virtual snow particles dropped on a scene."""
-from ._errors import SnowValueError, check
+from ._errors import SnowValueError, check, set_field
 from ._ffi import ffi, lib
 
 _DEFAULT = lib.snow_accumulate_def_default()
@@ -28,14 +28,11 @@ def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.part
     deposited, lost, migration_limit, adhesion_time, catch_time, first_step,
     last_step.
     """
-    if not 0 <= int(seed) < 2 ** 64:
-        raise SnowValueError(f"seed = {seed} is outside the allowed range 0..2^64-1")
-    if not -2 ** 63 <= int(particles) < 2 ** 63:
-        raise SnowValueError(f"particles = {particles} is outside the allowed range 0..2147483647")
     d = lib.snow_accumulate_def_default()
-    d.tc, d.tg, d.particles, d.seed = tc, tg, int(particles), int(seed)
+    for name, value in (("tc", tc), ("tg", tg), ("particles", int(particles)), ("seed", int(seed))):
+        set_field(d, name, value, "accumulate")
     if len(wind) != 3:
-        raise ValueError(f"wind must have 3 components (east, north, up), got {len(wind)}")
+        raise SnowValueError(f"accumulate: wind must have 3 components (east, north, up), got {len(wind)}")
     d.wind = [float(w) for w in wind]
     d.reference = 1 if reference else 0
     d.ts, d.td, d.alpha, d.beta, d.ka, d.kb = ts, td, alpha, beta, ka, kb
@@ -44,7 +41,8 @@ def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.part
     d.shelter_length = shelter_length
     d.landing_fall = landing_fall
     r = ffi.new("snow_accumulate_result *")
-    check(lib.snow_accumulate(scene._ptr, ffi.new("snow_accumulate_def *", d), r))
+    with scene._use("accumulate") as grid:
+        check(lib.snow_accumulate(grid, ffi.new("snow_accumulate_def *", d), r))
     return {"deposited": r.deposited, "lost": r.lost, "migration_limit": r.migration_limit,
             "adhesion_time": r.adhesion_time, "catch_time": r.catch_time, "first_step": r.first_step,
             "last_step": r.last_step}

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._errors import SnowValueError, check
+from ._errors import SnowValueError, check, set_field
 from ._ffi import ffi, lib
 
 _DEFAULT = lib.snow_fall_def_default()
@@ -67,14 +67,15 @@ def _make_def(flakes, steps, dt, integrator, seed, mass, drag, gravity, random_f
         raise SnowValueError(f"integrator {integrator!r} is unknown (allowed: {', '.join(INTEGRATORS)})")
     if wind_profile not in PROFILES:
         raise SnowValueError(f"wind_profile {wind_profile!r} is unknown (allowed: uniform, log)")
-    d.flakes, d.steps, d.dt = flakes, steps, dt
+    for name, value in (("flakes", flakes), ("steps", steps), ("dt", dt), ("seed", seed), ("mass", mass),
+                        ("drag", drag), ("gravity", gravity), ("random_force", random_force),
+                        ("vortices", vortices)):
+        set_field(d, name, value, "fall")
     d.integrator = lib.snow_fall_integrator_parse(integrator.encode())
-    d.seed = seed
-    d.mass, d.drag, d.gravity, d.random_force = mass, drag, gravity, random_force
     d.wind = list(_vec3(wind, "wind"))
     d.wind_profile = PROFILES.index(wind_profile)
     d.roughness, d.reference_height = roughness, reference_height
-    d.vortices, d.radius_min, d.radius_max = vortices, radius_min, radius_max
+    d.radius_min, d.radius_max = radius_min, radius_max
     d.speed_min, d.speed_max, d.window = speed_min, speed_max, window
     d.decay, d.growth, d.death_speed = decay, growth, death_speed
     fixed, count = _vortex_array(fixed_vortices)
@@ -121,7 +122,10 @@ class Snowfall:
     """A snowfall simulation on a scene, stepped from Python.
 
     Takes the keyword arguments of fall(). The scene must stay unchanged
-    while the simulation lives (its solids are read at every step).
+    while the simulation lives (its solids are read at every step; each
+    advance() checks the material codes first). The simulation keeps the
+    grid alive: it still runs after scene.close(), only store() then
+    refuses. Its calls take the scene's lock (one thread at a time).
     """
 
     def __init__(self, scene, **params):
@@ -131,17 +135,25 @@ class Snowfall:
             raise TypeError(f"unknown parameters: {', '.join(sorted(unknown))}")
         args.update(params)
         self._scene = scene
+        # The grid is read at every step: hold it (not only the Scene, which
+        # close() empties) for as long as the simulation lives.
+        self._handle = scene._live_handle()
         d, keep = _make_def(**args)
         out = ffi.new("snow_fall **")
-        check(lib.snow_fall_create(scene._ptr, d, out))
+        with self._handle.use() as grid:
+            check(lib.snow_fall_create(grid, d, out))
         del keep  # create copied the fixed vortices
         self._ptr = ffi.gc(out[0], lib.snow_fall_free)
         self._steps_default = args["steps"]
 
+    def _locked(self):
+        return self._handle.use()
+
     def advance(self, steps=None):
         """Takes `steps` steps (default: the `steps` parameter)."""
         steps = self._steps_default if steps is None else steps
-        check(lib.snow_fall_advance(self._ptr, int(steps)))
+        with self._locked():
+            check(lib.snow_fall_advance(self._ptr, int(steps)))
         return self
 
     @property
@@ -154,29 +166,34 @@ class Snowfall:
 
     @property
     def position(self):
-        n = lib.snow_fall_flake_count(self._ptr)
-        return _array(lib.snow_fall_positions(self._ptr), 3 * n, "double", np.float64, (n, 3))
+        with self._locked():
+            n = lib.snow_fall_flake_count(self._ptr)
+            return _array(lib.snow_fall_positions(self._ptr), 3 * n, "double", np.float64, (n, 3))
 
     @property
     def velocity(self):
-        n = lib.snow_fall_flake_count(self._ptr)
-        return _array(lib.snow_fall_velocities(self._ptr), 3 * n, "double", np.float64, (n, 3))
+        with self._locked():
+            n = lib.snow_fall_flake_count(self._ptr)
+            return _array(lib.snow_fall_velocities(self._ptr), 3 * n, "double", np.float64, (n, 3))
 
     @property
     def state(self):
-        n = lib.snow_fall_flake_count(self._ptr)
-        return _array(lib.snow_fall_states(self._ptr), n, "uint8_t", np.uint8, (n,))
+        with self._locked():
+            n = lib.snow_fall_flake_count(self._ptr)
+            return _array(lib.snow_fall_states(self._ptr), n, "uint8_t", np.uint8, (n,))
 
     def wind(self, point):
         """Air velocity u(p) in m/s at a point (metres, scene frame)."""
         u = ffi.new("double[3]")
-        lib.snow_fall_wind(self._ptr, list(_vec3(point, "point")), u)
+        with self._locked():
+            lib.snow_fall_wind(self._ptr, list(_vec3(point, "point")), u)
         return np.array(list(u))
 
     def vortices(self):
-        count = lib.snow_fall_vortices(self._ptr, ffi.NULL, 0)
-        buf = ffi.new("snow_vortex[]", max(count, 1))
-        lib.snow_fall_vortices(self._ptr, buf, count)
+        with self._locked():
+            count = lib.snow_fall_vortices(self._ptr, ffi.NULL, 0)
+            buf = ffi.new("snow_vortex[]", max(count, 1))
+            lib.snow_fall_vortices(self._ptr, buf, count)
         return {
             "centre": np.array([list(buf[i].centre) for i in range(count)]).reshape(count, 3),
             "axis": np.array([list(buf[i].axis) for i in range(count)]).reshape(count, 3),
@@ -186,6 +203,10 @@ class Snowfall:
         }
 
     def result(self):
+        with self._locked():
+            return self._result()
+
+    def _result(self):
         m = lib.snow_fall_landing_count(self._ptr)
         var, drift = ffi.new("double *"), ffi.new("double *")
         lib.snow_fall_summary(self._ptr, var, drift)
@@ -199,7 +220,8 @@ class Snowfall:
 
     def store(self, wall_time_s=0.0):
         """Writes /flakes, /landings, /vortices, the history entry and the clock into the scene."""
-        check(lib.snow_fall_store(self._ptr, self._scene._ptr, float(wall_time_s)))
+        with self._locked(), self._scene._use("fall") as grid:
+            check(lib.snow_fall_store(self._ptr, grid, float(wall_time_s)))
 
 
 def fall(scene, *, flakes=_DEFAULT.flakes, steps=_DEFAULT.steps, dt=_DEFAULT.dt,

@@ -12,7 +12,7 @@ is applied first, then the keywords given.
 """
 import inspect
 
-from ._errors import SnowValueError, check
+from ._errors import SnowStateError, SnowValueError, check, set_field
 from ._ffi import ffi, lib
 
 # def fields a caller may set, in header order (progress and cookie are not parameters).
@@ -59,7 +59,7 @@ def _make_def(preset, params):
     for name, value in params.items():
         if name not in PARAMETERS:
             raise SnowValueError(f"melt: unknown parameter '{name}' (allowed: {', '.join(PARAMETERS)})")
-        setattr(d, name, value)
+        set_field(d, name, value, "melt")
     return d
 
 
@@ -75,19 +75,32 @@ def melt(scene, preset=None, *, on_step=None, **params):
     (initial_snow, melted, lost, remaining, ...).
 
     on_step(step, scene): called after every step (step counts from 1);
-    returning True stops early (the history is still recorded)."""
+    returning True stops early (the history is still recorded). It may read
+    and write the scene's arrays (the next step checks the material codes and
+    temperatures and names a bad one) but not start another stage on it;
+    closing the scene in it stops the melt with SnowStateError."""
     d = _make_def(preset, params)
     out = ffi.new("snow_melt **")
-    check(lib.snow_melt_create(scene._ptr, d, out))
-    m = ffi.gc(out[0], lib.snow_melt_free)
-    for step in range(1, d.steps + 1):
-        check(lib.snow_melt_step(m))
-        if on_step is not None:
-            check(lib.snow_melt_sync(m))
-            if on_step(step, scene):
-                break
-    check(lib.snow_melt_record(m))
-    return _profile(m)
+    handle = scene._live_handle()  # keeps the grid alive, whatever the callback does
+    with handle.use("melt") as grid:
+        check(lib.snow_melt_create(grid, d, out))
+        m = ffi.gc(out[0], lib.snow_melt_free)
+        try:
+            for step in range(1, d.steps + 1):
+                check(lib.snow_melt_step(m))
+                if on_step is not None:
+                    check(lib.snow_melt_sync(m))
+                    stop = on_step(step, scene)
+                    if scene._handle is not handle:
+                        raise SnowStateError(f"melt: the on_step callback closed the scene at step {step}")
+                    if stop:
+                        break
+            # The last callback's writes are checked here, not by a next step.
+            check(lib.snow_grid_validate(grid))
+            check(lib.snow_melt_record(m))
+            return _profile(m)
+        finally:
+            ffi.release(m)
 
 
 melt.__signature__ = inspect.Signature(

@@ -1,19 +1,51 @@
-"""Scene: a voxel grid owned by the C library, seen from numpy without copies."""
+"""Scene: a voxel grid owned by the C library, seen from numpy without copies.
+
+Lifetime and threads (docs/api.md, "Python: lifetime, validation, threads"):
+the grid is freed when the Scene, every numpy view of it and every object
+using it (a Snowfall, a running melt) are gone; calls on one Scene take its
+lock, so threads sharing a Scene run one call at a time.
+"""
+import contextlib
 import os
+import threading
 
 import numpy as np
 
-from ._errors import SnowValueError, check
+from ._errors import SnowStateError, SnowValueError, check
 from ._ffi import ffi, lib
 
 AIR, SNOW, OBJECT, GROUND = lib.SNOW_AIR, lib.SNOW_SNOW, lib.SNOW_OBJECT, lib.SNOW_GROUND
 
 
 class _Handle:
-    """Owns one snow_grid*; freed when the Scene and every view of it are gone."""
+    """Owns one snow_grid*; freed when the Scene, every view of it and every
+    object holding this handle are gone.
+
+    `lock` serialises the C calls on the grid (reentrant, so a callback may
+    read the scene it was given); `stage` names the stage that runs on the
+    grid, so that a second one started from its callback is refused instead
+    of changing the grid under it."""
 
     def __init__(self, ptr):
         self.ptr = ffi.gc(ptr, lib.snow_grid_free)
+        self.lock = threading.RLock()
+        self.stage = None
+
+    @contextlib.contextmanager
+    def use(self, stage=None):
+        """Holds the lock; with `stage`, marks the grid busy with that stage."""
+        with self.lock:
+            if stage is not None and self.stage is not None:
+                raise SnowStateError(
+                    f"{stage}: the scene is busy with {self.stage}, which called back into it; "
+                    f"run {stage} after {self.stage} returns, or on scene.copy()")
+            if stage is not None:
+                self.stage = stage
+            try:
+                yield self.ptr
+            finally:
+                if stage is not None:
+                    self.stage = None
 
 
 class _View:
@@ -27,6 +59,10 @@ class _View:
             "typestr": typestr,
             "version": 3,
         }
+
+
+def _text(pointer):
+    return ffi.string(pointer).decode("utf-8", "replace")
 
 
 def _fspath(path):
@@ -44,6 +80,16 @@ def _new_grid(shape, voxel_size, origin):
     return out[0]
 
 
+def _origin(origin):
+    try:
+        o = tuple(float(v) for v in origin)
+    except TypeError:
+        raise SnowValueError(f"origin {origin!r} must be 3 numbers (x, y, z) in metres") from None
+    if len(o) != 3:
+        raise SnowValueError(f"origin must have 3 components (x, y, z) in metres, got {len(o)}")
+    return o
+
+
 def _require(array, dtype, shape, name):
     array = np.asarray(array)
     if array.dtype != dtype:
@@ -58,6 +104,8 @@ class Scene:
 
     `material`, `temperature` and `deposit_step` are numpy views of the C
     arrays, indexed [z, y, x]: writes go straight through, nothing is copied.
+    Every stage, copy() and save() first checks what such writes may have
+    broken (material codes 0..3, finite temperatures) and names the array.
     """
 
     def __init__(self, ptr):
@@ -88,7 +136,7 @@ class Scene:
         material = _require(material, np.uint8, None, "material")
         if material.ndim != 3:
             raise SnowValueError(f"material: rank {material.ndim}, expected 3 ([nz, ny, nx])")
-        scene = cls(_new_grid(material.shape, voxel_size, origin))
+        scene = cls(_new_grid(material.shape, voxel_size, _origin(origin)))
         scene.material[...] = material
         if temperature is not None:
             temperature = _require(temperature, np.float32, material.shape, "temperature")
@@ -105,23 +153,42 @@ class Scene:
         return scene
 
     def save(self, path):
-        check(lib.snow_grid_save(self._ptr, _fspath(path)))
+        with self._use() as ptr:
+            check(lib.snow_grid_save(ptr, _fspath(path)))
 
     def copy(self):
         out = ffi.new("snow_grid **")
-        check(lib.snow_grid_clone(self._ptr, out))
+        with self._use() as ptr:
+            check(lib.snow_grid_clone(ptr, out))
         return Scene(out[0])
 
     def close(self):
-        """Lets go of the grid; its memory is freed once no view of it remains."""
-        self._handle = None
+        """Lets go of the grid; its memory is freed once no view of it and no
+        object using it (a Snowfall, a running melt) remains. A call running
+        in another thread finishes first. Every later call raises
+        SnowValueError."""
+        handle = self._handle
+        if handle is None:
+            return
+        with handle.lock:
+            self._handle = None
 
     # ---- arrays
+    def _live_handle(self):
+        handle = self._handle
+        if handle is None:
+            # ValueError, as for an operation on a closed Python file.
+            raise SnowValueError("the scene was closed")
+        return handle
+
+    def _use(self, stage=None):
+        """`with scene._use("melt") as ptr:` holds the scene's lock (and,
+        with a stage, marks it busy) and keeps the grid alive for the block."""
+        return self._live_handle().use(stage)
+
     @property
     def _ptr(self):
-        if self._handle is None:
-            raise SnowValueError("the scene was closed")
-        return self._handle.ptr
+        return self._live_handle().ptr
 
     def _view(self, pointer, typestr):
         if pointer == ffi.NULL:
@@ -144,11 +211,13 @@ class Scene:
         return self._view(lib.snow_grid_deposit_step(self._ptr), "<u4")
 
     def add_temperature(self, fill=0.0):
-        check(lib.snow_grid_add_temperature(self._ptr, fill))
+        with self._use() as ptr:
+            check(lib.snow_grid_add_temperature(ptr, fill))
         return self.temperature
 
     def add_deposit_step(self):
-        check(lib.snow_grid_add_deposit_step(self._ptr))
+        with self._use() as ptr:
+            check(lib.snow_grid_add_deposit_step(ptr))
         return self.deposit_step
 
     # ---- geometry and clock
@@ -174,7 +243,8 @@ class Scene:
 
     @time.setter
     def time(self, value):
-        check(lib.snow_grid_set_clock(self._ptr, value, self.step))
+        with self._use() as ptr:
+            check(lib.snow_grid_set_clock(ptr, value, lib.snow_grid_step(ptr)))
 
     @property
     def step(self):
@@ -182,34 +252,41 @@ class Scene:
 
     @step.setter
     def step(self, value):
-        check(lib.snow_grid_set_clock(self._ptr, self.time, value))
+        with self._use() as ptr:
+            check(lib.snow_grid_set_clock(ptr, lib.snow_grid_time(ptr), value))
 
     def counts(self):
-        """Voxels per material: {'air': n, 'snow': n, 'object': n, 'ground': n}."""
+        """Voxels per material: {'air': n, 'snow': n, 'object': n, 'ground': n}.
+        Raises SnowFormatError if a code outside 0..3 was written through the view."""
         c = ffi.new("int64_t[4]")
-        lib.snow_grid_count_materials(self._ptr, c)
+        with self._use() as ptr:
+            check(lib.snow_grid_validate(ptr))
+            lib.snow_grid_count_materials(ptr, c)
         return dict(zip(("air", "snow", "object", "ground"), (int(v) for v in c)))
 
     @property
     def history(self):
-        """[(name, {key: value})] in the order the stages ran."""
+        """[(name, {key: value})] in the order the stages ran. Names, keys and
+        strings that are not UTF-8 (a file may hold any bytes) are decoded
+        with U+FFFD for each bad byte."""
         entries = []
-        for i in range(lib.snow_grid_history_count(self._ptr)):
-            e = lib.snow_grid_history_entry(self._ptr, i)
-            attrs = {}
-            for k in range(lib.snow_history_attr_count(e)):
-                key = ffi.string(lib.snow_history_attr_key(e, k)).decode()
-                kind = lib.snow_history_attr_type(e, k)
-                if kind == lib.SNOW_ATTR_INT:
-                    attrs[key] = int(lib.snow_history_attr_int(e, k))
-                elif kind == lib.SNOW_ATTR_STRING:
-                    attrs[key] = ffi.string(lib.snow_history_attr_string(e, k)).decode()
-                else:
-                    n = lib.snow_history_attr_doubles(e, k, ffi.NULL, 0)
-                    buf = ffi.new("double[]", n)
-                    lib.snow_history_attr_doubles(e, k, buf, n)
-                    attrs[key] = buf[0] if n == 1 else list(buf)
-            entries.append((ffi.string(lib.snow_history_name(e)).decode(), attrs))
+        with self._use() as ptr:
+            for i in range(lib.snow_grid_history_count(ptr)):
+                e = lib.snow_grid_history_entry(ptr, i)
+                attrs = {}
+                for k in range(lib.snow_history_attr_count(e)):
+                    key = _text(lib.snow_history_attr_key(e, k))
+                    kind = lib.snow_history_attr_type(e, k)
+                    if kind == lib.SNOW_ATTR_INT:
+                        attrs[key] = int(lib.snow_history_attr_int(e, k))
+                    elif kind == lib.SNOW_ATTR_STRING:
+                        attrs[key] = _text(lib.snow_history_attr_string(e, k))
+                    else:
+                        n = lib.snow_history_attr_doubles(e, k, ffi.NULL, 0)
+                        buf = ffi.new("double[]", n)
+                        lib.snow_history_attr_doubles(e, k, buf, n)
+                        attrs[key] = buf[0] if n == 1 else list(buf)
+                entries.append((_text(lib.snow_history_name(e)), attrs))
         return entries
 
     def preview(self, path, **kwargs):
