@@ -1,4 +1,5 @@
 /* Flag parsing, exit codes and progress for snowtool. */
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -81,18 +82,30 @@ static int parse_double(const char *cmd, const cli_flag *f, const char *text, do
     return EXIT_OK;
 }
 
+int cli_parse_list(const char *text, int count, double *out)
+{
+    /* Reads in place, so no length limit cuts a value; an empty field, a
+     * leading or trailing comma or a space fails strtod or the separator. */
+    const char *p = text;
+    for (int k = 0; k < count; ++k) {
+        char *end;
+        errno = 0;
+        double v = strtod(p, &end);
+        if (end == p || errno == ERANGE || !isfinite(v) || isspace((unsigned char)*p)) return 0;
+        out[k] = v;
+        p = end;
+        if (k + 1 < count) {
+            if (*p != ',') return 0;
+            ++p;
+        }
+    }
+    return *p == '\0';
+}
+
 static int parse_vec3(const char *cmd, const cli_flag *f, const char *text, double out[3])
 {
-    char buf[256];
     double v[3];
-    snprintf(buf, sizeof buf, "%s", text);
-    char *save = NULL, *tok = strtok_r(buf, ",", &save);
-    int n = 0;
-    while (tok != NULL && n < 3 && parse_double_text(tok, &v[n])) {
-        ++n;
-        tok = strtok_r(NULL, ",", &save);
-    }
-    if (n != 3 || tok != NULL) {
+    if (!cli_parse_list(text, 3, v)) {
         fprintf(stderr, "snowtool %s: %s '%s' must be three finite numbers x,y,z\n", cmd, f->name, text);
         return EXIT_USAGE;
     }

@@ -50,6 +50,10 @@ typedef struct cli_common {
 int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common);
 void cli_print_help(const cli_command *cmd);
 
+/* "a,b[,c]": exactly `count` finite numbers separated by single commas,
+ * nothing else (no empty field, no space, any length). 1 if so. */
+int cli_parse_list(const char *text, int count, double *out);
+
 /* Exit code for a library failure: file problems -> 3, bad values -> 2, else 1. */
 int cli_exit_code(snow_status status);
 

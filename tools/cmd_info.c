@@ -71,6 +71,10 @@ int cmd_info(int argc, char **argv)
             return EXIT_RUNTIME;
         }
     }
+    if (common.quiet) { /* "nothing but errors": the exit code says whether the file is valid */
+        snow_grid_free(grid);
+        return EXIT_OK;
+    }
 
     int nx, ny, nz;
     snow_grid_shape(grid, &nx, &ny, &nz);

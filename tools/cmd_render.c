@@ -17,25 +17,6 @@
 
 enum { COMMENT_MAX = 4096 };
 
-/* "a,b[,c]": exactly `count` finite numbers. */
-static int parse_list(const char *text, int count, double *out)
-{
-    const char *p = text;
-    for (int k = 0; k < count; ++k) {
-        char *end;
-        errno = 0;
-        double v = strtod(p, &end);
-        if (end == p || errno == ERANGE || !isfinite(v)) return 0;
-        out[k] = v;
-        p = end;
-        if (k + 1 < count) {
-            if (*p != ',') return 0;
-            ++p;
-        }
-    }
-    return *p == '\0';
-}
-
 static int name_index(const char *value, const char *const *names, int count)
 {
     for (int i = 0; i < count; ++i)
@@ -125,8 +106,8 @@ static int render_one(const char *input, const char *output, snow_render_def *de
             snow_grid_free(grid);
             return cli_report("render", st);
         }
-        if (opt->camera) parse_list(opt->camera, 3, def->camera.position);
-        if (opt->look_at) parse_list(opt->look_at, 3, def->camera.look_at);
+        if (opt->camera) cli_parse_list(opt->camera, 3, def->camera.position);
+        if (opt->look_at) cli_parse_list(opt->look_at, 3, def->camera.look_at);
         *camera_fixed = opt->sequence != NULL;
     }
     const char *sun_source = "--sun";
@@ -263,16 +244,16 @@ int cmd_render(int argc, char **argv)
         return EXIT_USAGE;
     }
     double v[3];
-    if (opt.camera && !parse_list(opt.camera, 3, v)) {
+    if (opt.camera && !cli_parse_list(opt.camera, 3, v)) {
         fprintf(stderr, "snowtool render: --camera '%s' must be three finite numbers x,y,z (m)\n", opt.camera);
         return EXIT_USAGE;
     }
-    if (opt.look_at && !parse_list(opt.look_at, 3, v)) {
+    if (opt.look_at && !cli_parse_list(opt.look_at, 3, v)) {
         fprintf(stderr, "snowtool render: --look-at '%s' must be three finite numbers x,y,z (m)\n", opt.look_at);
         return EXIT_USAGE;
     }
     if (opt.sun) {
-        if (!parse_list(opt.sun, 2, v) || v[0] < -360 || v[0] > 360 || v[1] < -90 || v[1] > 90) {
+        if (!cli_parse_list(opt.sun, 2, v) || v[0] < -360 || v[0] > 360 || v[1] < -90 || v[1] > 90) {
             fprintf(stderr,
                     "snowtool render: --sun '%s' must be azimuth,elevation in degrees (allowed -360..360, -90..90)\n",
                     opt.sun);
