@@ -246,3 +246,39 @@ def test_close_from_another_thread_waits_for_the_running_call():
     gc.collect()
     with pytest.raises(ValueError, match="closed"):
         s.counts()
+
+
+# ---- 10, 12: snowtool list values and info --quiet
+
+
+@pytest.fixture(scope="module")
+def small_scene(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cli") / "post.h5"
+    libsnow.Scene.builtin("post", size=12, snow_depth=1).save(path)
+    return path
+
+
+@pytest.mark.parametrize("wind", ["1,,2,3", ",1,2,3", "1,2,3,", "1,2", "1,2,3,4", "1, 2,3", "",
+                                  "0,0," + "0" * 260 + "1,"])
+def test_wind_lists_are_parsed_exactly(snowtool, small_scene, tmp_path, wind):
+    proc = snowtool("fall", small_scene, tmp_path / "o.h5", "--flakes", 5, "--steps", 1, f"--wind={wind}")
+    assert proc.returncode == 2, proc.stderr
+    assert "--wind" in proc.stderr and "three finite numbers" in proc.stderr
+    assert not (tmp_path / "o.h5").exists()
+
+
+def test_a_long_wind_value_is_read_whole(snowtool, small_scene, tmp_path):
+    out = tmp_path / "o.h5"
+    snowtool("fall", small_scene, out, "--flakes", 5, "--steps", 1, "--vortices", 0, "--wind",
+             "0,0," + "0" * 260 + "1", "--quiet", check=0)
+    fall = [attrs for name, attrs in libsnow.Scene.load(out).history if name.endswith("fall")][0]
+    assert fall["wind"] == [0.0, 0.0, 1.0]                   # not cut to 0,0,0
+
+
+def test_info_quiet_prints_nothing_and_still_checks(snowtool, small_scene, tmp_path):
+    proc = snowtool("info", small_scene, "--quiet", check=0)
+    assert proc.stdout == "" and proc.stderr == ""
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(b"not a scene")
+    proc = snowtool("info", bad, "--quiet", check=3)
+    assert proc.stdout == "" and "bad.h5" in proc.stderr
