@@ -5,7 +5,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <omp.h>
+
 #include "fall_internal.h"
+
+/* Vortex blocks below which the advection stays on one thread. */
+enum { ADVECT_PARALLEL_BLOCKS = 8 };
 
 /* Tries to find a free voxel for a new vortex before giving up on it. */
 enum { BIRTH_TRIES = 32 };
@@ -274,6 +279,15 @@ void fall_field_eval(const fall_field *f, double x, double y, double z, int skip
     }
 }
 
+/* Candidate lists up to this long are insertion-sorted. */
+enum { SHORT_LIST = 64 };
+
+static int ascending(const void *a, const void *b)
+{
+    int x = *(const int *)a, y = *(const int *)b;
+    return (x > y) - (x < y);
+}
+
 void fall_field_eval_block(const fall_field *f, fall_scratch *s, int count, const double *x, const double *y,
                            const double *z, double *ux, double *uy, double *uz)
 {
@@ -295,8 +309,17 @@ void fall_field_eval_block(const fall_field *f, fall_scratch *s, int count, cons
                 s->candidates[nc++] = v;
             }
         }
-    /* Ascending vortex order, as in fall_field_eval: the same sum. */
-    if (ncell > 1)
+    /* Ascending vortex order, as in fall_field_eval: the same sum. The
+     * lists of several cells are each ascending; a long merged list is
+     * re-read from the stamps in index order (O(count)) or sorted, never
+     * insertion-sorted (quadratic where every cell holds most vortices). */
+    if (ncell > 1 && nc > SHORT_LIST && 4 * (int64_t)nc >= f->count) {
+        nc = 0;
+        for (int v = 0; v < f->count; ++v)
+            if (s->stamp[v] == s->mark) s->candidates[nc++] = v;
+    } else if (ncell > 1 && nc > SHORT_LIST) {
+        qsort(s->candidates, (size_t)nc, sizeof *s->candidates, ascending);
+    } else if (ncell > 1)
         for (int a = 1; a < nc; ++a) {
             int v = s->candidates[a], b = a - 1;
             while (b >= 0 && s->candidates[b] > v) {
@@ -320,6 +343,66 @@ void fall_field_eval_block(const fall_field *f, fall_scratch *s, int count, cons
         for (int i = 0; i < count; ++i)
             rankine(x[i] - cx, y[i] - cy, z[i] - cz, ax, ay, az, r2, w2, inv_w2, omega_r2, &ux[i], &uy[i], &uz[i]);
     }
+}
+
+/* Step 3's velocities: the field of the others at every moving centre
+ * (fixed_count..count-1) into vel[3 * (i - fixed_count)]. The centres are
+ * taken in hash-cell order, FALL_BLOCK at a time, through the flakes' block
+ * kernel, so a block shares one candidate list and the inner loop runs over
+ * its centres. A vortex's own term is exactly +-0 there (q = 0 gives a zero
+ * cross product), and so is every candidate whose window misses the point,
+ * so each sum is the scalar lookup's, in the same ascending order: bitwise
+ * the same velocities, on any thread count (each centre is one thread's). */
+static snow_status advect(fall_field *f, const snow_fall *sim, double *vel)
+{
+    int first = f->fixed_count, moving = f->count - first;
+    if (f->plain_advection || moving < FALL_BLOCK) {
+        for (int i = first; i < f->count; ++i)
+            fall_field_eval(f, f->cx[i], f->cy[i], f->cz[i], i, &vel[3 * (i - first)]);
+        return SNOW_OK;
+    }
+    int cells = f->n[0] * f->n[1] * f->n[2];
+    int *start = calloc((size_t)cells + 1, sizeof *start);
+    int *order = malloc((size_t)moving * sizeof *order);
+    int *cell = malloc((size_t)moving * sizeof *cell);
+    if (start == NULL || order == NULL || cell == NULL) {
+        free(start);
+        free(order);
+        free(cell);
+        return snow_fail(SNOW_ERR_NOMEM, "fall: out of memory moving %d vortices", moving);
+    }
+    /* Counting sort by cell (stable: ascending index within a cell). */
+    for (int k = 0; k < moving; ++k) {
+        int i = first + k;
+        cell[k] = fall_field_cell(f, f->cx[i], f->cy[i], f->cz[i]);
+        start[cell[k] + 1]++;
+    }
+    for (int c = 0; c < cells; ++c) start[c + 1] += start[c];
+    for (int k = 0; k < moving; ++k) order[start[cell[k]]++] = first + k;
+    free(start);
+    free(cell);
+    int blocks = (moving + FALL_BLOCK - 1) / FALL_BLOCK;
+    int threads = omp_get_max_threads() < sim->threads ? omp_get_max_threads() : sim->threads;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (blocks >= ADVECT_PARALLEL_BLOCKS)
+    for (int b = 0; b < blocks; ++b) {
+        int lo = b * FALL_BLOCK, count = moving - lo < FALL_BLOCK ? moving - lo : FALL_BLOCK;
+        double x[FALL_BLOCK], y[FALL_BLOCK], z[FALL_BLOCK], ux[FALL_BLOCK], uy[FALL_BLOCK], uz[FALL_BLOCK];
+        for (int k = 0; k < count; ++k) {
+            int i = order[lo + k];
+            x[k] = f->cx[i];
+            y[k] = f->cy[i];
+            z[k] = f->cz[i];
+        }
+        fall_field_eval_block(f, &sim->scratch[omp_get_thread_num()], count, x, y, z, ux, uy, uz);
+        for (int k = 0; k < count; ++k) {
+            double *u = &vel[3 * (order[lo + k] - first)];
+            u[0] = ux[k];
+            u[1] = uy[k];
+            u[2] = uz[k];
+        }
+    }
+    free(order);
+    return SNOW_OK;
 }
 
 /* Step 4: a centre that would enter a solid voxel is mirrored at the face it
@@ -366,8 +449,11 @@ snow_status fall_field_update(fall_field *f, const snow_fall *sim, double dt)
     if (moving > 0) {
         double *vel = malloc((size_t)moving * 3 * sizeof(double));
         SNOW_RETURN_IF(vel == NULL, SNOW_ERR_NOMEM, "fall: out of memory moving %d vortices", moving);
-        for (int i = f->fixed_count; i < f->count; ++i)
-            fall_field_eval(f, f->cx[i], f->cy[i], f->cz[i], i, &vel[3 * (i - f->fixed_count)]);
+        snow_status rc = advect(f, sim, vel);
+        if (rc != SNOW_OK) {
+            free(vel);
+            return rc;
+        }
         kept = f->fixed_count;
         for (int i = f->fixed_count; i < f->count; ++i) {
             const double *u = &vel[3 * (i - f->fixed_count)];

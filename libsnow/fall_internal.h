@@ -51,6 +51,10 @@ typedef struct fall_field {
     int *cell_items;          /* [cell_start[cells]] */
     int item_capacity;
     int64_t births;           /* vortices born so far (their RNG stream) */
+    /* 1: move the vortices with the per-vortex scalar lookup (the path
+     * before the block kernel; the same result bitwise). Only tests and
+     * bench/fall set it, to measure one against the other. */
+    int plain_advection;
 } fall_field;
 
 /* A landing or loss during a step: flake id and slot. */
