@@ -347,9 +347,9 @@ void fall_field_eval_block(const fall_field *f, fall_scratch *s, int count, cons
 
 /* Step 3's velocities: the field of the others at every moving centre
  * (fixed_count..count-1) into vel[3 * (i - fixed_count)]. The centres are
- * taken in hash-cell order, FALL_BLOCK at a time, through the flakes' block
- * kernel, so a block shares one candidate list and the inner loop runs over
- * its centres. A vortex's own term is exactly +-0 there (q = 0 gives a zero
+ * grouped by hash cell, up to FALL_BLOCK at a time, through the flakes'
+ * block kernel, so a block shares one candidate list and the inner loop runs
+ * over its centres. A vortex's own term is exactly +-0 there (q = 0 gives a zero
  * cross product), and so is every candidate whose window misses the point,
  * so each sum is the scalar lookup's, in the same ascending order: bitwise
  * the same velocities, on any thread count (each centre is one thread's). */
@@ -371,21 +371,35 @@ static snow_status advect(fall_field *f, const snow_fall *sim, double *vel)
         free(cell);
         return snow_fail(SNOW_ERR_NOMEM, "fall: out of memory moving %d vortices", moving);
     }
-    /* Counting sort by cell (stable: ascending index within a cell). */
+    /* Counting sort by cell (stable: ascending index within a cell); a
+     * block is up to FALL_BLOCK centres of one cell, so its candidate list
+     * is exactly that cell's (no merge): the scalar lookup's work, with
+     * the list read once per block and the centres as the SIMD loop. */
     for (int k = 0; k < moving; ++k) {
         int i = first + k;
         cell[k] = fall_field_cell(f, f->cx[i], f->cy[i], f->cz[i]);
         start[cell[k] + 1]++;
     }
     for (int c = 0; c < cells; ++c) start[c + 1] += start[c];
+    int blocks = 0;
+    for (int c = 0; c < cells; ++c) blocks += (start[c + 1] - start[c] + FALL_BLOCK - 1) / FALL_BLOCK;
+    int *block_first = malloc((size_t)blocks * sizeof *block_first);
+    if (block_first == NULL) {
+        free(start);
+        free(order);
+        free(cell);
+        return snow_fail(SNOW_ERR_NOMEM, "fall: out of memory moving %d vortices", moving);
+    }
+    for (int c = 0, b = 0; c < cells; ++c)
+        for (int k = start[c]; k < start[c + 1]; k += FALL_BLOCK) block_first[b++] = k;
     for (int k = 0; k < moving; ++k) order[start[cell[k]]++] = first + k;
-    free(start);
-    free(cell);
-    int blocks = (moving + FALL_BLOCK - 1) / FALL_BLOCK;
+    /* start[c] is now the end of cell c: the end of a block is the nearer
+     * of its first + FALL_BLOCK and its cell's end. */
     int threads = omp_get_max_threads() < sim->threads ? omp_get_max_threads() : sim->threads;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (blocks >= ADVECT_PARALLEL_BLOCKS)
+#pragma omp parallel for schedule(dynamic, 4) num_threads(threads) if (blocks >= ADVECT_PARALLEL_BLOCKS)
     for (int b = 0; b < blocks; ++b) {
-        int lo = b * FALL_BLOCK, count = moving - lo < FALL_BLOCK ? moving - lo : FALL_BLOCK;
+        int lo = block_first[b], cell_end = start[cell[order[lo] - first]];
+        int count = cell_end - lo < FALL_BLOCK ? cell_end - lo : FALL_BLOCK;
         double x[FALL_BLOCK], y[FALL_BLOCK], z[FALL_BLOCK], ux[FALL_BLOCK], uy[FALL_BLOCK], uz[FALL_BLOCK];
         for (int k = 0; k < count; ++k) {
             int i = order[lo + k];
@@ -401,6 +415,9 @@ static snow_status advect(fall_field *f, const snow_fall *sim, double *vel)
             u[2] = uz[k];
         }
     }
+    free(block_first);
+    free(start);
+    free(cell);
     free(order);
     return SNOW_OK;
 }
