@@ -35,6 +35,7 @@ if get_option('python')
 endif
 if get_option('tests')
   subdir('tests')
+  subdir('bench/fall')
 endif
 subdir('examples')
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from ._errors import SnowValueError, check
 from ._ffi import ffi, lib
+from .scene import holds_scene
 
 _M = lib.snow_flake_model_def_default()
 _T = lib.snow_flake_texel_def_default()
@@ -248,6 +249,7 @@ def render_flakes(positions, *, camera, look_at, fov=40.0, width=640, height=480
     return out
 
 
+@holds_scene
 def depth(scene, *, camera, look_at, fov=40.0, width=640, height=480):
     """(height, width) float32 distance (m) from the camera to the first
     voxel of `scene` that is not AIR along each pixel-centre ray (inf where
@@ -268,6 +270,7 @@ def _grid_texel(fdef):
     return obj
 
 
+@holds_scene
 def render_scene_flakes(scene, *, view="iso", width=_V.camera.width, height=_V.camera.height, fov=_V.camera.fov, camera=None, look_at=None, sun=None,
                         background=None, tc=_G.tc, tg=_G.tg, radius=_G.radius, radius_spread=_G.radius_spread,
                         shutter=_G.shutter, spp=_G.spp, impostor=bool(_G.impostor),

@@ -16,6 +16,7 @@ import numpy as np
 from ._errors import SnowValueError, check
 from ._ffi import ffi, lib
 from .preview import montage
+from .scene import holds_scene
 
 _D = lib.snow_render_def_default()
 _F = lib.snow_flake_grid_def_default()
@@ -82,6 +83,7 @@ def render_def(scene, *, width=_D.camera.width, height=_D.camera.height, view="i
     return _make_def(scene, width, height, view, camera, look_at, fov, sun, quality, None, None, _default_options())
 
 
+@holds_scene
 def render(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso", camera=None, look_at=None,
            fov=_D.camera.fov, sun=None, quality="draft", spp=None, step=None,
            sky_directions=_D.sky_directions, optical_depth=_D.optical_depth, albedo=_D.albedo, g=_D.g,
@@ -153,6 +155,7 @@ def flake_grid_def(*, tc=_F.tc, tg=_F.tg, radius=_F.radius, radius_spread=_F.rad
     return f
 
 
+@holds_scene
 def draw_flakes(scene, rdef, fdef, rgb, stats=None):
     """Composites the falling /flakes of `scene` over `rgb` ((h, w, 3) uint8,
     the picture through ``rdef.camera``) in place with

@@ -6,6 +6,7 @@ using it (a Snowfall, a running melt) are gone; calls on one Scene take its
 lock, so threads sharing a Scene run one call at a time.
 """
 import contextlib
+import functools
 import os
 import threading
 
@@ -59,6 +60,17 @@ class _View:
             "typestr": typestr,
             "version": 3,
         }
+
+
+def holds_scene(function):
+    """Decorator: `function(scene, ...)` runs holding the scene's lock (the
+    threading contract of a Scene, docs/api.md), which also keeps its grid
+    alive for the call."""
+    @functools.wraps(function)
+    def locked(scene, *args, **kwargs):
+        with scene._use():
+            return function(scene, *args, **kwargs)
+    return locked
 
 
 def _text(pointer):
