@@ -9,8 +9,9 @@
 
 #include "fall_internal.h"
 
-/* Vortex blocks below which the advection stays on one thread. */
-enum { ADVECT_PARALLEL_BLOCKS = 8 };
+/* Moving vortices below which the advection stays on one thread (waking
+ * the team costs more than a sparse field's few thousand lookups). */
+enum { ADVECT_PARALLEL_VORTICES = 2048 };
 
 /* Tries to find a free voxel for a new vortex before giving up on it. */
 enum { BIRTH_TRIES = 32 };
@@ -396,7 +397,7 @@ static snow_status advect(fall_field *f, const snow_fall *sim, double *vel)
     /* start[c] is now the end of cell c: the end of a block is the nearer
      * of its first + FALL_BLOCK and its cell's end. */
     int threads = omp_get_max_threads() < sim->threads ? omp_get_max_threads() : sim->threads;
-#pragma omp parallel for schedule(dynamic, 4) num_threads(threads) if (blocks >= ADVECT_PARALLEL_BLOCKS)
+#pragma omp parallel for schedule(dynamic, 4) num_threads(threads) if (moving >= ADVECT_PARALLEL_VORTICES)
     for (int b = 0; b < blocks; ++b) {
         int lo = block_first[b], cell_end = start[cell[order[lo] - first]];
         int count = cell_end - lo < FALL_BLOCK ? cell_end - lo : FALL_BLOCK;

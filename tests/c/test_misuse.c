@@ -114,7 +114,7 @@ static snow_fall *dense_storm(const snow_grid *g, int threads, int plain)
     snow_fall_def d = snow_fall_def_default();
     ck_assert_int_eq(snow_fall_def_preset(&d, "storm"), SNOW_OK);
     d.flakes = 64;
-    d.vortices = 600; /* 19 blocks: the parallel path */
+    d.vortices = 2400; /* above ADVECT_PARALLEL_VORTICES: the parallel path */
     d.seed = 11;
     snow_fall *sim = NULL;
     ck_assert_msg(snow_fall_create(g, &d, &sim) == SNOW_OK, "%s", snow_last_error());
@@ -133,9 +133,9 @@ static void same_vortices(const fall_field *a, const fall_field *b)
 
 START_TEST(block_advection_equals_the_per_vortex_lookup_bitwise)
 {
-    snow_grid *g = test_scene_new("lantern", 48, 0);
+    snow_grid *g = test_scene_new("lantern", 96, 0); /* 1.92 m: 2400 storm vortices overlap ~330-fold */
     snow_fall *plain = dense_storm(g, 1, 1), *one = dense_storm(g, 1, 0), *two = dense_storm(g, 2, 0);
-    ck_assert_int_gt(plain->field.count, 500); /* most survive six steps: the moves are compared */
+    ck_assert_int_gt(plain->field.count, 2100); /* most survive six steps: the moves are compared */
     same_vortices(&plain->field, &one->field);
     same_vortices(&plain->field, &two->field);
     size_t n = 3 * (size_t)plain->n * sizeof(double);
