@@ -16,16 +16,15 @@
 #include "snow/fall.h"
 #include "snow/scene.h"
 
-static double seconds_per_step(snow_fall *sim, int plain, int steps)
+static double one_step(snow_fall *sim, int plain)
 {
     sim->field.plain_advection = plain;
     double t0 = omp_get_wtime();
-    for (int s = 0; s < steps; ++s)
-        if (fall_field_update(&sim->field, sim, sim->def.dt) != SNOW_OK) {
-            fprintf(stderr, "bench_vortex: %s\n", snow_last_error());
-            exit(1);
-        }
-    return (omp_get_wtime() - t0) / steps;
+    if (fall_field_update(&sim->field, sim, sim->def.dt) != SNOW_OK) {
+        fprintf(stderr, "bench_vortex: %s\n", snow_last_error());
+        exit(1);
+    }
+    return omp_get_wtime() - t0;
 }
 
 static snow_fall *make(const snow_grid *grid, int vortices, double rmin, double rmax)
@@ -69,11 +68,23 @@ int main(int argc, char **argv)
         return 1;
     }
     snow_fall *a = make(grid, vortices, rmin, rmax), *b = make(grid, vortices, rmin, rmax);
-    /* One untimed step each: first touch of the memory, the OpenMP team. */
-    seconds_per_step(a, 0, 1);
-    seconds_per_step(b, 1, 1);
-    double block = seconds_per_step(a, 0, steps);
-    double plain = seconds_per_step(b, 1, steps);
+    /* One untimed step each (first touch of the memory, the OpenMP team),
+     * then the two paths step by step in alternating order, so that load
+     * from other jobs on the machine falls on both alike. */
+    one_step(a, 0);
+    one_step(b, 1);
+    double block = 0, plain = 0;
+    for (int s = 0; s < steps; ++s) {
+        if (s % 2 == 0) {
+            block += one_step(a, 0);
+            plain += one_step(b, 1);
+        } else {
+            plain += one_step(b, 1);
+            block += one_step(a, 0);
+        }
+    }
+    block /= steps;
+    plain /= steps;
     int same = same_field(&a->field, &b->field);
     printf("%d,%d,%d,%d,%.6f,%.6f,%d\n", size, vortices, a->field.count, omp_get_max_threads(), block, plain, same);
     snow_fall_free(a);

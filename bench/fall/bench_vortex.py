@@ -31,7 +31,7 @@ def main():
     for name, (rmin, rmax, counts) in FIELDS.items():
         for threads in (1, 2):
             for n in counts:
-                steps = 3 if n <= 16000 else 2
+                steps = 4 if n <= 16000 else 2
                 out = subprocess.run([str(exe), "128", str(n), str(steps), str(rmin), str(rmax)], check=True,
                                      capture_output=True, text=True,
                                      env={**os.environ, "OMP_NUM_THREADS": str(threads)}).stdout.strip()
