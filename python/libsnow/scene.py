@@ -245,7 +245,8 @@ class Scene:
 
     def lay_snow(self, depth):
         """Lays `depth` voxels of snow on every solid surface open to the sky (snow_grid_lay_snow)."""
-        check(lib.snow_grid_lay_snow(self._ptr, depth))
+        with self._use("lay_snow") as ptr:
+            check(lib.snow_grid_lay_snow(ptr, depth))
 
     def save(self, path):
         with self._use() as ptr:
