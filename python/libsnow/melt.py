@@ -12,7 +12,7 @@ is applied first, then the keywords given.
 """
 import inspect
 
-from ._errors import SnowValueError, check
+from ._errors import SnowStateError, SnowValueError, check, set_field
 from ._ffi import ffi, lib
 
 # def fields a caller may set, in header order (progress and cookie are not parameters).
@@ -59,7 +59,7 @@ def _make_def(preset, params):
     for name, value in params.items():
         if name not in PARAMETERS:
             raise SnowValueError(f"melt: unknown parameter '{name}' (allowed: {', '.join(PARAMETERS)})")
-        setattr(d, name, value)
+        set_field(d, name, value, "melt")
     return d
 
 
@@ -69,15 +69,22 @@ def melt(scene, preset=None, *, on_step=None, **params):
     (initial_snow, melted, lost, remaining, ...), and `interrupted`.
 
     on_step(step, scene): called after every whole step (step counts from 1,
-    the scene synced); returning True stops there: the scene keeps the steps
-    done, its history entry says `interrupted` (recorded by the C library,
-    snow_melt_run), and melting it on continues exactly."""
+    the scene synced); returning True (or raising) stops there: the scene
+    keeps the steps done, its history entry says `interrupted` (recorded by
+    the C library, snow_melt_run), and melting it on continues exactly. It may
+    read and write the scene's arrays (the next step checks the material codes
+    and temperatures and names a bad one) but not start another stage on it;
+    closing the scene in it stops the melt with SnowStateError."""
     d = _make_def(preset, params)
     failure = []
+    handle = scene._live_handle()  # keeps the grid alive, whatever the callback does
 
     def hook(user, stage, done, total):
         try:
-            return 1 if on_step(int(done), scene) else 0
+            stop = on_step(int(done), scene)
+            if scene._handle is not handle:
+                raise SnowStateError(f"melt: the on_step callback closed the scene at step {int(done)}")
+            return 1 if stop else 0
         except BaseException as e:  # re-raised below, after the C run has recorded the steps done
             failure.append(e)
             return 1
@@ -87,7 +94,10 @@ def melt(scene, preset=None, *, on_step=None, **params):
         callback = ffi.callback("int(void *, const char *, int64_t, int64_t)", hook)
         d.progress.fn = callback
     p = ffi.new("snow_melt_profile *")
-    rc = lib.snow_melt_run(scene._ptr, d, p)
+    with handle.use("melt") as grid:
+        rc = lib.snow_melt_run(grid, d, p)
+        if rc == lib.SNOW_OK and on_step is not None:
+            rc = lib.snow_grid_validate(grid)  # the last callback's writes meet no next step
     if failure:
         raise failure[0]
     interrupted = rc == lib.SNOW_ERR_STATE and on_step is not None
