@@ -14,7 +14,6 @@ hdf5_dep = dependency('hdf5', language: 'c')
 m_dep = cc.find_library('m', required: false)
 
 conf = configuration_data()
-conf.set_quoted('SNOW_VERSION_STRING', meson.project_version())
 if cc.compiles('__thread int x; int main(void) { return x; }', name: '__thread')
   conf.set('SNOW_THREAD_LOCAL', '__thread')
 elif cc.compiles('_Thread_local int x; int main(void) { return x; }', name: '_Thread_local')

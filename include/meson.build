@@ -1,3 +1,4 @@
+subdir('snow')
 install_headers(
   'snow/snow.h', 'snow/export.h', 'snow/status.h', 'snow/rng.h', 'snow/grid.h',
   'snow/history.h', 'snow/scene.h', 'snow/io.h', 'snow/progress.h',

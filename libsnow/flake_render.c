@@ -376,18 +376,17 @@ snow_status snow_flake_render(const snow_flake_render_def *def, const snow_flake
         free(inst), free(vis);
         return snow_fail(SNOW_ERR_NOMEM, "flake: out of memory for %lld flake instances", (long long)n);
     }
-    int64_t bad = -1;
-#pragma omp parallel for schedule(static) num_threads(threads)
+    /* The first bad flake by a min reduction: a named critical section
+     * would export an unprefixed lock symbol (.gomp_critical_user_NAME). */
+    int64_t bad = INT64_MAX;
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(min : bad)
     for (int64_t i = 0; i < n; ++i) {
         int visible = 0;
         snow_status rc = setup_instance(def, scene, &v, sun, i, &inst[i], &visible);
         vis[i] = (uint8_t)visible;
-        if (rc != SNOW_OK) {
-#pragma omp critical(flake_bad)
-            if (bad < 0 || i < bad) bad = i;
-        }
+        if (rc != SNOW_OK && i < bad) bad = i;
     }
-    if (bad >= 0) {
+    if (bad != INT64_MAX) {
         free(inst), free(vis);
         return report_instance(def, scene, bad);
     }

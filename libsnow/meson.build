@@ -39,10 +39,15 @@ libsnow_internal_dep = declare_dependency(link_with: libsnow_internal_lib,
   include_directories: [public_inc, config_inc, include_directories('.')],
   dependencies: libsnow_deps)
 
+# The .pc file: Libs carries an rpath to ${libdir}, so the README's
+# `cc embed.c $(pkg-config --cflags --libs libsnow)` runs from a prefix the
+# loader does not search (a venv); `--static` lists what libsnow.a needs.
+openmp_lib = {'gcc': '-lgomp', 'clang': '-lomp', 'intel-llvm': '-liomp5'}.get(cc.get_id(), '')
 pkg = import('pkgconfig')
 pkg.generate(libsnow_lib,
   name: 'libsnow',
   description: 'Visual simulation of snow landscapes',
   subdirs: [],
-  requires_private: [],
-  libraries_private: ['-lm'])
+  libraries: ['-Wl,-rpath,${libdir}'],
+  requires_private: [hdf5_dep, dependency('libpng')],
+  libraries_private: ['-lm', openmp_lib])

@@ -5,6 +5,7 @@
 
 #include "internal.h"
 #include "snow_config.h"
+#include "snow/version.h"
 
 enum { MESSAGE_CAPACITY = 1024 };
 

@@ -2,6 +2,7 @@
 #ifndef SNOW_SNOW_H
 #define SNOW_SNOW_H
 
+#include "snow/version.h"
 #include "snow/export.h"
 #include "snow/status.h"
 #include "snow/rng.h"
