@@ -12,11 +12,25 @@
 
 #include "cli.h"
 
+/* Order matters: common_target() maps them by index. */
 static const cli_flag common_flags[] = {
     {"--quiet", CLI_SWITCH, NULL, 0, 0, NULL, "print nothing but errors"},
     {"--threads", CLI_INT, NULL, 1, 1024, "N", "OpenMP threads (default: all cores)"},
     {"--help", CLI_SWITCH, NULL, 0, 0, NULL, "show this help"},
+    {"-o", CLI_STRING, NULL, 0, 0, "OUT", "the output, instead of the last positional argument"},
+    {"--output", CLI_STRING, NULL, 0, 0, "OUT", "same as -o"},
 };
+enum { COMMON_FLAG_COUNT = sizeof common_flags / sizeof common_flags[0], COMMON_OUTPUT = 3 };
+
+static void *common_target(const cli_flag *f, cli_common *common)
+{
+    switch (f - common_flags) {
+    case 0: return &common->quiet;
+    case 1: return &common->threads;
+    case 2: return &common->help;
+    default: return (void *)&common->output;
+    }
+}
 
 static int parse_int(const char *cmd, const cli_flag *f, const char *text, int *out)
 {
@@ -110,8 +124,9 @@ static const cli_flag *find_flag(const cli_command *cmd, const char *name, size_
 {
     for (int i = 0; i < cmd->flag_count; ++i)
         if (strlen(cmd->flags[i].name) == len && strncmp(cmd->flags[i].name, name, len) == 0) return &cmd->flags[i];
-    for (size_t i = 0; i < sizeof common_flags / sizeof common_flags[0]; ++i)
-        if (strlen(common_flags[i].name) == len && strncmp(common_flags[i].name, name, len) == 0)
+    for (int i = 0; i < COMMON_FLAG_COUNT; ++i)
+        if (strlen(common_flags[i].name) == len && strncmp(common_flags[i].name, name, len) == 0 &&
+            !(cmd->no_output && i >= COMMON_OUTPUT))
             return &common_flags[i];
     return NULL;
 }
@@ -156,11 +171,7 @@ int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common)
                     cmd->name);
             return EXIT_USAGE;
         }
-        void *target = f->target;
-        if (f >= common_flags && f < common_flags + sizeof common_flags / sizeof common_flags[0])
-            target = f == &common_flags[0] ? (void *)&common->quiet
-                     : f == &common_flags[1] ? (void *)&common->threads
-                                             : (void *)&common->help;
+        void *target = f >= common_flags && f < common_flags + COMMON_FLAG_COUNT ? common_target(f, common) : f->target;
         const char *value = NULL;
         if (f->kind == CLI_SWITCH) {
             if (eq != NULL) {
@@ -181,6 +192,16 @@ int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common)
     if (common->help) {
         cli_print_help(cmd);
         return EXIT_OK;
+    }
+    /* -o OUT is the last positional argument given another way
+     * (docs/conventions.md): both forms, never both at once. */
+    if (common->output != NULL) {
+        if (common->positional_count >= cmd->positional_max) {
+            fprintf(stderr, "snowtool %s: the output is given twice, as an argument and as -o %s (usage: snowtool %s %s)\n",
+                    cmd->name, common->output, cmd->name, cmd->usage);
+            return EXIT_USAGE;
+        }
+        common->positional[common->positional_count++] = common->output;
     }
     if (common->positional_count < cmd->positional_min) {
         fprintf(stderr, "snowtool %s: missing arguments (usage: snowtool %s %s)\n", cmd->name, cmd->name, cmd->usage);
@@ -212,7 +233,7 @@ void cli_print_help(const cli_command *cmd)
 {
     printf("usage: snowtool %s %s\n\n%s\n\nflags:\n", cmd->name, cmd->usage, cmd->summary);
     for (int i = 0; i < cmd->flag_count; ++i) print_flag(&cmd->flags[i]);
-    for (size_t i = 0; i < sizeof common_flags / sizeof common_flags[0]; ++i) print_flag(&common_flags[i]);
+    for (int i = 0; i < (cmd->no_output ? COMMON_OUTPUT : COMMON_FLAG_COUNT); ++i) print_flag(&common_flags[i]);
     printf("\nexit codes: 0 success, 1 runtime failure, 2 usage error, 3 bad input file\n");
 }
 
@@ -279,21 +300,40 @@ double cli_now(void)
 
 void cli_progress_init(cli_progress *p, const cli_common *common)
 {
-    p->enabled = !common->quiet && isatty(STDERR_FILENO);
+    p->enabled = !common->quiet;
+    p->terminal = isatty(STDERR_FILENO);
     p->started = cli_now();
     p->last_print = 0.0;
+    p->stage[0] = '\0';
+    p->tenths = 0;
 }
 
+/* On a terminal one line rewritten at most 5 times a second; elsewhere (a
+ * pipe, a log file, CI) one full line at every tenth of a stage. */
 static int progress_print(void *user, const char *stage, int64_t done, int64_t total)
 {
     cli_progress *p = user;
+    if (!p->enabled || total <= 0) return 0;
     double now = cli_now();
-    if (!p->enabled || (now - p->last_print < 0.2 && done < total)) return 0;
+    if (strncmp(p->stage, stage, sizeof p->stage - 1) != 0) {
+        if (p->terminal && p->last_print > 0.0) fprintf(stderr, "\n");
+        if (p->stage[0] != '\0') p->started = now; /* a later stage of the same run */
+        snprintf(p->stage, sizeof p->stage, "%s", stage);
+        p->last_print = 0.0;
+        p->tenths = 0;
+    }
+    int tenths = (int)(10 * done / total);
+    if (p->terminal ? now - p->last_print < 0.2 && done < total : tenths <= p->tenths) return 0;
     p->last_print = now;
+    p->tenths = tenths;
     double elapsed = now - p->started;
     double rate = elapsed > 0 ? (double)done / elapsed : 0.0;
     double eta = rate > 0 ? (double)(total - done) / rate : 0.0;
-    fprintf(stderr, "\r%s: %lld/%lld (%.1f/s, ETA %.0f s)   ", stage, (long long)done, (long long)total, rate, eta);
+    if (p->terminal)
+        fprintf(stderr, "\r%s: %lld/%lld (%.1f/s, ETA %.0f s)   ", stage, (long long)done, (long long)total, rate, eta);
+    else
+        fprintf(stderr, "%s: %3d%% %lld/%lld (%.1f s, ETA %.0f s)\n", stage, 10 * tenths, (long long)done,
+                (long long)total, elapsed, eta);
     fflush(stderr);
     return 0;
 }
@@ -306,7 +346,7 @@ snow_progress cli_progress_hook(cli_progress *p)
 
 void cli_progress_done(cli_progress *p)
 {
-    if (p->enabled && p->last_print > 0.0) fprintf(stderr, "\n");
+    if (p->enabled && p->terminal && p->last_print > 0.0) fprintf(stderr, "\n");
 }
 
 void cli_apply_threads(const cli_common *common)

@@ -33,6 +33,7 @@ typedef struct cli_command {
     int positional_min, positional_max;
     const cli_flag *flags;
     int flag_count;
+    int no_output;             /* 1: no -o/--output (a stage that writes nothing) */
 } cli_command;
 
 /* Options every subcommand takes. */
@@ -40,6 +41,7 @@ typedef struct cli_common {
     int quiet;
     int threads;    /* 0 = OpenMP's default */
     int help;
+    const char *output;   /* -o/--output, appended to positional[] by cli_parse */
     const char *positional[8];
     int positional_count;
 } cli_common;
@@ -66,12 +68,16 @@ int cli_check_output(const char *cmd, const char *path);
  * exist yet (its parent must); exit 2 if it cannot be made or is a file. */
 int cli_prepare_dir(const char *cmd, const char *flag, const char *dir);
 
-/* Progress on stderr when it is a terminal and not --quiet:
- * "stage: done/total (rate/s, ETA)". */
+/* Progress on stderr unless --quiet: on a terminal one line rewritten in
+ * place, "stage: done/total (rate/s, ETA)"; otherwise a line at every 10 %
+ * of each stage, "stage:  40% done/total (elapsed s, ETA s)". */
 typedef struct cli_progress {
     int enabled;
-    double started;   /* monotonic seconds */
+    int terminal;     /* stderr is a terminal */
+    double started;   /* monotonic seconds, at the current stage's first report */
     double last_print;
+    char stage[32];   /* the stage being reported */
+    int tenths;       /* tenths of the stage printed so far (not a terminal) */
 } cli_progress;
 
 void cli_progress_init(cli_progress *p, const cli_common *common);

@@ -40,7 +40,7 @@ int cmd_accumulate(int argc, char **argv)
     };
     const cli_command cmd = {"accumulate", "IN.h5 OUT.h5 [flags]",
                              "Drops virtual snow particles (thesis ch. 3) on a scene, on top of its snow.",
-                             2, 2, flags, (int)(sizeof flags / sizeof flags[0])};
+                             2, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK || common.help) return rc;

@@ -85,7 +85,7 @@ int cmd_fall(int argc, char **argv)
     };
     const cli_command cmd = {"fall", "IN.h5 OUT.h5 [flags]",
                              "Lets snow fall through a wind of laminar flow and Rankine vortices (SPEC 3).", 2, 2,
-                             flags, (int)(sizeof flags / sizeof flags[0])};
+                             flags, (int)(sizeof flags / sizeof flags[0]), 0};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK || common.help) return rc;
@@ -157,11 +157,14 @@ int cmd_fall(int argc, char **argv)
     } else if (!common.quiet) {
         double h_var, drift;
         snow_fall_summary(sim, &h_var, &drift);
-        printf("%s: %lld flakes, %d steps of %g s (%s), %lld landings, %lld lost, %d vortices; "
-               "horizontal velocity variance %.4g m^2/s^2, landing drift rms %.4g m",
+        /* Landings and losses are events: with respawn a flake that lands
+         * or leaves starts again at the top, so they exceed the flake count. */
+        printf("%s: %lld flakes, %d steps of %g s (%s); events over the run: %lld landings, %lld exits from the "
+               "grid%s; %d vortices at the end; horizontal velocity variance %.4g m^2/s^2, landing drift rms %.4g m",
                output, (long long)snow_fall_flake_count(sim), def.steps, def.dt,
                snow_fall_integrator_name(def.integrator), (long long)snow_fall_landing_count(sim),
-               (long long)snow_fall_lost_count(sim), snow_fall_vortices(sim, NULL, 0), h_var, drift);
+               (long long)snow_fall_lost_count(sim), def.respawn ? " (each flake respawned at the top)" : "",
+               snow_fall_vortices(sim, NULL, 0), h_var, drift);
         if (use_frames)
             printf(", %d frames in %s (background %.2f s, %.1f ms per frame)", frames.written, frames_dir,
                    frames.background_s, frames.written ? 1e3 * frames.frames_s / frames.written : 0.0);

@@ -1,4 +1,4 @@
-/* snowtool melt IN.h5 OUT.h5 [--preset sun|radiation] [flags] (SPEC section 5).
+/* snowtool melt IN.h5 OUT.h5 [--preset sun|radiation] [--states DIR] [flags] (SPEC section 5).
  * A preset is applied first, whatever its place on the line; the other flags
  * then override it. Temperatures in the input file win over the --t-* values. */
 #include <stdio.h>
@@ -30,11 +30,11 @@ static int parse_clock(const char *text, double *hours)
     return 1;
 }
 
+/* The summary, on stdout like every stage's (docs/conventions.md). */
 static void print_breakdown(const snow_melt_profile *p)
 {
     double t = p->total_s > 0 ? p->total_s : 1.0;
-    fprintf(stderr,
-            "melt: %lld steps (%lld conduction sub-steps) in %.2f s: rays %.2f s (%.0f%%), conduction %.2f s (%.0f%%), "
+    printf("melt: %lld steps (%lld conduction sub-steps) in %.2f s: rays %.2f s (%.0f%%), conduction %.2f s (%.0f%%), "
             "melting %.2f s (%.0f%%), collapse %.2f s (%.0f%%); %lld rays\n"
             "melt: snow voxels %lld -> %lld (%lld melted, %lld fell out of the grid, %lld drops)\n",
             (long long)p->steps, (long long)p->substeps, p->total_s, p->rays_s, 100 * p->rays_s / t, p->conduction_s,
@@ -55,6 +55,14 @@ static int save_frame(const char *dir, snow_melt *m, snow_grid *grid)
 
 int cmd_melt(int argc, char **argv)
 {
+    /* --frames means pictures in every stage (fall writes PNG frames); the
+     * per-step scene files are --states (docs/conventions.md). */
+    for (int i = 0; i < argc && strcmp(argv[i], "--") != 0; ++i)
+        if (strcmp(argv[i], "--frames") == 0 || strncmp(argv[i], "--frames=", 9) == 0) {
+            fprintf(stderr, "snowtool melt: --frames is --states DIR here (the .h5 state after every step); "
+                            "render them with snowtool render --sequence DIR OUT_DIR\n");
+            return EXIT_USAGE;
+        }
     snow_melt_def def = snow_melt_def_default();
     const char *preset = find_preset(argc, argv);
     if (preset != NULL && snow_melt_preset(&def, preset) != SNOW_OK) {
@@ -102,11 +110,11 @@ int cmd_melt(int argc, char **argv)
         {"--max-substeps", CLI_INT, &def.max_substeps, 1, SNOW_MELT_SUBSTEPS_MAX, "N", "refuse a dt needing more sub-steps"},
         {"--substep", CLI_DOUBLE, &def.substep, 1e-6, 1e7, "S", "longest sub-step of the default scheme (accuracy)"},
         {"--seed", CLI_SEED, &seed, 0, 0, "N", "seed of the random rays (keep it when resuming)"},
-        {"--frames", CLI_STRING, &frames, 0, 0, "DIR", "also write DIR/melt_<step>.h5 after every step"},
+        {"--states", CLI_STRING, &frames, 0, 0, "DIR", "also write the scene file DIR/melt_<step>.h5 after every step"},
     };
     const cli_command cmd = {"melt", "IN.h5 OUT.h5 [--preset sun|radiation] [flags]",
                              "Melts the snow under sun, sky, warm objects and air (SPEC section 5); OUT.h5 can be melted on.",
-                             2, 2, flags, (int)(sizeof flags / sizeof flags[0])};
+                             2, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK) return rc;
@@ -131,7 +139,7 @@ int cmd_melt(int argc, char **argv)
     const char *input = common.positional[0], *output = common.positional[1];
     rc = cli_check_output("melt", output);
     if (rc != EXIT_OK) return rc;
-    if (frames != NULL && (rc = cli_prepare_dir("melt", "--frames", frames)) != EXIT_OK) return rc;
+    if (frames != NULL && (rc = cli_prepare_dir("melt", "--states", frames)) != EXIT_OK) return rc;
     if (frames != NULL) {
         char probe[4096];
         snprintf(probe, sizeof probe, "%s/melt_00000.h5", frames);

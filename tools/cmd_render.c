@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "cli.h"
 #include "commands.h"
@@ -138,6 +139,12 @@ static int render_one(const char *input, const char *output, snow_render_def *de
                          ? "the melt clock"
                          : "the default morning sun";
     }
+    /* Said, not corrected: the picture is what that sun gives (docs/conventions.md). */
+    if (def->sun_elevation < 0 && !common->quiet)
+        fprintf(stderr,
+                "snowtool render: warning: %s: the sun (%s) is %.1f degrees below the horizon, so only the sky lights "
+                "the scene and the picture looks like night; --sun AZ,EL sets a daylight sun\n",
+                input, sun_source, -def->sun_elevation);
     cli_progress progress;
     cli_progress_init(&progress, common);
     def->progress = cli_progress_hook(&progress);
@@ -240,7 +247,7 @@ int cmd_render(int argc, char **argv)
     };
     const cli_command cmd = {"render", "IN.h5 OUT.png [flags]  |  --sequence IN_DIR OUT_DIR [flags]",
                              "Renders the snow cover of a scene (single-scattering volume rendering) to a PNG.",
-                             1, 2, flags, (int)(sizeof flags / sizeof flags[0])};
+                             1, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK || common.help) return rc;
@@ -288,6 +295,11 @@ int cmd_render(int argc, char **argv)
     cli_apply_threads(&common);
 
     const char *out = common.positional[opt.sequence ? 0 : 1];
+    size_t out_len = strlen(out);
+    if (!opt.sequence && (out_len < 4 || strcasecmp(out + out_len - 4, ".png") != 0)) {
+        fprintf(stderr, "snowtool render: %s: render writes PNG only; name the output *.png\n", out);
+        return EXIT_USAGE;
+    }
     char first[4096];
     snprintf(first, sizeof first, "%s/frame_0000.png", out);
     if (opt.sequence && (rc = cli_prepare_dir("render", "--sequence OUT_DIR", out)) != EXIT_OK) return rc;

@@ -1,4 +1,4 @@
-/* snowtool scene NAME [--size N] [--voxel-size M] [--snow-depth K] -o OUT.h5 */
+/* snowtool scene NAME [--size N] [--voxel-size M] [--snow-depth K] OUT.h5 (or -o OUT.h5) */
 #include <stdio.h>
 #include <string.h>
 
@@ -8,18 +8,15 @@
 int cmd_scene(int argc, char **argv)
 {
     snow_scene_def def = snow_scene_def_default();
-    const char *output = NULL;
     const cli_flag flags[] = {
         {"--size", CLI_INT, &def.size, SNOW_SCENE_SIZE_MIN, SNOW_SCENE_SIZE_MAX, "N", "grid edge in voxels"},
         {"--voxel-size", CLI_DOUBLE, &def.voxel_size, 1e-6, 1e3, "M", "voxel edge in metres"},
         {"--snow-depth", CLI_INT, &def.snow_depth, 0, SNOW_SCENE_SIZE_MAX, "K",
          "voxels of snow on every upward surface open to the sky"},
-        {"-o", CLI_STRING, &output, 0, 0, "OUT.h5", "output file (required)"},
-        {"--output", CLI_STRING, &output, 0, 0, "OUT.h5", "same as -o"},
     };
-    const cli_command cmd = {"scene", "NAME [--size N] [--voxel-size M] [--snow-depth K] -o OUT.h5",
+    const cli_command cmd = {"scene", "NAME [--size N] [--voxel-size M] [--snow-depth K] OUT.h5",
                              "Builds a built-in scene (ground, post, lantern, cylinder) and writes it.",
-                             1, 1, flags, (int)(sizeof flags / sizeof flags[0])};
+                             1, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK) return rc;
@@ -29,10 +26,11 @@ int cmd_scene(int argc, char **argv)
             printf("  %-10s %s\n", snow_scene_name(i), snow_scene_description(i));
         return EXIT_OK;
     }
-    if (output == NULL) {
-        fprintf(stderr, "snowtool scene: -o OUT.h5 is required\n");
+    if (common.positional_count < 2) {
+        fprintf(stderr, "snowtool scene: the output OUT.h5 is required (usage: snowtool scene %s)\n", cmd.usage);
         return EXIT_USAGE;
     }
+    const char *output = common.positional[1];
     rc = cli_check_output("scene", output);
     if (rc != EXIT_OK) return rc;
     cli_apply_threads(&common);
