@@ -82,11 +82,11 @@ main_job() {
   "$tool" accumulate out/lantern_fall.h5 out/lantern_acc.h5 --tc -10 --tg 2 --particles 200000 --seed 1
   "$venv/bin/python" -m libsnow.preview out/lantern_acc.h5 out/lantern_acc.png --elevation 20
   log "melt (SPEC 5): the sun preset (thesis Table 1) on the accumulated lantern, 81 steps"
-  "$tool" melt out/lantern_acc.h5 out/lantern_melt.h5 --preset sun --frames out/melt_frames
+  "$tool" melt out/lantern_acc.h5 out/lantern_melt.h5 --preset sun --states out/melt_states
   log "render (SPEC 7): the snow cover before and after the melt, and the melt sequence"
   "$tool" render out/lantern_acc.h5 out/lantern_acc_render.png --width 1280 --height 720 --quality final --no-flakes
   "$tool" render out/lantern_melt.h5 out/lantern_melt_render.png --width 1280 --height 720 --quality final --no-flakes --sun 150,35
-  "$tool" render --sequence out/melt_frames out/melt_png --width 480 --height 360 --no-flakes --quiet
+  "$tool" render --sequence out/melt_states out/melt_png --width 480 --height 360 --no-flakes --quiet
   log "thesis Fig. 12 and Fig. 13: the sun and radiation presets on their own scenes"
   "$tool" scene lantern --size 128 --snow-depth 10 -o out/fig12_lantern.h5 --quiet
   "$tool" melt out/fig12_lantern.h5 out/fig12_sun.h5 --preset sun

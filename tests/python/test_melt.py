@@ -87,7 +87,7 @@ def test_snowtool_help_and_exit_codes(snowtool, tmp_path):
                  "--t-sun", "--t-sky", "--t-ground", "--t-object", "--t-air", "--t-snow-initial",
                  "--snow-conductivity", "--snow-density", "--snow-heat-capacity", "--object-conductivity",
                  "--ground-conductivity", "--air-transfer", "--nu", "--xi", "--c", "--no-sun", "--no-sky",
-                 "--no-objects", "--no-air", "--no-collapse", "--explicit", "--seed", "--frames"):
+                 "--no-objects", "--no-air", "--no-collapse", "--explicit", "--seed", "--states"):
         assert flag in h, flag
     assert "explicit limits" in h
     assert "range" in snowtool("melt", src, out, "--dt", "-1", check=2).stderr
@@ -128,8 +128,8 @@ def test_file_temperatures_win_and_frames(snowtool, tmp_path):
     warm.save(src)
     frames = tmp_path / "frames"
     frames.mkdir()
-    run = snowtool("melt", src, tmp_path / "out.h5", "--steps", "3", "--t-object", "80", "--frames", frames, check=0)
-    assert "rays" in run.stderr and "conduction" in run.stderr and "collapse" in run.stderr
+    run = snowtool("melt", src, tmp_path / "out.h5", "--steps", "3", "--t-object", "80", "--states", frames, check=0)
+    assert "rays" in run.stdout and "conduction" in run.stdout and "collapse" in run.stdout
     m, temp, *_ = read(tmp_path / "out.h5")
     assert np.all(temp[m == libsnow.OBJECT] == 30.0)
     assert sorted(p.name for p in frames.iterdir()) == ["melt_00001.h5", "melt_00002.h5", "melt_00003.h5"]
