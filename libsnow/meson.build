@@ -23,21 +23,24 @@ libsnow_lib = shared_library('snow', libsnow_sources,
   dependencies: libsnow_deps,
   c_args: ['-DSNOW_BUILDING_LIBRARY'],
   gnu_symbol_visibility: 'hidden',
-  version: meson.project_version(),
+  kwargs: get_option('wheel') ? {} : {'version': meson.project_version()},
   install: true)
 
 # For users: only include/.
 libsnow_dep = declare_dependency(link_with: libsnow_lib, include_directories: public_inc)
 
 # For the tests: internal headers too (a static copy exposes hidden symbols).
-libsnow_internal_lib = static_library('snow_internal', libsnow_sources,
-  include_directories: [public_inc, config_inc, include_directories('../data')],
-  dependencies: libsnow_deps,
-  c_args: ['-DSNOW_BUILDING_LIBRARY'],
-  install: false)
-libsnow_internal_dep = declare_dependency(link_with: libsnow_internal_lib,
-  include_directories: [public_inc, config_inc, include_directories('.')],
-  dependencies: libsnow_deps)
+# Not built without them (a wheel), which halves the build.
+if get_option('tests')
+  libsnow_internal_lib = static_library('snow_internal', libsnow_sources,
+    include_directories: [public_inc, config_inc, include_directories('../data')],
+    dependencies: libsnow_deps,
+    c_args: ['-DSNOW_BUILDING_LIBRARY'],
+    install: false)
+  libsnow_internal_dep = declare_dependency(link_with: libsnow_internal_lib,
+    include_directories: [public_inc, config_inc, include_directories('.')],
+    dependencies: libsnow_deps)
+endif
 
 # The .pc file: Libs carries an rpath to ${libdir}, so the README's
 # `cc embed.c $(pkg-config --cflags --libs libsnow)` runs from a prefix the

@@ -7,6 +7,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <omp.h>
+
 #include "render_internal.h"
 
 enum { TILE = 16 };
@@ -351,19 +353,23 @@ static snow_status draw(snow_render_ctx *c, const snow_render_camera *cam, float
                    "snow_render_draw: the image buffer is NULL");
     render_view v;
     SNOW_FORWARD(render_view_setup(c, cam, &v));
-    /* Tiles of 16x16 pixels, handed out dynamically; progress is reported
-     * between bands of tile rows, at most BANDS times per picture, so a
-     * thread that the shared machine deschedules stalls few barriers. */
-    enum { BANDS = 12 };
+    /* Tiles of 16x16 pixels, handed out dynamically, in chunks with a
+     * progress report after each. The chunk is sized so a report comes
+     * about every REPORT_S seconds (the caller's chance to stop: Ctrl-C in
+     * Python is answered there, docs/conventions.md), never under
+     * 4 tiles per thread, so a thread that the shared machine deschedules
+     * stalls few barriers; without a callback one chunk is the whole
+     * picture. Pixels are independent: the chunks do not change them. */
+    const double REPORT_S = 0.25;
     const int tiles_x = (v.width + TILE - 1) / TILE, tiles_y = (v.height + TILE - 1) / TILE;
-    const int bands = tiles_y < BANDS ? tiles_y : BANDS;
-    for (int band = 0; band < bands; ++band) {
-        const int ty0 = (int)((long long)tiles_y * band / bands);
-        const int ty1 = (int)((long long)tiles_y * (band + 1) / bands);
-        const int count = tiles_x * (ty1 - ty0);
+    const int tiles = tiles_x * tiles_y, fewest = 4 * c->threads;
+    int chunk = c->def.progress.fn != NULL && fewest < tiles ? fewest : tiles;
+    for (int first = 0; first < tiles;) {
+        const int count = chunk < tiles - first ? chunk : tiles - first;
+        const double started = omp_get_wtime();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(c->threads)
-        for (int tile = 0; tile < count; ++tile) {
-            const int tx = tile % tiles_x, ty = ty0 + tile / tiles_x;
+        for (int k = 0; k < count; ++k) {
+            const int tile = first + k, tx = tile % tiles_x, ty = tile / tiles_x;
             for (int py = ty * TILE; py < (ty + 1) * TILE && py < v.height; ++py)
                 for (int px = tx * TILE; px < (tx + 1) * TILE && px < v.width; ++px) {
                     double rad[3];
@@ -375,9 +381,14 @@ static snow_status draw(snow_render_ctx *c, const snow_render_camera *cam, float
                     }
                 }
         }
-        if (c->def.progress.fn != NULL &&
-            c->def.progress.fn(c->def.progress.user, "render", (int64_t)(band + 1), (int64_t)bands) != 0)
+        first += count;
+        if (c->def.progress.fn == NULL) continue;
+        if (c->def.progress.fn(c->def.progress.user, "render", first, tiles) != 0)
             return snow_fail(SNOW_ERR_STATE, "render: interrupted by the progress callback");
+        /* The next chunk: REPORT_S at this chunk's pace, at most twice as big. */
+        const double spent = omp_get_wtime() - started;
+        const double want = spent > 0 ? count * REPORT_S / spent : 2.0 * count;
+        chunk = want > 2.0 * count ? 2 * count : want < fewest ? fewest : (int)want;
     }
     return SNOW_OK;
 }

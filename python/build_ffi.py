@@ -38,6 +38,9 @@ def main(argv):
     for path in headers:
         with open(path, encoding="utf-8") as f:
             ffi.cdef(header_to_cdef(f.read()))
+    # The progress hook of libsnow._progress: Python code run between the C
+    # stages' bands of work (reports, Ctrl-C).
+    ffi.cdef('extern "Python" int _snow_progress_py(void *, const char *, int64_t, int64_t);')
     ffi.set_source("libsnow._ffi", '#include "snow/snow.h"')
     ffi.emit_c_code(out)
 

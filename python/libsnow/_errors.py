@@ -43,6 +43,10 @@ class SnowInternalError(SnowError, RuntimeError):
     """A bug, or a library failure libsnow cannot name."""
 
 
+class SnowWarning(UserWarning):
+    """Something a caller should know, that is not an error (a sun below the horizon)."""
+
+
 _BY_STATUS = {
     lib.SNOW_ERR_ARGUMENT: SnowValueError,
     lib.SNOW_ERR_DEF: SnowValueError,

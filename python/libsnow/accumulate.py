@@ -1,6 +1,7 @@
 """Accumulation (SPEC section 4): virtual snow particles dropped on a scene."""
 from ._errors import SnowValueError, check
 from ._ffi import ffi, lib
+from ._progress import Progress
 
 _DEFAULT = lib.snow_accumulate_def_default()
 
@@ -10,7 +11,7 @@ def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.part
                ts=_DEFAULT.ts, td=_DEFAULT.td, alpha=_DEFAULT.alpha, beta=_DEFAULT.beta,
                ka=_DEFAULT.ka, kb=_DEFAULT.kb, slide_threshold=_DEFAULT.slide_threshold,
                catch_factor=_DEFAULT.catch_factor, shelter_length=_DEFAULT.shelter_length,
-               landing_fall=_DEFAULT.landing_fall):
+               landing_fall=_DEFAULT.landing_fall, progress=None) -> dict:
     """Drops `particles` virtual snow particles on `scene`, in place.
 
     tc, tg: cloud and ground temperatures (degrees C) that set the migration
@@ -27,6 +28,10 @@ def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.part
     algorithm instead of the fast path (same result). Returns a dict with
     deposited, lost, migration_limit, adhesion_time, catch_time, first_step,
     last_step.
+
+    progress: see libsnow._progress (None: shown on a terminal). Ctrl-C
+    raises KeyboardInterrupt within a report; the scene keeps the particles
+    dropped so far and its history says the run was interrupted.
     """
     if not 0 <= int(seed) < 2 ** 64:
         raise SnowValueError(f"seed = {seed} is outside the allowed range 0..2^64-1")
@@ -44,7 +49,9 @@ def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.part
     d.shelter_length = shelter_length
     d.landing_fall = landing_fall
     r = ffi.new("snow_accumulate_result *")
-    check(lib.snow_accumulate(scene._ptr, ffi.new("snow_accumulate_def *", d), r))
+    with Progress(progress) as p:
+        d.progress = p.hook[0]
+        p.check(lib.snow_accumulate(scene._ptr, ffi.new("snow_accumulate_def *", d), r))
     return {"deposited": r.deposited, "lost": r.lost, "migration_limit": r.migration_limit,
             "adhesion_time": r.adhesion_time, "catch_time": r.catch_time, "first_step": r.first_step,
             "last_step": r.last_step}

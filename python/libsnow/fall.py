@@ -16,6 +16,7 @@ import numpy as np
 
 from ._errors import SnowValueError, check
 from ._ffi import ffi, lib
+from ._progress import Progress
 
 _DEFAULT = lib.snow_fall_def_default()
 
@@ -122,16 +123,21 @@ class Snowfall:
 
     Takes the keyword arguments of fall(). The scene must stay unchanged
     while the simulation lives (its solids are read at every step).
+    `progress` (see libsnow._progress) reports every advance(); Ctrl-C stops
+    it after the step under way and raises KeyboardInterrupt, the
+    simulation keeping the steps done.
     """
 
-    def __init__(self, scene, **params):
+    def __init__(self, scene, progress=None, **params):
         args = dict(_fall_defaults())
         unknown = set(params) - set(args)
         if unknown:
             raise TypeError(f"unknown parameters: {', '.join(sorted(unknown))}")
         args.update(params)
         self._scene = scene
+        self._progress = Progress(progress)
         d, keep = _make_def(**args)
+        d.progress = self._progress.hook[0]
         out = ffi.new("snow_fall **")
         check(lib.snow_fall_create(scene._ptr, d, out))
         del keep  # create copied the fixed vortices
@@ -141,7 +147,8 @@ class Snowfall:
     def advance(self, steps=None):
         """Takes `steps` steps (default: the `steps` parameter)."""
         steps = self._steps_default if steps is None else steps
-        check(lib.snow_fall_advance(self._ptr, int(steps)))
+        with self._progress as p:
+            p.check(lib.snow_fall_advance(self._ptr, int(steps)))
         return self
 
     @property
@@ -211,7 +218,7 @@ def fall(scene, *, flakes=_DEFAULT.flakes, steps=_DEFAULT.steps, dt=_DEFAULT.dt,
          speed_min=_DEFAULT.speed_min, speed_max=_DEFAULT.speed_max, window=_DEFAULT.window,
          decay=_DEFAULT.decay, growth=_DEFAULT.growth, death_speed=_DEFAULT.death_speed,
          fixed_vortices=(), start=None, velocity=None, respawn=bool(_DEFAULT.respawn),
-         allow_unstable=bool(_DEFAULT.allow_unstable), store=True):
+         allow_unstable=bool(_DEFAULT.allow_unstable), store=True, progress=None) -> "FallResult":
     """Lets `flakes` flakes fall for `steps` steps of `dt` seconds on `scene`.
 
     M dv/dt = C (u(x) - v) + f_r + M g with M = mass (kg), C = drag (kg/s),
@@ -224,6 +231,8 @@ def fall(scene, *, flakes=_DEFAULT.flakes, steps=_DEFAULT.steps, dt=_DEFAULT.dt,
     integrator: euler (refused beyond dt = 2M/C unless allow_unstable),
     semi-implicit, exponential or rk4. With `store` the state, a history
     entry and the clock go into the scene. Returns a FallResult.
+    progress: see libsnow._progress; after Ctrl-C (KeyboardInterrupt) the
+    scene is unchanged.
     """
     sim = Snowfall(scene, flakes=flakes, steps=steps, dt=dt, integrator=integrator, seed=seed, mass=mass,
                    drag=drag, gravity=gravity, random_force=random_force, wind=wind, wind_profile=wind_profile,
@@ -231,7 +240,7 @@ def fall(scene, *, flakes=_DEFAULT.flakes, steps=_DEFAULT.steps, dt=_DEFAULT.dt,
                    radius_min=radius_min, radius_max=radius_max, speed_min=speed_min, speed_max=speed_max,
                    window=window, decay=decay, growth=growth, death_speed=death_speed,
                    fixed_vortices=fixed_vortices, start=start, velocity=velocity, respawn=respawn,
-                   allow_unstable=allow_unstable)
+                   allow_unstable=allow_unstable, progress=progress)
     started = time.perf_counter()
     sim.advance(steps)
     if store:
@@ -241,7 +250,7 @@ def fall(scene, *, flakes=_DEFAULT.flakes, steps=_DEFAULT.steps, dt=_DEFAULT.dt,
 
 def _fall_defaults():
     return {name: p.default for name, p in inspect.signature(fall).parameters.items()
-            if p.kind is inspect.Parameter.KEYWORD_ONLY and name != "store"}
+            if p.kind is inspect.Parameter.KEYWORD_ONLY and name not in ("store", "progress")}
 
 
 # Samples along a flake's motion streak in an animation frame.

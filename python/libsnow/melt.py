@@ -12,8 +12,9 @@ is applied first, then the keywords given.
 """
 import inspect
 
-from ._errors import SnowValueError, check
+from ._errors import check
 from ._ffi import ffi, lib
+from ._progress import Progress
 
 # def fields a caller may set, in header order (progress and cookie are not parameters).
 PARAMETERS = (
@@ -58,7 +59,7 @@ def _make_def(preset, params):
         check(lib.snow_melt_preset(d, preset.encode()))
     for name, value in params.items():
         if name not in PARAMETERS:
-            raise SnowValueError(f"melt: unknown parameter '{name}' (allowed: {', '.join(PARAMETERS)})")
+            raise TypeError(f"melt() got an unexpected keyword argument '{name}' (allowed: {', '.join(PARAMETERS)})")
         setattr(d, name, value)
     return d
 
@@ -69,30 +70,41 @@ def _profile(m):
     return {name: getattr(p, name) for name in PROFILE_FIELDS}
 
 
-def melt(scene, preset=None, *, on_step=None, **params):
+def melt(scene, preset=None, *, on_step=None, progress=None, **params) -> dict:
     """Melts `scene` in place; returns the profile: per-phase seconds
     (rays_s, conduction_s, melting_s, collapse_s, total_s) and voxel counts
     (initial_snow, melted, lost, remaining, ...).
 
     on_step(step, scene): called after every step (step counts from 1);
-    returning True stops early (the history is still recorded)."""
+    returning True stops early (the history is still recorded).
+    progress: see libsnow._progress (None: shown on a terminal). Ctrl-C
+    stops after the step under way and raises KeyboardInterrupt; the scene
+    then holds the steps done, synced and recorded in its history."""
     d = _make_def(preset, params)
     out = ffi.new("snow_melt **")
     check(lib.snow_melt_create(scene._ptr, d, out))
     m = ffi.gc(out[0], lib.snow_melt_free)
-    for step in range(1, d.steps + 1):
-        check(lib.snow_melt_step(m))
-        if on_step is not None:
-            check(lib.snow_melt_sync(m))
-            if on_step(step, scene):
-                break
-    check(lib.snow_melt_record(m))
+    with Progress(progress) as p:
+        try:
+            for step in range(1, d.steps + 1):
+                check(lib.snow_melt_step(m))
+                if on_step is not None:
+                    check(lib.snow_melt_sync(m))
+                    if on_step(step, scene):
+                        break
+                if p.report("melt", step, d.steps):   # the hook snow_melt_run calls
+                    break
+        except KeyboardInterrupt as e:   # arrived between the hook's calls
+            p.error = e
+        check(lib.snow_melt_record(m))
+        p.raise_if_stopped()
     return _profile(m)
 
 
 melt.__signature__ = inspect.Signature(
     [inspect.Parameter("scene", inspect.Parameter.POSITIONAL_OR_KEYWORD),
      inspect.Parameter("preset", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None),
-     inspect.Parameter("on_step", inspect.Parameter.KEYWORD_ONLY, default=None)]
+     inspect.Parameter("on_step", inspect.Parameter.KEYWORD_ONLY, default=None),
+     inspect.Parameter("progress", inspect.Parameter.KEYWORD_ONLY, default=None)]
     + [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=value)
-       for name, value in defaults().items()])
+       for name, value in defaults().items()], return_annotation=dict)

@@ -4,18 +4,20 @@
     scene = libsnow.Scene.builtin("lantern", size=128, snow_depth=4)
     rgb = libsnow.render(scene, width=640, height=480, view="iso")   # (480, 640, 3) uint8
     libsnow.render_image(scene, quality="final").save("lantern.png")
-    rgb = libsnow.render(fallen, flakes=True)   # the /flakes of a snowfall drawn over it (SPEC 6)
+    rgb = libsnow.render(fallen)   # a snowfall's /flakes are drawn over it, as snowtool render does (SPEC 6)
 
 Every keyword default below is read from ``snow_render_def_default()`` (the
 flake_* ones and shutter from ``snow_flake_grid_def_default()``), so
 Python and C cannot disagree. Positions are metres in the scene frame,
 angles degrees, azimuths compass bearings clockwise from north (+y).
 """
+import warnings
+
 import numpy as np
 
-from ._errors import SnowValueError, check
+from ._errors import SnowValueError, SnowWarning, check
 from ._ffi import ffi, lib
-from .preview import montage
+from ._progress import Progress
 
 _D = lib.snow_render_def_default()
 _F = lib.snow_flake_grid_def_default()
@@ -56,6 +58,12 @@ def _make_def(scene, width, height, view, camera, look_at, fov, sun, quality, sp
             d.sun_azimuth, d.sun_elevation = az[0], el[0]
     else:
         d.sun_azimuth, d.sun_elevation = (float(v) for v in sun)
+    if d.sun_elevation < 0:
+        # Said, not corrected, like snowtool render (docs/conventions.md).
+        source = "the melt clock" if sun is None else "sun="
+        warnings.warn(f"the sun ({source}) is {-d.sun_elevation:.1f} degrees below the horizon, so only the sky "
+                      "lights the scene and the picture looks like night; sun=(azimuth, elevation) sets a "
+                      "daylight sun", SnowWarning, stacklevel=4)
     check(lib.snow_render_set_quality(d, QUALITIES[quality]))
     if spp is not None:
         d.spp = spp
@@ -92,10 +100,10 @@ def render(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso",
            empty_space_skipping=_D.empty_space_skipping,
            seed=_D.seed, threads=_D.threads, sun_color=tuple(_D.sun_color), sky_color=tuple(_D.sky_color),
            object_albedo=tuple(_D.object_albedo), ground_albedo=tuple(_D.ground_albedo), radiance=False,
-           flakes=False, flake_tc=_F.tc, flake_tg=_F.tg, flake_radius=_F.radius,
+           flakes=None, flake_tc=_F.tc, flake_tg=_F.tg, flake_radius=_F.radius,
            flake_radius_spread=_F.radius_spread, shutter=_F.shutter, flake_spp=_F.spp,
            flake_impostor=bool(_F.impostor), flake_impostor_pixels=_F.impostor_pixels,
-           flake_resolution=_F.resolution, flake_seed=_F.seed):
+           flake_resolution=_F.resolution, flake_seed=_F.seed, progress=None) -> np.ndarray:
     """Renders `scene`; returns an (height, width, 3) uint8 sRGB array, or
     with ``radiance=True`` the linear radiance as float32 before tone mapping.
 
@@ -105,34 +113,48 @@ def render(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso",
     has one, else the default morning sun. `quality` "draft" or "final" sets
     `step` (voxels) and `spp` unless they are given.
 
-    ``flakes=True`` then draws the scene's falling flakes (/flakes of a
-    snowfall) over the picture with the flake renderer, depth-correct, by
+    The scene's falling flakes (/flakes of a snowfall) are then drawn over
+    the picture, as ``snowtool render`` does: ``flakes=None`` (default) draws
+    them when the scene has them, False never, True requires them. They are
+    drawn with the flake renderer, depth-correct, by
     ``snow_flake_render_grid`` (the function snowtool render calls): the
     habit from the cloud and ground temperatures `flake_tc`, `flake_tg`
     (Nakaya), radius `flake_radius` (m), motion blur `shutter` (s).
+
+    `progress`: see libsnow._progress (None: shown on a terminal); Ctrl-C
+    stops the render within a band of tiles and raises KeyboardInterrupt.
     """
     options = {k: v for k, v in locals().items() if k in _SCALARS or k in _TRIPLES}
     d = _make_def(scene, width, height, view, camera, look_at, fov, sun, quality, spp, step, options)
     if flakes and radiance:
         raise SnowValueError("flakes=True composites over the 8-bit picture; it cannot be combined with radiance=True")
-    if radiance:
-        out = np.empty((height, width, 3), dtype=np.float32)
-        ctx = ffi.new("snow_render_ctx **")
-        check(lib.snow_render_prepare(scene._ptr, d, ctx))
-        try:
-            check(lib.snow_render_draw_radiance(ctx[0], ffi.addressof(d[0], "camera"),
-                                                ffi.from_buffer("float[]", out, require_writable=True)))
-        finally:
-            lib.snow_render_free(ctx[0])
-        return out
-    out = np.empty((height, width, 3), dtype=np.uint8)
-    check(lib.snow_render_image(scene._ptr, d, ffi.from_buffer("uint8_t[]", out, require_writable=True)))
-    if flakes:
-        f = flake_grid_def(tc=flake_tc, tg=flake_tg, radius=flake_radius, radius_spread=flake_radius_spread,
-                           shutter=shutter, spp=flake_spp, impostor=flake_impostor,
-                           impostor_pixels=flake_impostor_pixels, resolution=flake_resolution, seed=flake_seed,
-                           threads=threads)
-        draw_flakes(scene, d, f, out)
+    if flakes is None:
+        flakes = not radiance and lib.snow_grid_array(scene._ptr, b"flakes/position", ffi.NULL, ffi.NULL,
+                                                      ffi.NULL) != ffi.NULL
+    with Progress(progress) as p:
+        d.progress = p.hook[0]
+        if radiance:
+            out = np.empty((height, width, 3), dtype=np.float32)
+            ctx = ffi.new("snow_render_ctx **")
+            check(lib.snow_render_prepare(scene._ptr, d, ctx))
+            try:
+                p.check(lib.snow_render_draw_radiance(ctx[0], ffi.addressof(d[0], "camera"),
+                                                      ffi.from_buffer("float[]", out, require_writable=True)))
+            finally:
+                lib.snow_render_free(ctx[0])
+            return out
+        out = np.empty((height, width, 3), dtype=np.uint8)
+        p.check(lib.snow_render_image(scene._ptr, d, ffi.from_buffer("uint8_t[]", out, require_writable=True)))
+        if flakes:
+            f = flake_grid_def(tc=flake_tc, tg=flake_tg, radius=flake_radius, radius_spread=flake_radius_spread,
+                               shutter=shutter, spp=flake_spp, impostor=flake_impostor,
+                               impostor_pixels=flake_impostor_pixels, resolution=flake_resolution,
+                               seed=flake_seed, threads=threads)
+            f.progress = p.hook[0]
+            try:
+                draw_flakes(scene, d, f, out)
+            finally:
+                p.raise_if_stopped()
     return out
 
 
@@ -186,4 +208,6 @@ def render_montage(scenes, columns, labels=None, pad=4, **kwargs):
         kwargs["camera"] = tuple(d.camera.position)
         kwargs.setdefault("look_at", tuple(d.camera.look_at))
     images = [render(s, **kwargs) for s in scenes]
+    from .preview import montage   # here: `python -m libsnow.preview` must not find preview imported
+
     return montage(images, columns, labels=labels, pad=pad)

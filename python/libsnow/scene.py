@@ -1,5 +1,6 @@
 """Scene: a voxel grid owned by the C library, seen from numpy without copies."""
 import os
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -53,25 +54,38 @@ def _require(array, dtype, shape, name):
     return np.ascontiguousarray(array)
 
 
+PathLike = Union[str, bytes, "os.PathLike[str]"]
+
+
 class Scene:
     """A scene state: materials, optional temperatures and deposit steps, clock, history.
 
     `material`, `temperature` and `deposit_step` are numpy views of the C
     arrays, indexed [z, y, x]: writes go straight through, nothing is copied.
+    Make one with Scene.builtin, Scene.load or Scene.from_arrays; ``with
+    Scene.load(path) as s:`` closes it at the end of the block;
+    ``np.asarray(scene)`` is the material view; ``a == b`` compares states.
     """
 
     def __init__(self, ptr):
+        """Wraps a C ``snow_grid *`` (taking ownership); users call the class methods."""
+        if not (isinstance(ptr, ffi.CData) and ffi.typeof(ptr) is ffi.typeof("snow_grid *")):
+            raise TypeError(f"Scene() takes a C snow_grid pointer, not {type(ptr).__name__}; make a scene with "
+                            "Scene.from_arrays(material, ...), Scene.builtin(name, ...) or Scene.load(path)")
         self._handle = _Handle(ptr)
 
     # ---- making and saving
     @classmethod
-    def load(cls, path):
+    def load(cls, path: PathLike) -> "Scene":
+        """Reads a libsnow scene file (docs/format.md)."""
         out = ffi.new("snow_grid **")
         check(lib.snow_grid_load(_fspath(path), ffi.NULL, out))
         return cls(out[0])
 
     @classmethod
-    def builtin(cls, name, size=128, voxel_size=0.02, snow_depth=0):
+    def builtin(cls, name: str, size: int = 128, voxel_size: float = 0.02, snow_depth: int = 0) -> "Scene":
+        """A built-in scene (libsnow.builtin_scenes()) on a size^3 grid of `voxel_size` m voxels, with
+        `snow_depth` voxels of snow on every upward surface open to the sky (docs/scenes.md)."""
         d = lib.snow_scene_def_default()
         keep = ffi.new("char[]", name.encode())
         d.name = keep
@@ -81,8 +95,9 @@ class Scene:
         return cls(out[0])
 
     @classmethod
-    def from_arrays(cls, material, voxel_size=0.02, origin=(0.0, 0.0, 0.0), temperature=None,
-                    deposit_step=None):
+    def from_arrays(cls, material: np.ndarray, voxel_size: float = 0.02,
+                    origin: Sequence[float] = (0.0, 0.0, 0.0), temperature: Optional[np.ndarray] = None,
+                    deposit_step: Optional[np.ndarray] = None) -> "Scene":
         """A new scene holding a copy of `material` (uint8 [nz, ny, nx]) and,
         if given, of `temperature` (float32) and `deposit_step` (uint32)."""
         material = _require(material, np.uint8, None, "material")
@@ -104,15 +119,17 @@ class Scene:
         check(lib.snow_history_set_doubles(entry[0], b"voxel_size", 1, [voxel_size]))
         return scene
 
-    def save(self, path):
+    def save(self, path: PathLike) -> None:
+        """Writes the scene file atomically (a temporary file renamed over `path`)."""
         check(lib.snow_grid_save(self._ptr, _fspath(path)))
 
-    def copy(self):
+    def copy(self) -> "Scene":
+        """An independent deep copy (arrays, extra arrays, history)."""
         out = ffi.new("snow_grid **")
         check(lib.snow_grid_clone(self._ptr, out))
         return Scene(out[0])
 
-    def close(self):
+    def close(self) -> None:
         """Lets go of the grid; its memory is freed once no view of it remains."""
         self._handle = None
 
@@ -130,68 +147,76 @@ class Scene:
         return np.asarray(_View(self._handle, address, self.shape, typestr))
 
     @property
-    def material(self):
+    def material(self) -> np.ndarray:
+        """uint8 [z, y, x]: AIR, SNOW, OBJECT or GROUND per voxel (a view, writable)."""
         return self._view(lib.snow_grid_material(self._ptr), "|u1")
 
     @property
-    def temperature(self):
+    def temperature(self) -> Optional[np.ndarray]:
         """float32 [z, y, x] in degrees C, or None until add_temperature()."""
         return self._view(lib.snow_grid_temperature(self._ptr), "<f4")
 
     @property
-    def deposit_step(self):
+    def deposit_step(self) -> Optional[np.ndarray]:
         """uint32 [z, y, x], or None until add_deposit_step()."""
         return self._view(lib.snow_grid_deposit_step(self._ptr), "<u4")
 
-    def add_temperature(self, fill=0.0):
+    def add_temperature(self, fill: float = 0.0) -> np.ndarray:
+        """Adds the temperature array (every voxel `fill` degrees C) if missing; returns its view."""
         check(lib.snow_grid_add_temperature(self._ptr, fill))
         return self.temperature
 
-    def add_deposit_step(self):
+    def add_deposit_step(self) -> np.ndarray:
+        """Adds the deposit-step array (zeros) if missing; returns its view."""
         check(lib.snow_grid_add_deposit_step(self._ptr))
         return self.deposit_step
 
     # ---- geometry and clock
     @property
-    def shape(self):
+    def shape(self) -> Tuple[int, int, int]:
+        """(nz, ny, nx), the shape of every voxel array."""
         n = ffi.new("int[3]")
         lib.snow_grid_shape(self._ptr, n + 0, n + 1, n + 2)
         return (n[2], n[1], n[0])
 
     @property
-    def voxel_size(self):
+    def voxel_size(self) -> float:
+        """Voxel edge in metres."""
         return lib.snow_grid_voxel_size(self._ptr)
 
     @property
-    def origin(self):
+    def origin(self) -> Tuple[float, float, float]:
+        """(x, y, z) in metres of the grid's lowest corner."""
         o = ffi.new("double[3]")
         lib.snow_grid_origin(self._ptr, o)
         return tuple(o)
 
     @property
-    def time(self):
+    def time(self) -> float:
+        """The scene clock in seconds (advanced by the stages)."""
         return lib.snow_grid_time(self._ptr)
 
     @time.setter
-    def time(self, value):
+    def time(self, value: float) -> None:
         check(lib.snow_grid_set_clock(self._ptr, value, self.step))
 
     @property
-    def step(self):
+    def step(self) -> int:
+        """The scene's step counter (deposit steps and melt steps count on it)."""
         return lib.snow_grid_step(self._ptr)
 
     @step.setter
-    def step(self, value):
+    def step(self, value: int) -> None:
         check(lib.snow_grid_set_clock(self._ptr, self.time, value))
 
-    def counts(self):
+    def counts(self) -> Dict[str, int]:
         """Voxels per material: {'air': n, 'snow': n, 'object': n, 'ground': n}."""
         c = ffi.new("int64_t[4]")
         lib.snow_grid_count_materials(self._ptr, c)
         return dict(zip(("air", "snow", "object", "ground"), (int(v) for v in c)))
 
     @property
-    def history(self):
+    def history(self) -> List[Tuple[str, Dict[str, object]]]:
         """[(name, {key: value})] in the order the stages ran."""
         entries = []
         for i in range(lib.snow_grid_history_count(self._ptr)):
@@ -212,12 +237,54 @@ class Scene:
             entries.append((ffi.string(lib.snow_history_name(e)).decode(), attrs))
         return entries
 
-    def preview(self, path, **kwargs):
+    def preview(self, path: PathLike, **kwargs) -> None:
         """Writes a shaded view of the voxels (libsnow.preview) to `path`."""
         from .preview import save_preview
 
         save_preview(self.material, path, **kwargs)
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         nz, ny, nx = self.shape
         return f"<libsnow.Scene {nx}x{ny}x{nz} voxels of {self.voxel_size} m, step {self.step}>"
+
+    # ---- Python protocols
+    def __enter__(self) -> "Scene":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        """The material view (``np.asarray(scene)``); a copy with copy=True or another dtype."""
+        m = self.material
+        if dtype is not None and np.dtype(dtype) != m.dtype:
+            return m.astype(dtype)
+        return m.copy() if copy else m
+
+    def _extra_arrays(self):
+        """{path: bytes} of the extra arrays (flakes, surface, ...) with their dtype and shape."""
+        out = {}
+        for i in range(lib.snow_grid_array_count(self._ptr)):
+            path = lib.snow_grid_array_path(self._ptr, i)
+            dtype, ndim, shape = ffi.new("snow_dtype *"), ffi.new("int *"), ffi.new("int64_t[4]")
+            data = lib.snow_grid_array(self._ptr, path, dtype, ndim, shape)
+            dims = tuple(shape[k] for k in range(ndim[0]))
+            size = lib.snow_dtype_size(dtype[0]) * int(np.prod(dims, dtype=np.int64))
+            out[ffi.string(path).decode()] = (int(dtype[0]), dims, bytes(ffi.buffer(data, size)))
+        return out
+
+    def __eq__(self, other: object) -> bool:
+        """Same state: shape, voxel size, origin, clock, every voxel array and extra
+        array, value for value. The history (how each was made, when) is not compared."""
+        if not isinstance(other, Scene):
+            return NotImplemented
+        if (self.shape, self.voxel_size, self.origin, self.time, self.step) != (
+                other.shape, other.voxel_size, other.origin, other.time, other.step):
+            return False
+        for name in ("material", "temperature", "deposit_step"):
+            a, b = getattr(self, name), getattr(other, name)
+            if (a is None) != (b is None) or (a is not None and not np.array_equal(a, b)):
+                return False
+        return self._extra_arrays() == other._extra_arrays()
+
+    __hash__ = None  # mutable
