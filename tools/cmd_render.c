@@ -65,6 +65,7 @@ static snow_status draw_flakes(const snow_grid *grid, const snow_render_def *def
 {
     snow_flake_grid_def f = opt->flakes;
     f.threads = def->threads;
+    f.progress = def->progress;
     snow_status st = snow_flake_render_grid(grid, def, &f, rgb, stats);
     if (st != SNOW_OK) return st;
     snow_flake_render_def used;
