@@ -67,7 +67,7 @@ def test_on_step_can_stop_and_errors_name_the_parameter():
     assert seen == [1, 2, 3] and scene.step == 3
     with pytest.raises(libsnow.SnowValueError, match="samples"):
         libsnow.melt(small(), samples=0)
-    with pytest.raises(libsnow.SnowValueError, match="unknown parameter"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'sunshine'"):
         libsnow.melt(small(), sunshine=1)
     with pytest.raises(libsnow.SnowUnstableError, match="explicit"):
         libsnow.melt(small(), preset="radiation", explicit_update=1)
