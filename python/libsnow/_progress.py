@@ -53,6 +53,8 @@ class _TqdmBars:
             self.close()
             self.stage, self.bar = stage, self.tqdm(total=total, desc=stage, leave=False)
         self.bar.update(done - self.bar.n)
+        if done == total:
+            self.bar.refresh()   # update() may skip the last draw (mininterval)
 
     def close(self):
         if self.bar is not None:

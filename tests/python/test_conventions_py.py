@@ -126,12 +126,17 @@ def test_progress_reports_through_the_c_hook():
         libsnow.melt(small(), steps=1, progress="yes")
 
 
-def test_progress_shown_on_request_and_silent_off_a_terminal(capsys):
+def test_progress_shown_on_request_and_silent_off_a_terminal(capsys, monkeypatch):
     libsnow.melt(small(), steps=3)                   # stderr is not a terminal here: nothing
     assert capsys.readouterr().err == ""
-    libsnow.melt(small(), steps=3, progress=True)    # tqdm when installed, else a text line
+    pytest.importorskip("tqdm")
+    libsnow.melt(small(), steps=3, progress=True)    # tqdm when installed
     err = capsys.readouterr().err
-    assert "melt" in err and "3/3" in err
+    assert "melt" in err and "3/3" in err and "it/s" in err
+    monkeypatch.setitem(sys.modules, "tqdm", None)   # not installed: a text line
+    monkeypatch.setitem(sys.modules, "tqdm.auto", None)
+    libsnow.melt(small(), steps=3, progress=True)
+    assert capsys.readouterr().err == "\rmelt: 1/3\rmelt: 2/3\rmelt: 3/3\n"
 
 
 def test_an_exception_in_the_hook_stops_the_stage_consistently():
