@@ -11,6 +11,37 @@
 static const char *const material_names[SNOW_MATERIAL_COUNT] = {"air", "snow", "object", "ground"};
 static const char *const dtype_names[] = {"uint8", "int32", "uint32", "int64", "float32", "float64"};
 
+/* What both printers show of the grid and of its extra array `index`. */
+typedef struct grid_facts {
+    int nx, ny, nz;
+    double origin[3];
+    int64_t counts[SNOW_MATERIAL_COUNT];
+} grid_facts;
+
+typedef struct array_facts {
+    const char *path;
+    snow_dtype dtype;
+    int ndim;
+    int64_t shape[4];
+} array_facts;
+
+static grid_facts facts_of(const snow_grid *grid)
+{
+    grid_facts f;
+    snow_grid_shape(grid, &f.nx, &f.ny, &f.nz);
+    snow_grid_origin(grid, f.origin);
+    snow_grid_count_materials(grid, f.counts);
+    return f;
+}
+
+static array_facts array_at(const snow_grid *grid, int index)
+{
+    array_facts a;
+    a.path = snow_grid_array_path(grid, index);
+    snow_grid_array(grid, a.path, &a.dtype, &a.ndim, a.shape);
+    return a;
+}
+
 /* Temperature range per material; seen[code] = 0 where the material is absent. */
 typedef struct temperature_ranges {
     float lo[SNOW_MATERIAL_COUNT], hi[SNOW_MATERIAL_COUNT];
@@ -121,27 +152,22 @@ static void json_history(const snow_grid *grid)
 
 static void print_json(const snow_grid *grid, const char *path)
 {
-    int nx, ny, nz;
-    snow_grid_shape(grid, &nx, &ny, &nz);
-    double origin[3];
-    snow_grid_origin(grid, origin);
+    const grid_facts f = facts_of(grid);
     printf("{\"file\": ");
     json_string(path);
-    printf(", \"dims\": {\"nx\": %d, \"ny\": %d, \"nz\": %d}, \"voxels\": %lld, \"voxel_size\": ", nx, ny, nz,
+    printf(", \"dims\": {\"nx\": %d, \"ny\": %d, \"nz\": %d}, \"voxels\": %lld, \"voxel_size\": ", f.nx, f.ny, f.nz,
            (long long)snow_grid_voxel_count(grid));
     json_number(snow_grid_voxel_size(grid));
     printf(", \"origin\": [");
     for (int k = 0; k < 3; ++k) {
         printf("%s", k ? ", " : "");
-        json_number(origin[k]);
+        json_number(f.origin[k]);
     }
     printf("], \"clock\": {\"time\": ");
     json_number(snow_grid_time(grid));
     printf(", \"step\": %lld}, \"materials\": {", (long long)snow_grid_step(grid));
-    int64_t counts[4];
-    snow_grid_count_materials(grid, counts);
     for (int code = 0; code < SNOW_MATERIAL_COUNT; ++code)
-        printf("%s\"%s\": %lld", code ? ", " : "", material_names[code], (long long)counts[code]);
+        printf("%s\"%s\": %lld", code ? ", " : "", material_names[code], (long long)f.counts[code]);
     printf("}, \"temperature\": ");
     temperature_ranges r;
     if (!temperature_range(grid, &r)) {
@@ -162,15 +188,11 @@ static void print_json(const snow_grid *grid, const char *path)
     }
     printf(", \"deposit_step\": %s, \"arrays\": [", snow_grid_deposit_step_const(grid) ? "true" : "false");
     for (int i = 0; i < snow_grid_array_count(grid); ++i) {
-        int ndim;
-        int64_t shape[4];
-        snow_dtype dtype;
-        const char *array = snow_grid_array_path(grid, i);
-        snow_grid_array(grid, array, &dtype, &ndim, shape);
+        const array_facts a = array_at(grid, i);
         printf("%s{\"path\": ", i ? ", " : "");
-        json_string(array);
-        printf(", \"dtype\": \"%s\", \"shape\": [", (unsigned)dtype < 6 ? dtype_names[dtype] : "unknown");
-        for (int k = 0; k < ndim; ++k) printf("%s%lld", k ? ", " : "", (long long)shape[k]);
+        json_string(a.path);
+        printf(", \"dtype\": \"%s\", \"shape\": [", (unsigned)a.dtype < 6 ? dtype_names[a.dtype] : "unknown");
+        for (int k = 0; k < a.ndim; ++k) printf("%s%lld", k ? ", " : "", (long long)a.shape[k]);
         printf("]}");
     }
     printf("], ");
@@ -180,32 +202,23 @@ static void print_json(const snow_grid *grid, const char *path)
 
 static void print_text(const snow_grid *grid, const char *path)
 {
-    int nx, ny, nz;
-    snow_grid_shape(grid, &nx, &ny, &nz);
-    double origin[3];
-    snow_grid_origin(grid, origin);
+    const grid_facts f = facts_of(grid);
     double d = snow_grid_voxel_size(grid);
     printf("file: %s\n", path);
-    printf("dims (nx, ny, nz): %d x %d x %d = %lld voxels\n", nx, ny, nz, (long long)snow_grid_voxel_count(grid));
-    printf("voxel size: %g m (scene %g x %g x %g m)\n", d, nx * d, ny * d, nz * d);
-    printf("origin: %g, %g, %g m\n", origin[0], origin[1], origin[2]);
+    printf("dims (nx, ny, nz): %d x %d x %d = %lld voxels\n", f.nx, f.ny, f.nz, (long long)snow_grid_voxel_count(grid));
+    printf("voxel size: %g m (scene %g x %g x %g m)\n", d, f.nx * d, f.ny * d, f.nz * d);
+    printf("origin: %g, %g, %g m\n", f.origin[0], f.origin[1], f.origin[2]);
     printf("clock: time %g s, step %lld\n", snow_grid_time(grid), (long long)snow_grid_step(grid));
-    int64_t counts[4];
-    snow_grid_count_materials(grid, counts);
     printf("materials:\n");
     for (int code = 0; code < SNOW_MATERIAL_COUNT; ++code)
-        printf("  %d %-8s %lld\n", code, material_names[code], (long long)counts[code]);
+        printf("  %d %-8s %lld\n", code, material_names[code], (long long)f.counts[code]);
     print_temperatures(grid);
     printf("deposit_step: %s\n", snow_grid_deposit_step_const(grid) ? "present" : "none");
     for (int i = 0; i < snow_grid_array_count(grid); ++i) {
-        int ndim;
-        int64_t shape[4];
-        snow_dtype dtype;
-        const char *array = snow_grid_array_path(grid, i);
-        snow_grid_array(grid, array, &dtype, &ndim, shape);
-        printf("array /%s: [", array);
-        for (int k = 0; k < ndim; ++k) printf("%s%lld", k ? ", " : "", (long long)shape[k]);
-        printf("] of %zu-byte elements\n", snow_dtype_size(dtype));
+        const array_facts a = array_at(grid, i);
+        printf("array /%s: [", a.path);
+        for (int k = 0; k < a.ndim; ++k) printf("%s%lld", k ? ", " : "", (long long)a.shape[k]);
+        printf("] of %zu-byte elements\n", snow_dtype_size(a.dtype));
     }
     print_history(grid);
 }

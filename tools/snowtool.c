@@ -11,8 +11,8 @@ static const struct {
     int (*run)(int argc, char **argv);
     const char *summary;
 } commands[] = {
-    {"scene", cmd_scene, "build a built-in scene: snowtool scene NAME -o OUT.h5"},
-    {"info", cmd_info, "describe a scene file: snowtool info FILE.h5"},
+    {"scene", cmd_scene, "build a built-in scene: snowtool scene NAME OUT.h5"},
+    {"info", cmd_info, "describe a scene file: snowtool info FILE.h5 [--json]"},
     {"accumulate", cmd_accumulate, "drop virtual snow particles: snowtool accumulate IN.h5 OUT.h5"},
     {"fall", cmd_fall, "let snow fall through vortex wind: snowtool fall IN.h5 OUT.h5"},
     {"melt", cmd_melt, "melt the snow under sun, sky and warm objects: snowtool melt IN.h5 OUT.h5"},
@@ -25,7 +25,8 @@ static void usage(FILE *out)
 {
     fprintf(out, "usage: snowtool STAGE [args] [--quiet] [--threads N]\n\nstages:\n");
     for (int i = 0; i < COMMAND_COUNT; ++i) fprintf(out, "  %-12s %s\n", commands[i].name, commands[i].summary);
-    fprintf(out, "\n`snowtool STAGE --help` describes a stage's flags. --version prints the version.\n"
+    fprintf(out, "\nThe output is the last argument or -o OUT. `snowtool STAGE --help` describes a stage's flags.\n"
+                 "--version prints the version. Conventions: docs/conventions.md\n"
                  "exit codes: 0 success, 1 runtime failure, 2 usage error, 3 bad input file\n");
 }
 

@@ -18,7 +18,7 @@ def test_python_defaults_are_the_c_defaults():
     checked = 0
     for name in ffi.typeof("snow_fall_def").fields:
         name = name[0]
-        if name not in params or name in ("start", "velocity"):
+        if name not in params or name in ("start", "velocity", "progress"):
             continue
         value = params[name].default
         c = getattr(d, name)

@@ -146,7 +146,7 @@ def test_grid_defaults_match_c():
 
 def test_render_with_flakes_is_the_grid_function(fallen):
     scene, _ = fallen
-    bg = libsnow.render(scene, **SMALL)
+    bg = libsnow.render(scene, flakes=False, **SMALL)   # the snow cover alone
     img = libsnow.render(scene, flakes=True, **SMALL, **FLAKES)
     changed = (img != bg).any(axis=2)
     assert 10 < changed.sum() < changed.size // 2  # flakes, not a changed picture
@@ -181,7 +181,7 @@ def test_render_fall_frames_move(fallen):
     history = len(scene.history)
     frames = flake.render_fall_frames(scene, frames=2, steps_per_frame=5, fall_params=dict(flakes=300, seed=4),
                                       radius=0.012, resolution=11, **SMALL)
-    bg = libsnow.render(scene, **SMALL)
+    bg = libsnow.render(scene, flakes=False, **SMALL)   # the snow cover alone
     assert len(frames) == 2 and frames[0].shape == (60, 80, 3)
     assert (frames[0] != bg).any() and not np.array_equal(frames[0], frames[1])
     assert len(scene.history) == history  # the snowfall ran on a copy
@@ -202,7 +202,7 @@ def test_snowtool_render_draws_the_flakes(snowtool, tmp_path, fallen):
     # Exactly the pixels of Python's render(..., flakes=True) (same library call, any thread count).
     assert np.array_equal(pa, libsnow.render(libsnow.Scene.load(path), flakes=True, width=80, height=60,
                                              flake_radius=0.012))
-    assert np.array_equal(pb, libsnow.render(libsnow.Scene.load(path), width=80, height=60))
+    assert np.array_equal(pb, libsnow.render(libsnow.Scene.load(path), flakes=False, width=80, height=60))
 
 
 @pytest.mark.parametrize("flag,value", [("--flake-tc", -200), ("--flake-tg", 101), ("--flake-radius", 0),
