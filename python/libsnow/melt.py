@@ -92,7 +92,7 @@ def melt(scene, preset=None, *, on_step=None, progress=None, **params) -> dict:
                     check(lib.snow_melt_sync(m))
                     if on_step(step, scene):
                         break
-                if p.report("melt", step, d.steps):   # the hook snow_melt_run calls
+                if p.report("melt", step, d.steps):   # the report snow_melt_run makes through the C hook
                     break
         except KeyboardInterrupt as e:   # arrived between the hook's calls
             p.error = e
