@@ -16,6 +16,7 @@ import numpy as np
 
 from ._errors import SnowValueError, check, set_field
 from ._ffi import ffi, lib
+from ._progress import Progress
 
 _DEFAULT = lib.snow_fall_def_default()
 
@@ -126,9 +127,12 @@ class Snowfall:
     advance() checks the material codes first). The simulation keeps the
     grid alive: it still runs after scene.close(), only store() then
     refuses. Its calls take the scene's lock (one thread at a time).
+    `progress` (see libsnow._progress) reports every advance(); Ctrl-C stops
+    it after the step under way and raises KeyboardInterrupt, the
+    simulation keeping the steps done.
     """
 
-    def __init__(self, scene, **params):
+    def __init__(self, scene, progress=None, **params):
         args = dict(_fall_defaults())
         unknown = set(params) - set(args)
         if unknown:
@@ -138,7 +142,9 @@ class Snowfall:
         # The grid is read at every step: hold it (not only the Scene, which
         # close() empties) for as long as the simulation lives.
         self._handle = scene._live_handle()
+        self._progress = Progress(progress)
         d, keep = _make_def(**args)
+        d.progress = self._progress.hook[0]
         out = ffi.new("snow_fall **")
         with self._handle.use() as grid:
             check(lib.snow_fall_create(grid, d, out))
@@ -152,8 +158,8 @@ class Snowfall:
     def advance(self, steps=None):
         """Takes `steps` steps (default: the `steps` parameter)."""
         steps = self._steps_default if steps is None else steps
-        with self._locked():
-            check(lib.snow_fall_advance(self._ptr, int(steps)))
+        with self._locked(), self._progress as p:
+            p.check(lib.snow_fall_advance(self._ptr, int(steps)))
         return self
 
     @property
@@ -233,7 +239,7 @@ def fall(scene, *, flakes=_DEFAULT.flakes, steps=_DEFAULT.steps, dt=_DEFAULT.dt,
          speed_min=_DEFAULT.speed_min, speed_max=_DEFAULT.speed_max, window=_DEFAULT.window,
          decay=_DEFAULT.decay, growth=_DEFAULT.growth, death_speed=_DEFAULT.death_speed,
          fixed_vortices=(), start=None, velocity=None, respawn=bool(_DEFAULT.respawn),
-         allow_unstable=bool(_DEFAULT.allow_unstable), store=True):
+         allow_unstable=bool(_DEFAULT.allow_unstable), store=True, progress=None) -> "FallResult":
     """Lets `flakes` flakes fall for `steps` steps of `dt` seconds on `scene`.
 
     M dv/dt = C (u(x) - v) + f_r + M g with M = mass (kg), C = drag (kg/s),
@@ -246,6 +252,8 @@ def fall(scene, *, flakes=_DEFAULT.flakes, steps=_DEFAULT.steps, dt=_DEFAULT.dt,
     integrator: euler (refused beyond dt = 2M/C unless allow_unstable),
     semi-implicit, exponential or rk4. With `store` the state, a history
     entry and the clock go into the scene. Returns a FallResult.
+    progress: see libsnow._progress; after Ctrl-C (KeyboardInterrupt) the
+    scene is unchanged.
     """
     sim = Snowfall(scene, flakes=flakes, steps=steps, dt=dt, integrator=integrator, seed=seed, mass=mass,
                    drag=drag, gravity=gravity, random_force=random_force, wind=wind, wind_profile=wind_profile,
@@ -253,7 +261,7 @@ def fall(scene, *, flakes=_DEFAULT.flakes, steps=_DEFAULT.steps, dt=_DEFAULT.dt,
                    radius_min=radius_min, radius_max=radius_max, speed_min=speed_min, speed_max=speed_max,
                    window=window, decay=decay, growth=growth, death_speed=death_speed,
                    fixed_vortices=fixed_vortices, start=start, velocity=velocity, respawn=respawn,
-                   allow_unstable=allow_unstable)
+                   allow_unstable=allow_unstable, progress=progress)
     started = time.perf_counter()
     sim.advance(steps)
     if store:
@@ -263,7 +271,7 @@ def fall(scene, *, flakes=_DEFAULT.flakes, steps=_DEFAULT.steps, dt=_DEFAULT.dt,
 
 def _fall_defaults():
     return {name: p.default for name, p in inspect.signature(fall).parameters.items()
-            if p.kind is inspect.Parameter.KEYWORD_ONLY and name != "store"}
+            if p.kind is inspect.Parameter.KEYWORD_ONLY and name not in ("store", "progress")}
 
 
 # Samples along a flake's motion streak in an animation frame.

@@ -12,8 +12,9 @@ is applied first, then the keywords given.
 """
 import inspect
 
-from ._errors import SnowStateError, SnowValueError, check, set_field
+from ._errors import SnowStateError, check, set_field
 from ._ffi import ffi, lib
+from ._progress import Progress
 
 # def fields a caller may set, in header order (progress and cookie are not parameters).
 PARAMETERS = (
@@ -58,12 +59,12 @@ def _make_def(preset, params):
         check(lib.snow_melt_preset(d, preset.encode()))
     for name, value in params.items():
         if name not in PARAMETERS:
-            raise SnowValueError(f"melt: unknown parameter '{name}' (allowed: {', '.join(PARAMETERS)})")
+            raise TypeError(f"melt() got an unexpected keyword argument '{name}' (allowed: {', '.join(PARAMETERS)})")
         set_field(d, name, value, "melt")
     return d
 
 
-def melt(scene, preset=None, *, on_step=None, **params):
+def melt(scene, preset=None, *, on_step=None, progress=None, **params) -> dict:
     """Melts `scene` in place; returns the profile: per-phase seconds
     (rays_s, conduction_s, melting_s, collapse_s, total_s) and voxel counts
     (initial_snow, melted, lost, remaining, ...), and `interrupted`.
@@ -74,36 +75,49 @@ def melt(scene, preset=None, *, on_step=None, **params):
     the C library, snow_melt_run), and melting it on continues exactly. It may
     read and write the scene's arrays (the next step checks the material codes
     and temperatures and names a bad one) but not start another stage on it;
-    closing the scene in it stops the melt with SnowStateError."""
+    closing the scene in it stops the melt with SnowStateError.
+    progress: see libsnow._progress (None: shown on a terminal). Ctrl-C
+    stops after the step under way and raises KeyboardInterrupt; the scene
+    then holds the steps done, synced and recorded in its history (the same
+    interrupted entry)."""
     d = _make_def(preset, params)
     failure = []
     handle = scene._live_handle()  # keeps the grid alive, whatever the callback does
 
-    def hook(user, stage, done, total):
-        try:
-            stop = on_step(int(done), scene)
-            if scene._handle is not handle:
-                raise SnowStateError(f"melt: the on_step callback closed the scene at step {int(done)}")
-            return 1 if stop else 0
-        except BaseException as e:  # re-raised below, after the C run has recorded the steps done
-            failure.append(e)
+    with Progress(progress) as p:
+        # One hook for both: the progress report (and its Ctrl-C point), then on_step.
+        def hook(user, stage, done, total):
+            try:
+                if p.report(ffi.string(stage).decode("utf-8", "replace"), done, total):
+                    return 1
+                if on_step is None:
+                    return 0
+                stop = on_step(int(done), scene)
+                if scene._handle is not handle:
+                    raise SnowStateError(f"melt: the on_step callback closed the scene at step {int(done)}")
+                return 1 if stop else 0
+            except BaseException as e:  # re-raised below, after the C run has recorded the steps done
+                failure.append(e)
+                return 1
+
+        def entry_error(exc_type, exc_value, traceback):  # a signal handled on entering the hook
+            failure.append(exc_value)
             return 1
 
-    callback = None
-    if on_step is not None:
-        callback = ffi.callback("int(void *, const char *, int64_t, int64_t)", hook)
+        callback = ffi.callback("int(void *, const char *, int64_t, int64_t)", hook, onerror=entry_error)
         d.progress.fn = callback
-    p = ffi.new("snow_melt_profile *")
-    with handle.use("melt") as grid:
-        rc = lib.snow_melt_run(grid, d, p)
-        if rc == lib.SNOW_OK and on_step is not None:
-            rc = lib.snow_grid_validate(grid)  # the last callback's writes meet no next step
-    if failure:
-        raise failure[0]
+        prof = ffi.new("snow_melt_profile *")
+        with handle.use("melt") as grid:
+            rc = lib.snow_melt_run(grid, d, prof)
+            if rc == lib.SNOW_OK and on_step is not None:
+                rc = lib.snow_grid_validate(grid)  # the last callback's writes meet no next step
+        p.raise_if_stopped()
+        if failure:
+            raise failure[0]
     interrupted = rc == lib.SNOW_ERR_STATE and on_step is not None
     if not interrupted:
         check(rc)
-    profile = {name: getattr(p, name) for name in PROFILE_FIELDS}
+    profile = {name: getattr(prof, name) for name in PROFILE_FIELDS}
     profile["interrupted"] = interrupted
     return profile
 
@@ -111,6 +125,7 @@ def melt(scene, preset=None, *, on_step=None, **params):
 melt.__signature__ = inspect.Signature(
     [inspect.Parameter("scene", inspect.Parameter.POSITIONAL_OR_KEYWORD),
      inspect.Parameter("preset", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None),
-     inspect.Parameter("on_step", inspect.Parameter.KEYWORD_ONLY, default=None)]
+     inspect.Parameter("on_step", inspect.Parameter.KEYWORD_ONLY, default=None),
+     inspect.Parameter("progress", inspect.Parameter.KEYWORD_ONLY, default=None)]
     + [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=value)
-       for name, value in defaults().items()])
+       for name, value in defaults().items()], return_annotation=dict)
