@@ -109,8 +109,9 @@ def melt(scene, preset=None, *, on_step=None, progress=None, **params) -> dict:
         prof = ffi.new("snow_melt_profile *")
         with handle.use("melt") as grid:
             rc = lib.snow_melt_run(grid, d, prof)
-            if rc == lib.SNOW_OK and on_step is not None:
-                rc = lib.snow_grid_validate(grid)  # the last callback's writes meet no next step
+            if rc in (lib.SNOW_OK, lib.SNOW_ERR_STATE) and on_step is not None:
+                valid = lib.snow_grid_validate(grid)  # the last callback's writes meet no next step
+                rc = rc if valid == lib.SNOW_OK else valid
         p.raise_if_stopped()
         if failure:
             raise failure[0]
