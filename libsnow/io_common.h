@@ -79,4 +79,24 @@ snow_status snow_h5_attr_write_doubles(hid_t loc, const char *name, int count,
 snow_status snow_h5_attr_write_string(hid_t loc, const char *name, const char *value,
                                       const char *what);
 
+/* ---- output files (io_atomic.c) ---- */
+
+/* The folder part of `path` ("a/b.h5" -> "a", "b.h5" -> ".", "/b.h5" -> "/"); malloc'd. */
+char *snow_path_folder(const char *path);
+
+/* The file an output path names: `path` itself, or the final target of a
+ * symlink (written through); malloc'd. A dangling symlink is SNOW_ERR_IO. */
+snow_status snow_output_target(const char *path, char **out);
+
+/* Replaces `path` with `size` bytes of `data` atomically: an exclusive
+ * temporary beside the (symlink-resolved) target, the target's mode kept,
+ * fsync, rename; the temporary is removed on any failure. No path prefix in
+ * the message. */
+snow_status snow_write_file_atomic(const char *path, const void *data, size_t size);
+
+/* Walks every global heap collection of the HDF5 file at `path` (superblock
+ * at byte `base`) and refuses, SNOW_ERR_FORMAT, one that HDF5 would read out
+ * of bounds or forever (io_heap.c). Call before HDF5 opens the file. */
+snow_status snow_h5_check_global_heaps(const char *path, long long base);
+
 #endif

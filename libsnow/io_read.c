@@ -3,6 +3,7 @@
  * dataset or attribute, and the problem. */
 #include <errno.h>
 #include <limits.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,13 +17,15 @@ snow_load_def snow_load_def_default(void)
     snow_load_def def;
     memset(&def, 0, sizeof def);
     def.max_voxels = SNOW_GRID_MAX_VOXELS_DEFAULT;
+    def.max_array_bytes = SNOW_LOAD_ARRAY_BYTES_DEFAULT;
     def.cookie = SNOW_COOKIE;
     return def;
 }
 
-/* Bytes per voxel of a grid with every voxel array: an extra array may use at
- * most this times max_voxels (the memory guard covers the whole file). */
-enum { EXTRA_BYTES_PER_VOXEL = 9 };
+/* The most a dataset may expand over the bytes it stores: deflate's limit is
+ * about 1032:1, so an honest file never comes near; a never-written or
+ * fill-value dataset may declare up to AMPLIFY_SLACK bytes more. */
+enum { AMPLIFY_RATIO = 1100, AMPLIFY_SLACK = 1 << 20 };
 
 typedef struct reader {
     hid_t root;
@@ -30,17 +33,21 @@ typedef struct reader {
     snow_grid *g;
     int rank;              /* of /voxels/material */
     hsize_t dims[3];       /* [nz, ny, nx] of /voxels/material */
+    long long file_size;   /* bytes on disk */
+    long long stored;      /* bytes the datasets read so far store in the file */
+    int64_t array_bytes;   /* bytes of the extra arrays read so far */
 } reader;
 
 /* ---- the file before HDF5 sees it ---- */
 
-static snow_status check_file(const char *path)
+static snow_status check_file(const char *path, long long *base, long long *size)
 {
     static const unsigned char signature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
     struct stat st;
     SNOW_RETURN_IF(stat(path, &st) != 0, SNOW_ERR_IO, "cannot open the file: %s", strerror(errno));
     SNOW_RETURN_IF(S_ISDIR(st.st_mode), SNOW_ERR_IO, "is a folder, not a scene file");
     SNOW_RETURN_IF(!S_ISREG(st.st_mode), SNOW_ERR_IO, "is not a regular file");
+    *size = (long long)st.st_size;
     FILE *f = fopen(path, "rb");
     SNOW_RETURN_IF(f == NULL, SNOW_ERR_IO, "cannot open the file: %s", strerror(errno));
     snow_status rc = SNOW_OK;
@@ -53,6 +60,7 @@ static snow_status check_file(const char *path)
             unsigned char head[8];
             if (fseeko(f, at, SEEK_SET) != 0 || fread(head, 1, 8, f) != 8) break;
             found = memcmp(head, signature, 8) == 0;
+            if (found) *base = (long long)at;
         }
         if (ferror(f))
             rc = snow_fail(SNOW_ERR_IO, "cannot read the file: %s", strerror(errno));
@@ -131,6 +139,49 @@ static snow_status dataset_type(hid_t ds, const char *what, type_info *t)
     t->sign = t->cls == H5T_INTEGER ? H5Tget_sign(type) : H5T_SGN_ERROR;
     snow_h5_type_name(type, t->name, sizeof t->name);
     H5Tclose(type);
+    return SNOW_OK;
+}
+
+/* Where a dataset's bytes come from, before any is read: only from this
+ * file (no external raw storage, no virtual dataset mapping other files or
+ * datasets), through filters HDF5 has built in (no plugin is loaded for a
+ * file), and no more than AMPLIFY_RATIO times what it stores, with the sum
+ * of what all datasets store within the file's size. So a small file cannot
+ * make the loader allocate much, and no file can make it read another. */
+static snow_status check_storage(reader *r, hid_t ds, const char *what, int64_t declared_bytes)
+{
+    hid_t dcpl = H5Dget_create_plist(ds);
+    if (dcpl < 0) return snow_h5_fail(SNOW_ERR_FORMAT, "%s: cannot read its storage properties", what);
+    snow_status rc = SNOW_OK;
+    H5D_layout_t layout = H5Pget_layout(dcpl);
+    int external = H5Pget_external_count(dcpl);
+    int nfilters = H5Pget_nfilters(dcpl);
+    if (layout < 0 || external < 0 || nfilters < 0)
+        rc = snow_h5_fail(SNOW_ERR_FORMAT, "%s: cannot read its storage properties", what);
+    else if (layout == H5D_VIRTUAL)
+        rc = snow_fail(SNOW_ERR_FORMAT, "%s is a virtual dataset; scene files hold their data themselves", what);
+    else if (external > 0)
+        rc = snow_fail(SNOW_ERR_FORMAT, "%s uses external raw storage (its data in %d other file%s); scene "
+                       "files hold their data themselves", what, external, external == 1 ? "" : "s");
+    for (int i = 0; i < nfilters && rc == SNOW_OK; ++i) {
+        unsigned flags = 0, config = 0;
+        size_t nelem = 0;
+        char name[64] = "";
+        H5Z_filter_t id = H5Pget_filter2(dcpl, (unsigned)i, &flags, &nelem, NULL, sizeof name, name, &config);
+        if (id != H5Z_FILTER_DEFLATE && id != H5Z_FILTER_SHUFFLE && id != H5Z_FILTER_FLETCHER32)
+            rc = snow_fail(SNOW_ERR_FORMAT, "%s: filter %d ('%.40s') is not one of deflate, shuffle, fletcher32",
+                           what, (int)id, name);
+    }
+    H5Pclose(dcpl);
+    SNOW_FORWARD(rc);
+    const long long stored = (long long)H5Dget_storage_size(ds);
+    r->stored += stored;
+    SNOW_RETURN_IF(stored > r->file_size || r->stored > r->file_size, SNOW_ERR_FORMAT,
+                   "%s: its datasets claim to store %lld bytes in a file of %lld", what, r->stored,
+                   r->file_size);
+    SNOW_RETURN_IF(declared_bytes > (int64_t)AMPLIFY_RATIO * stored + AMPLIFY_SLACK, SNOW_ERR_LIMIT,
+                   "%s declares %lld bytes but stores only %lld (more than %d:1; never written?)", what,
+                   (long long)declared_bytes, stored, AMPLIFY_RATIO);
     return SNOW_OK;
 }
 
@@ -249,13 +300,22 @@ static snow_status read_root_attrs(hid_t root, root_attrs *a)
                    "root attribute 'format_version' is %lld; this libsnow (%s) reads version %d only",
                    (long long)version, snow_version(), SNOW_FORMAT_VERSION);
     SNOW_FORWARD(root_doubles(root, "voxel_size", 1, &a->voxel_size));
-    SNOW_RETURN_IF(!(a->voxel_size > 0.0), SNOW_ERR_FORMAT,
-                   "root attribute 'voxel_size' = %g m must be > 0", a->voxel_size);
+    SNOW_RETURN_IF(!(a->voxel_size >= SNOW_FILE_VOXEL_SIZE_MIN && a->voxel_size <= SNOW_FILE_VOXEL_SIZE_MAX),
+                   SNOW_ERR_FORMAT, "root attribute 'voxel_size' = %g m is outside the allowed range %g..%g m",
+                   a->voxel_size, SNOW_FILE_VOXEL_SIZE_MIN, SNOW_FILE_VOXEL_SIZE_MAX);
     SNOW_FORWARD(root_doubles(root, "origin", 3, a->origin));
+    for (int k = 0; k < 3; ++k)
+        SNOW_RETURN_IF(fabs(a->origin[k]) > SNOW_FILE_COORD_MAX, SNOW_ERR_FORMAT,
+                       "root attribute 'origin' value %d = %g m is outside the allowed range -%g..%g m", k,
+                       a->origin[k], SNOW_FILE_COORD_MAX, SNOW_FILE_COORD_MAX);
     SNOW_FORWARD(root_doubles(root, "time", 1, &a->time));
+    SNOW_RETURN_IF(fabs(a->time) > SNOW_FILE_TIME_MAX, SNOW_ERR_FORMAT,
+                   "root attribute 'time' = %g s is outside the allowed range -%g..%g s", a->time,
+                   SNOW_FILE_TIME_MAX, SNOW_FILE_TIME_MAX);
     SNOW_FORWARD(root_int(root, "step", &a->step));
-    SNOW_RETURN_IF(a->step < 0, SNOW_ERR_FORMAT, "root attribute 'step' = %lld must be >= 0",
-                   (long long)a->step);
+    SNOW_RETURN_IF(a->step < 0 || a->step > SNOW_FILE_STEP_MAX, SNOW_ERR_FORMAT,
+                   "root attribute 'step' = %lld is outside the allowed range 0..%lld (a clock that "
+                   "cannot advance)", (long long)a->step, (long long)SNOW_FILE_STEP_MAX);
     return SNOW_OK;
 }
 
@@ -285,11 +345,11 @@ static snow_status check_material(reader *r, hid_t ds)
     SNOW_FORWARD(snow_check_dims((int64_t)dims[2], (int64_t)dims[1], (int64_t)dims[0],
                                  r->def.max_voxels, what));
     memcpy(r->dims, dims, sizeof r->dims);
-    return SNOW_OK;
+    return check_storage(r, ds, what, (int64_t)(dims[0] * dims[1] * dims[2]));
 }
 
 /* An optional per-voxel field: same shape as material, type class `cls`. */
-static snow_status check_field(const reader *r, hid_t ds, const char *what, H5T_class_t cls,
+static snow_status check_field(reader *r, hid_t ds, const char *what, H5T_class_t cls,
                                const char *expected)
 {
     hsize_t dims[H5S_MAX_RANK];
@@ -303,7 +363,8 @@ static snow_status check_field(const reader *r, hid_t ds, const char *what, H5T_
                    format_shape(want, sizeof want, 3, r->dims));
     SNOW_FORWARD(dataset_type(ds, what, &t));
     SNOW_RETURN_IF(t.cls != cls, SNOW_ERR_FORMAT, "%s: type %s, expected %s", what, t.name, expected);
-    return SNOW_OK;
+    SNOW_RETURN_IF(t.size < 1 || t.size > 16, SNOW_ERR_FORMAT, "%s: type %s of %zu bytes", what, t.name, t.size);
+    return check_storage(r, ds, what, (int64_t)(dims[0] * dims[1] * dims[2] * t.size));
 }
 
 /* Opens an optional dataset below /voxels; *ds = -1 when absent. */
@@ -422,8 +483,8 @@ static snow_status read_array(reader *r, hid_t ds, const char *group, const char
     SNOW_FORWARD(dataset_type(ds, what, &t));
     SNOW_RETURN_IF(!dtype_of(&t, &dtype, &mem), SNOW_ERR_FORMAT,
                    "%s: type %s is not one of u8, i32, u32, i64, f32, f64", what, t.name);
-    const int64_t max_bytes = r->def.max_voxels > INT64_MAX / EXTRA_BYTES_PER_VOXEL
-                                  ? INT64_MAX : r->def.max_voxels * EXTRA_BYTES_PER_VOXEL;
+    /* What is left of the budget for all extra arrays together. */
+    const int64_t max_bytes = r->def.max_array_bytes - r->array_bytes;
     const int64_t elem = (int64_t)snow_dtype_size(dtype);
     int64_t shape[4], count = 1;
     char text[128];
@@ -431,12 +492,15 @@ static snow_status read_array(reader *r, hid_t ds, const char *group, const char
         int too_big = dims[k] > (hsize_t)INT64_MAX
                       || (dims[k] > 0 && count > max_bytes / elem / (int64_t)dims[k]);
         SNOW_RETURN_IF(too_big, SNOW_ERR_LIMIT,
-                       "%s: shape %s is larger than the memory limit of %lld bytes (%d x max_voxels)",
+                       "%s: shape %s does not fit what is left (%lld bytes) of the budget for extra "
+                       "arrays (snow_load_def.max_array_bytes = %lld)",
                        what, format_shape(text, sizeof text, rank, dims), (long long)max_bytes,
-                       EXTRA_BYTES_PER_VOXEL);
+                       (long long)r->def.max_array_bytes);
         shape[k] = (int64_t)dims[k];
         count *= shape[k];
     }
+    SNOW_FORWARD(check_storage(r, ds, what, count * (int64_t)t.size));
+    r->array_bytes += count * elem;
     size_t bytes = (size_t)(count * elem);
     void *buf = malloc(bytes ? bytes : 1);
     SNOW_RETURN_IF(buf == NULL, SNOW_ERR_NOMEM, "%s: out of memory for %zu bytes", what, bytes);
@@ -487,6 +551,58 @@ static snow_status read_arrays(reader *r, const snow_h5_names *top)
         snow_h5_close(obj); /* datasets at the root are not scene state */
     }
     return rc;
+}
+
+/* ---- /flakes: the snowfall's state, used by fall and render ---- */
+
+/* A /flakes array of `dtype` and shape [n] (columns 1) or [n][3]. */
+static snow_status flake_array(const snow_grid *g, const char *name, snow_dtype want, int columns,
+                               int64_t *n, const void **out)
+{
+    snow_dtype dtype;
+    int ndim;
+    int64_t shape[4];
+    *out = snow_grid_array(g, name, &dtype, &ndim, shape);
+    SNOW_RETURN_IF(*out == NULL, SNOW_ERR_FORMAT,
+                   "/%s is missing; a /flakes group holds position, velocity and landed", name);
+    const int want_ndim = columns > 1 ? 2 : 1;
+    SNOW_RETURN_IF(dtype != want || ndim != want_ndim || (columns > 1 && shape[1] != columns), SNOW_ERR_FORMAT,
+                   "/%s: expected %s of shape [n%s]", name, want == SNOW_DTYPE_F32 ? "f32" : "u8",
+                   columns > 1 ? ", 3" : "");
+    SNOW_RETURN_IF(*n >= 0 && shape[0] != *n, SNOW_ERR_FORMAT,
+                   "/%s has %lld rows but /flakes/position has %lld", name, (long long)shape[0], (long long)*n);
+    *n = shape[0];
+    return SNOW_OK;
+}
+
+static snow_status check_flake_values(const float *v, int64_t n, const char *name, double limit,
+                                      const char *unit)
+{
+    for (int64_t i = 0; i < 3 * n; ++i)
+        SNOW_RETURN_IF(!(fabs((double)v[i]) <= limit), SNOW_ERR_FORMAT,
+                       "/%s: flake %lld component %d = %g %s is outside the allowed range -%g..%g",
+                       name, (long long)(i / 3), (int)(i % 3), (double)v[i], unit, limit, limit);
+    return SNOW_OK;
+}
+
+/* Either no /flakes at all, or all three arrays, consistent and in range. */
+static snow_status check_flakes(const snow_grid *g)
+{
+    int any = 0;
+    for (int i = 0; i < g->array_count && !any; ++i) any = strncmp(g->arrays[i].path, "flakes/", 7) == 0;
+    if (!any) return SNOW_OK;
+    const void *p, *v, *l;
+    int64_t n = -1;
+    SNOW_FORWARD(flake_array(g, "flakes/position", SNOW_DTYPE_F32, 3, &n, &p));
+    SNOW_FORWARD(flake_array(g, "flakes/velocity", SNOW_DTYPE_F32, 3, &n, &v));
+    SNOW_FORWARD(flake_array(g, "flakes/landed", SNOW_DTYPE_U8, 1, &n, &l));
+    SNOW_FORWARD(check_flake_values(p, n, "flakes/position", SNOW_FILE_COORD_MAX, "m"));
+    SNOW_FORWARD(check_flake_values(v, n, "flakes/velocity", SNOW_FILE_SPEED_MAX, "m/s"));
+    const uint8_t *landed = l;
+    for (int64_t i = 0; i < n; ++i)
+        SNOW_RETURN_IF(landed[i] > 1, SNOW_ERR_FORMAT, "/flakes/landed: flake %lld is %u, expected 0 or 1",
+                       (long long)i, (unsigned)landed[i]);
+    return SNOW_OK;
 }
 
 /* ---- /history/<n>_<stage> ---- */
@@ -611,14 +727,16 @@ static snow_status read_scene(reader *r)
     snow_status rc = read_arrays(r, &top);
     snow_h5_names_free(&top);
     SNOW_FORWARD(rc);
+    SNOW_FORWARD(check_flakes(r->g));
     return read_history(r);
 }
 
-static snow_status load_file(const char *path, const snow_load_def *def, snow_grid **out)
+static snow_status load_file(const char *path, long long size, const snow_load_def *def, snow_grid **out)
 {
     reader r;
     memset(&r, 0, sizeof r);
     r.def = *def;
+    r.file_size = size;
     r.root = -1;
     hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (file < 0) return snow_h5_fail(SNOW_ERR_FORMAT, "HDF5 cannot open the file");
@@ -648,11 +766,15 @@ snow_status snow_grid_load(const char *path, const snow_load_def *def, snow_grid
     }
     SNOW_RETURN_IF(d.max_voxels < 1, SNOW_ERR_ARGUMENT, "snow_load_def.max_voxels = %lld must be >= 1",
                    (long long)d.max_voxels);
-    snow_status rc = check_file(path);
+    SNOW_RETURN_IF(d.max_array_bytes < 0, SNOW_ERR_ARGUMENT,
+                   "snow_load_def.max_array_bytes = %lld must be >= 0", (long long)d.max_array_bytes);
+    long long base = 0, size = 0;
+    snow_status rc = check_file(path, &base, &size);
+    if (rc == SNOW_OK) rc = snow_h5_check_global_heaps(path, base);
     if (rc == SNOW_OK) {
         snow_h5_quiet quiet;
         snow_h5_quiet_begin(&quiet);
-        rc = load_file(path, &d, out);
+        rc = load_file(path, size, &d, out);
         snow_h5_quiet_end(&quiet);
     }
     if (rc != SNOW_OK) snow_error_prefix("%s", path);

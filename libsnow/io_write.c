@@ -1,6 +1,6 @@
-/* Writing scene files (SPEC section 2, docs/format.md): everything goes to a
- * temporary file beside the target, which is renamed over the target only
- * after HDF5 closed it without error. Nothing half-written is ever left. */
+/* Writing scene files (SPEC section 2, docs/format.md): the file is built in
+ * memory, then written to a temporary file beside the target and renamed
+ * over it (io_atomic.c). Nothing half-written is ever left. */
 #include <errno.h>
 #include <fcntl.h>
 #include <stdio.h>
@@ -8,7 +8,6 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/types.h>
-#include <time.h>
 #include <unistd.h>
 
 #include "io_common.h"
@@ -19,36 +18,28 @@ enum { CHUNK_BYTES = 1 << 20, DEFLATE_LEVEL = 4 };
 
 /* ---- paths ---- */
 
-/* The folder part of `path` ("a/b.h5" -> "a", "b.h5" -> ".", "/b.h5" -> "/"). */
-static char *folder_of(const char *path)
-{
-    const char *slash = strrchr(path, '/');
-    size_t n = slash == NULL ? 1 : (slash == path ? 1 : (size_t)(slash - path));
-    char *dir = malloc(n + 1);
-    if (dir == NULL) return NULL;
-    if (slash == NULL) memcpy(dir, ".", 1);
-    else memcpy(dir, slash == path ? "/" : path, n);
-    dir[n] = '\0';
-    return dir;
-}
-
-static const char *base_of(const char *path)
-{
-    const char *slash = strrchr(path, '/');
-    return slash == NULL ? path : slash + 1;
-}
-
 snow_status snow_check_output_path(const char *path)
 {
     SNOW_RETURN_IF(path == NULL || path[0] == '\0', SNOW_ERR_ARGUMENT, "output path is NULL or empty");
     struct stat st;
     SNOW_RETURN_IF(path[strlen(path) - 1] == '/' || (stat(path, &st) == 0 && S_ISDIR(st.st_mode)),
                    SNOW_ERR_IO, "output path '%s' is a folder, not a file", path);
-    SNOW_RETURN_IF(lstat(path, &st) == 0 && !S_ISREG(st.st_mode) && !S_ISLNK(st.st_mode), SNOW_ERR_IO,
-                   "output path '%s' exists and is not a regular file", path);
-    char *dir = folder_of(path);
-    SNOW_RETURN_IF(dir == NULL, SNOW_ERR_NOMEM, "out of memory checking output path '%s'", path);
+    char *target = NULL;
+    SNOW_FORWARD(snow_output_target(path, &target)); /* a symlink is written through */
     snow_status rc = SNOW_OK;
+    if (lstat(target, &st) == 0) {
+        if (!S_ISREG(st.st_mode))
+            rc = snow_fail(SNOW_ERR_IO, "output path '%s' exists and is not a regular file", path);
+        else if ((st.st_mode & (S_IWUSR | S_IWGRP | S_IWOTH)) == 0 || access(target, W_OK) != 0)
+            rc = snow_fail(SNOW_ERR_IO, "output path '%s' is read-only (mode %04o); libsnow does not "
+                           "replace a file you cannot write", path, (unsigned)(st.st_mode & 07777));
+    }
+    char *dir = rc == SNOW_OK ? snow_path_folder(target) : NULL;
+    if (rc == SNOW_OK && dir == NULL) rc = snow_fail(SNOW_ERR_NOMEM, "out of memory checking output path '%s'", path);
+    if (rc != SNOW_OK) {
+        free(target);
+        return rc;
+    }
     if (stat(dir, &st) != 0) {
         if (errno == ENOENT || errno == ENOTDIR)
             rc = snow_fail(SNOW_ERR_IO, "output path '%s': folder '%s' does not exist", path, dir);
@@ -62,71 +53,21 @@ snow_status snow_check_output_path(const char *path)
                        strerror(errno));
     }
     free(dir);
+    free(target);
     return rc;
 }
 
-/* Creates an empty "<folder>/.<name>.tmp.XXXXXX" (like mkstemp, but with the
- * mode 0666 & ~umask a plain fopen would give the final file). */
-static snow_status make_temp(const char *path, char **out)
+snow_status snow_check_output_for_input(const char *path, const char *input)
 {
-    *out = NULL;
-    const char *alphabet = "abcdefghijklmnopqrstuvwxyz0123456789";
-    char *dir = folder_of(path);
-    SNOW_RETURN_IF(dir == NULL, SNOW_ERR_NOMEM, "out of memory for a temporary file name");
-    size_t size = strlen(dir) + strlen(base_of(path)) + 32;
-    char *tmp = malloc(size);
-    if (tmp == NULL) {
-        free(dir);
-        return snow_fail(SNOW_ERR_NOMEM, "out of memory for a temporary file name");
-    }
-    unsigned long state = (unsigned long)getpid() * 2654435761ul ^ (unsigned long)time(NULL)
-                          ^ (unsigned long)clock() ^ (unsigned long)(size_t)tmp;
-    snow_status rc = SNOW_ERR_IO;
-    for (int attempt = 0; attempt < 100; ++attempt) {
-        state ^= (unsigned long)(attempt + 1) * 2654435761ul; /* O_EXCL settles any clash */
-        char suffix[7];
-        unsigned long s = state;
-        for (int k = 0; k < 6; ++k) {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            suffix[k] = alphabet[s % 36];
-        }
-        suffix[6] = '\0';
-        state = s;
-        snprintf(tmp, size, "%s/.%s.tmp.%s", dir, base_of(path), suffix);
-        int fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL, 0666);
-        if (fd >= 0) {
-            close(fd);
-            rc = SNOW_OK;
-            break;
-        }
-        if (errno != EEXIST) {
-            rc = snow_fail(SNOW_ERR_IO, "cannot create a temporary file in folder '%s': %s", dir,
-                           strerror(errno));
-            break;
-        }
-        rc = snow_fail(SNOW_ERR_IO, "cannot find a free temporary file name in folder '%s'", dir);
-    }
-    free(dir);
-    if (rc != SNOW_OK) {
-        free(tmp);
-        return rc;
-    }
-    *out = tmp;
+    SNOW_FORWARD(snow_check_output_path(path));
+    SNOW_RETURN_IF(input == NULL || input[0] == '\0', SNOW_ERR_ARGUMENT, "input path is NULL or empty");
+    struct stat out_st, in_st;
+    /* stat follows symlinks, and a hard link shares the inode: one test for all three. */
+    SNOW_RETURN_IF(stat(path, &out_st) == 0 && stat(input, &in_st) == 0 && out_st.st_dev == in_st.st_dev
+                       && out_st.st_ino == in_st.st_ino,
+                   SNOW_ERR_ARGUMENT, "output '%s' is the input file '%s' (same file, hard link or symlink); "
+                   "this stage does not write in place: choose another output", path, input);
     return SNOW_OK;
-}
-
-/* Flushes the temporary file to disk so the rename publishes complete data. */
-static snow_status sync_file(const char *tmp)
-{
-    int fd = open(tmp, O_RDONLY);
-    SNOW_RETURN_IF(fd < 0, SNOW_ERR_IO, "cannot reopen the temporary file to flush it: %s", strerror(errno));
-    snow_status rc = SNOW_OK;
-    if (fsync(fd) != 0 && errno != EINVAL)
-        rc = snow_fail(SNOW_ERR_IO, "cannot flush the temporary file: %s", strerror(errno));
-    close(fd);
-    return rc;
 }
 
 /* ---- datasets ---- */
@@ -310,21 +251,26 @@ static snow_status write_scene(hid_t root, const snow_grid *g)
     return write_history(root, g);
 }
 
-/* Creates `tmp` as an HDF5 file holding the grid and closes it. */
-static snow_status write_file(const char *tmp, const snow_grid *g)
+/* Builds the HDF5 file in memory (the core driver, no backing store) and
+ * hands back its image: HDF5 itself never writes to disk, so a failed write
+ * (full disk, file-size limit) cannot leave HDF5 holding a half-closed file,
+ * and snow_write_file_atomic owns every byte that reaches the disk. */
+static snow_status build_image(const snow_grid *g, void **image, size_t *size)
 {
     const unsigned order = H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED;
     snow_status rc = SNOW_OK;
     hid_t fcpl = -1, fapl = -1, file = -1, root = -1;
+    *image = NULL;
+    *size = 0;
     if ((fcpl = H5Pcreate(H5P_FILE_CREATE)) < 0 || H5Pset_link_creation_order(fcpl, order) < 0
-        || (fapl = H5Pcreate(H5P_FILE_ACCESS)) < 0
-        /* SEMI: closing fails, instead of lingering, if anything is still open. */
-        || H5Pset_fclose_degree(fapl, H5F_CLOSE_SEMI) < 0) {
+        || (fapl = H5Pcreate(H5P_FILE_ACCESS)) < 0 || H5Pset_fapl_core(fapl, (size_t)CHUNK_BYTES * 4, 0) < 0
+        /* STRONG: closing the file closes whatever an error path left open. */
+        || H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0) {
         rc = snow_h5_fail(SNOW_ERR_INTERNAL, "cannot make the file property lists");
         goto done;
     }
-    if ((file = H5Fcreate(tmp, H5F_ACC_TRUNC, fcpl, fapl)) < 0) {
-        rc = snow_h5_fail(SNOW_ERR_IO, "cannot create the temporary file '%s'", tmp);
+    if ((file = H5Fcreate("libsnow-scene-in-memory", H5F_ACC_TRUNC, fcpl, fapl)) < 0) {
+        rc = snow_h5_fail(SNOW_ERR_NOMEM, "cannot create the file in memory");
         goto done;
     }
     if ((root = H5Gopen2(file, "/", H5P_DEFAULT)) < 0) {
@@ -334,13 +280,24 @@ static snow_status write_file(const char *tmp, const snow_grid *g)
     rc = write_scene(root, g);
     if (H5Gclose(root) < 0 && rc == SNOW_OK) rc = snow_h5_fail(SNOW_ERR_IO, "cannot close the root group");
     root = -1;
-    if (H5Fclose(file) < 0 && rc == SNOW_OK) rc = snow_h5_fail(SNOW_ERR_IO, "cannot close the file");
-    file = -1;
+    if (rc == SNOW_OK && H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) rc = snow_h5_fail(SNOW_ERR_IO, "cannot flush the file");
+    ssize_t n = rc == SNOW_OK ? H5Fget_file_image(file, NULL, 0) : -1;
+    if (rc == SNOW_OK && n <= 0) rc = snow_h5_fail(SNOW_ERR_IO, "cannot size the file image");
+    if (rc == SNOW_OK && (*image = malloc((size_t)n)) == NULL)
+        rc = snow_fail(SNOW_ERR_NOMEM, "out of memory for a file image of %lld bytes", (long long)n);
+    if (rc == SNOW_OK && H5Fget_file_image(file, *image, (size_t)n) != n)
+        rc = snow_h5_fail(SNOW_ERR_IO, "cannot copy the file image");
+    if (rc == SNOW_OK) *size = (size_t)n;
 done:
     snow_h5_close(root);
-    snow_h5_close(file);
+    if (file >= 0 && H5Fclose(file) < 0 && rc == SNOW_OK) rc = snow_h5_fail(SNOW_ERR_IO, "cannot close the file");
     snow_h5_close(fapl);
     snow_h5_close(fcpl);
+    if (rc != SNOW_OK) {
+        free(*image);
+        *image = NULL;
+        *size = 0;
+    }
     return rc;
 }
 
@@ -348,20 +305,14 @@ snow_status snow_grid_save(const snow_grid *grid, const char *path)
 {
     SNOW_RETURN_IF(grid == NULL, SNOW_ERR_ARGUMENT, "snow_grid_save: grid is NULL");
     SNOW_FORWARD(snow_check_output_path(path));
-    char *tmp = NULL;
-    snow_status rc = make_temp(path, &tmp);
-    if (rc == SNOW_OK) {
-        snow_h5_quiet quiet;
-        snow_h5_quiet_begin(&quiet);
-        rc = write_file(tmp, grid);
-        snow_h5_quiet_end(&quiet);
-        if (rc == SNOW_OK) rc = sync_file(tmp);
-        if (rc == SNOW_OK && rename(tmp, path) != 0)
-            rc = snow_fail(SNOW_ERR_IO, "cannot rename the temporary file '%s' over it: %s", tmp,
-                           strerror(errno));
-        if (rc != SNOW_OK) unlink(tmp);
-        free(tmp);
-    }
+    void *image = NULL;
+    size_t size = 0;
+    snow_h5_quiet quiet;
+    snow_h5_quiet_begin(&quiet);
+    snow_status rc = build_image(grid, &image, &size);
+    snow_h5_quiet_end(&quiet);
+    if (rc == SNOW_OK) rc = snow_write_file_atomic(path, image, size);
+    free(image);
     if (rc != SNOW_OK) snow_error_prefix("%s", path);
     return rc;
 }

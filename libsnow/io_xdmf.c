@@ -5,7 +5,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "internal.h"
+#include "io_common.h"
 
 static void write_attribute(FILE *f, const char *name, const char *number_type, int precision,
                             const snow_grid *g, const char *h5_name)
@@ -28,15 +28,12 @@ snow_status snow_write_xdmf(const snow_grid *g, const char *h5_path, const char 
     size_t hdir = slash ? (size_t)(slash - h5_path) : 0, xdir = xslash ? (size_t)(xslash - xmf_path) : 0;
     if (hdir != xdir || strncmp(h5_path, xmf_path, hdir) != 0) h5_name = h5_path;
 
-    size_t n = strlen(xmf_path);
-    char *tmp = malloc(n + 8);
-    SNOW_RETURN_IF(tmp == NULL, SNOW_ERR_NOMEM, "out of memory");
-    snprintf(tmp, n + 8, "%s.tmp", xmf_path);
-    FILE *f = fopen(tmp, "w");
-    if (f == NULL) {
-        free(tmp);
-        return snow_fail(SNOW_ERR_IO, "cannot create '%s'", xmf_path);
-    }
+    /* The text is made in memory and written like a scene file: exclusive
+     * temporary, mode kept, symlink written through, rename (io_atomic.c). */
+    char *text = NULL;
+    size_t text_size = 0;
+    FILE *f = open_memstream(&text, &text_size);
+    SNOW_RETURN_IF(f == NULL, SNOW_ERR_NOMEM, "%s: out of memory for the XDMF text", xmf_path);
     double d = g->voxel_size;
     fprintf(f,
             "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
@@ -54,11 +51,9 @@ snow_status snow_write_xdmf(const snow_grid *g, const char *h5_path, const char 
     fprintf(f, "    </Grid>\n  </Domain>\n</Xdmf>\n");
     int bad = ferror(f) != 0;
     bad |= fclose(f) != 0;
-    if (bad || rename(tmp, xmf_path) != 0) {
-        unlink(tmp);
-        free(tmp);
-        return snow_fail(SNOW_ERR_IO, "cannot write '%s'", xmf_path);
-    }
-    free(tmp);
-    return SNOW_OK;
+    snow_status rc = bad ? snow_fail(SNOW_ERR_NOMEM, "out of memory for the XDMF text")
+                         : snow_write_file_atomic(xmf_path, text, text_size);
+    free(text);
+    if (rc != SNOW_OK) snow_error_prefix("%s", xmf_path);
+    return rc;
 }

@@ -6,6 +6,8 @@ libsnow_sources = files(
   'scene_shapes.c',
   'scene_builtin.c',
   'io_common.c',
+  'io_heap.c',
+  'io_atomic.c',
   'io_read.c',
   'io_write.c',
   'io_xdmf.c',

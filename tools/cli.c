@@ -256,6 +256,14 @@ int cli_check_output(const char *cmd, const char *path)
     return EXIT_USAGE;
 }
 
+int cli_check_output_for(const char *cmd, const char *path, const char *input)
+{
+    snow_status rc = snow_check_output_for_input(path, input);
+    if (rc == SNOW_OK) return EXIT_OK;
+    fprintf(stderr, "snowtool %s: %s\n", cmd, snow_last_error());
+    return EXIT_USAGE;
+}
+
 int cli_prepare_dir(const char *cmd, const char *flag, const char *dir)
 {
     if (mkdir(dir, 0777) != 0 && errno != EEXIST) {

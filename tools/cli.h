@@ -62,6 +62,10 @@ int cli_load(const char *cmd, const char *path, snow_grid **out);
 /* Checks an output path before any work (exit 2 if it cannot be written). */
 int cli_check_output(const char *cmd, const char *path);
 
+/* cli_check_output, and the output is not the input file (same path, hard
+ * link or symlink): exit 2. For every stage that does not write in place. */
+int cli_check_output_for(const char *cmd, const char *path, const char *input);
+
 /* Makes the output folder `dir` of `flag` (e.g. "--frames") if it does not
  * exist yet (its parent must); exit 2 if it cannot be made or is a file. */
 int cli_prepare_dir(const char *cmd, const char *flag, const char *dir);

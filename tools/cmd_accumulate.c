@@ -50,7 +50,7 @@ int cmd_accumulate(int argc, char **argv)
         return EXIT_USAGE;
     }
     const char *input = common.positional[0], *output = common.positional[1];
-    rc = cli_check_output("accumulate", output);
+    rc = cli_check_output_for("accumulate", output, input);
     if (rc != EXIT_OK) return rc;
     cli_apply_threads(&common);
     def.particles = particles;

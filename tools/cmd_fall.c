@@ -109,7 +109,7 @@ int cmd_fall(int argc, char **argv)
     def.use_start = has_flag(argc, argv, "--start");
     def.use_velocity = has_flag(argc, argv, "--velocity");
     const char *input = common.positional[0], *output = common.positional[1];
-    rc = cli_check_output("fall", output);
+    rc = cli_check_output_for("fall", output, input);
     if (rc != EXIT_OK) return rc;
     if (frames_dir != NULL && (rc = cli_prepare_dir("fall", "--frames", frames_dir)) != EXIT_OK) return rc;
     cli_apply_threads(&common);

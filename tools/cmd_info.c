@@ -60,7 +60,7 @@ int cmd_info(int argc, char **argv)
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK || common.help) return rc;
     snow_grid *grid = NULL;
-    if (xdmf != NULL && (rc = cli_check_output("info", xdmf)) != EXIT_OK) return rc;
+    if (xdmf != NULL && (rc = cli_check_output_for("info", xdmf, common.positional[0])) != EXIT_OK) return rc;
     rc = cli_load("info", common.positional[0], &grid);
     if (rc != EXIT_OK) return rc;
     if (xdmf != NULL) {

@@ -291,7 +291,8 @@ int cmd_render(int argc, char **argv)
     char first[4096];
     snprintf(first, sizeof first, "%s/frame_0000.png", out);
     if (opt.sequence && (rc = cli_prepare_dir("render", "--sequence OUT_DIR", out)) != EXIT_OK) return rc;
-    rc = cli_check_output("render", opt.sequence ? first : out);
+    rc = opt.sequence ? cli_check_output("render", first)
+                      : cli_check_output_for("render", out, common.positional[0]);
     if (rc != EXIT_OK) return rc;
     if (opt.sequence) return run_sequence(opt.sequence, out, &def, &opt, &common);
     int camera_fixed = 0;

@@ -1,5 +1,6 @@
 /* snowtool: every libsnow stage from the command line.
  * `snowtool STAGE [args]`; see `snowtool --help` and docs/snowtool.md. */
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -31,6 +32,12 @@ static void usage(FILE *out)
 
 int main(int argc, char **argv)
 {
+#ifdef SIGXFSZ
+    /* Over a file-size limit a write fails with EFBIG, which the stage
+     * reports (exit 1, old output intact), instead of the signal killing
+     * snowtool mid-write. */
+    signal(SIGXFSZ, SIG_IGN);
+#endif
     if (argc < 2) {
         usage(stderr);
         return EXIT_USAGE;

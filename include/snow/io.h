@@ -15,9 +15,25 @@ extern "C" {
 #define SNOW_FORMAT_NAME "libsnow-scene"
 enum { SNOW_FORMAT_VERSION = 1 };
 
+/* What a scene file may hold (docs/format.md "Allowed values"): anything
+ * else is refused at load with SNOW_ERR_FORMAT, so no stage fails later on a
+ * value that came from a file. */
+#define SNOW_FILE_VOXEL_SIZE_MIN 1e-3 /* m */
+#define SNOW_FILE_VOXEL_SIZE_MAX 1e3  /* m */
+#define SNOW_FILE_COORD_MAX 1e7       /* m: |origin|, |flake positions| */
+#define SNOW_FILE_SPEED_MAX 1e4       /* m/s: |flake velocity| components */
+#define SNOW_FILE_TIME_MAX 1e15       /* s: |time| */
+/* The largest step a file may hold: 2^62 leaves room for any run of any
+ * stage (at most 2^31 steps each) without signed overflow. */
+#define SNOW_FILE_STEP_MAX 4611686018427387904LL
+
+/* Default budget for the extra arrays (/flakes, /surface, ...) of one file. */
+#define SNOW_LOAD_ARRAY_BYTES_DEFAULT 1073741824LL /* 1 GiB */
+
 typedef struct snow_load_def {
-    int64_t max_voxels;  /* refuse files with more voxels (memory guard), >= 1 */
-    uint32_t cookie;     /* set by snow_load_def_default; do not touch */
+    int64_t max_voxels;      /* refuse files with more voxels (memory guard), >= 1 */
+    int64_t max_array_bytes; /* refuse files whose extra arrays need more bytes in all, >= 0 */
+    uint32_t cookie;         /* set by snow_load_def_default; do not touch */
 } snow_load_def;
 
 SNOW_API snow_load_def snow_load_def_default(void);
@@ -25,18 +41,28 @@ SNOW_API snow_load_def snow_load_def_default(void);
 /* Reads and validates a scene file. `def` may be NULL for the defaults;
  * its max_voxels (not the grid def's) bounds the grid it makes.
  * SNOW_ERR_IO: cannot open; SNOW_ERR_FORMAT: bad content; SNOW_ERR_LIMIT:
- * dimensions overflow or exceed max_voxels. */
+ * dimensions overflow or exceed max_voxels, extra arrays exceed
+ * max_array_bytes, or a dataset declares far more than it stores. What a
+ * file can and cannot make the loader do: docs/security.md. */
 SNOW_API snow_status snow_grid_load(const char *path, const snow_load_def *def,
                                     snow_grid **out);
 
-/* Writes to a temporary file in the target's folder, then renames it over
- * `path`: an interrupted or failed write leaves no partial output. */
+/* Builds the file in memory, writes it to an exclusive temporary file
+ * ".<name>.tmp.XXXXXX" in the target's folder, then renames it over `path`:
+ * an interrupted or failed write leaves no partial output. A replaced file
+ * keeps its mode; a symlink is written through (docs/format.md, Writing). */
 SNOW_API snow_status snow_grid_save(const snow_grid *grid, const char *path);
 
 /* Checks, before any work, that `path` can be written: its folder exists
- * and is writable, and it is not a folder itself. SNOW_ERR_IO otherwise;
- * SNOW_ERR_ARGUMENT for a NULL or empty path. */
+ * and is writable, it is not a folder, and an existing file there (or the
+ * target of a symlink there) is a regular file you may write. SNOW_ERR_IO
+ * otherwise; SNOW_ERR_ARGUMENT for a NULL or empty path. */
 SNOW_API snow_status snow_check_output_path(const char *path);
+
+/* snow_check_output_path, and `path` is not the file `input` (the same
+ * path, a hard link to it or a symlink to it): SNOW_ERR_ARGUMENT. For every
+ * stage that does not document writing in place. */
+SNOW_API snow_status snow_check_output_for_input(const char *path, const char *input);
 
 /* Writes an XDMF sidecar `xmf_path` describing the voxel arrays of the
  * scene file `h5_path` (as saved from `grid`) so ParaView can open it. */

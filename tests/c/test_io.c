@@ -312,8 +312,8 @@ START_TEST(round_trip_is_exact)
     const int64_t big[1][1][2][3] = {{{{INT64_MIN, -1, 0}, {1, 2, INT64_MAX}}}};
     const uint32_t u[3] = {0, 1, UINT32_MAX};
     int64_t s_pos[2] = {6, 3}, s_none[2] = {0, 3}, s4[1] = {4}, s22[2] = {2, 2}, s_big[4] = {1, 1, 2, 3}, s3[1] = {3};
-    ck_assert_int_eq(snow_grid_set_array(g, "flakes/position", SNOW_DTYPE_F32, 2, s_pos, pos), SNOW_OK);
-    ck_assert_int_eq(snow_grid_set_array(g, "flakes/velocity", SNOW_DTYPE_F32, 2, s_none, NULL), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "drops/position", SNOW_DTYPE_F32, 2, s_pos, pos), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "drops/velocity", SNOW_DTYPE_F32, 2, s_none, NULL), SNOW_OK);
     ck_assert_int_eq(snow_grid_set_array(g, "vortices/radius", SNOW_DTYPE_F64, 1, s4, radius), SNOW_OK);
     ck_assert_int_eq(snow_grid_set_array(g, "vortices/flags", SNOW_DTYPE_U8, 1, s4, flags), SNOW_OK);
     ck_assert_int_eq(snow_grid_set_array(g, "vortices/ids", SNOW_DTYPE_I32, 2, s22, ids), SNOW_OK);
@@ -470,8 +470,8 @@ START_TEST(file_layout_for_other_readers)
     ck_assert_int_eq(snow_grid_set_clock(g, 12.5, 3), SNOW_OK);
     const int64_t none[2] = {0, 3}, some[2] = {2, 3};
     const float xyz[6] = {0};
-    ck_assert_int_eq(snow_grid_set_array(g, "flakes/velocity", SNOW_DTYPE_F32, 2, none, NULL), SNOW_OK);
-    ck_assert_int_eq(snow_grid_set_array(g, "flakes/position", SNOW_DTYPE_F32, 2, some, xyz), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "drops/velocity", SNOW_DTYPE_F32, 2, none, NULL), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "drops/position", SNOW_DTYPE_F32, 2, some, xyz), SNOW_OK);
     snow_history_entry *e;
     ck_assert_int_eq(snow_grid_history_append(g, "scene", &e), SNOW_OK);
     ck_assert_int_eq(snow_history_set_doubles(e, "size", 2, (const double[]){1, 2}), SNOW_OK);
@@ -510,8 +510,8 @@ START_TEST(file_layout_for_other_readers)
     assert_dataset(f, "/voxels/material", H5T_INTEGER, 1, 1);
     assert_dataset(f, "/voxels/temperature", H5T_FLOAT, 4, 1);
     assert_dataset(f, "/voxels/deposit_step", H5T_INTEGER, 4, 1);
-    assert_dataset(f, "/flakes/position", H5T_FLOAT, 4, 1);
-    assert_dataset(f, "/flakes/velocity", H5T_FLOAT, 4, 0); /* zero-sized: not chunked */
+    assert_dataset(f, "/drops/position", H5T_FLOAT, 4, 1);
+    assert_dataset(f, "/drops/velocity", H5T_FLOAT, 4, 0); /* zero-sized: not chunked */
     hid_t ds = H5Dopen2(f, "/voxels/material", H5P_DEFAULT), space = H5Dget_space(ds);
     hsize_t dims[3];
     ck_assert_int_eq(H5Sget_simple_extent_dims(space, dims, NULL), 3);
@@ -781,13 +781,13 @@ START_TEST(bad_root_attributes)
     expect_edit_fails(p, version_float, SNOW_ERR_FORMAT, "'format_version'", "expected an integer");
     expect_edit_fails(p, drop_voxel_size, SNOW_ERR_FORMAT, "'voxel_size'", "missing");
     expect_edit_fails(p, voxel_size_string, SNOW_ERR_FORMAT, "'voxel_size'", "expected a float");
-    expect_edit_fails(p, voxel_size_negative, SNOW_ERR_FORMAT, "'voxel_size'", "> 0");
+    expect_edit_fails(p, voxel_size_negative, SNOW_ERR_FORMAT, "'voxel_size'", "allowed range 0.001..1000 m");
     expect_edit_fails(p, voxel_size_nan, SNOW_ERR_FORMAT, "'voxel_size'", "not finite");
     expect_edit_fails(p, origin_two, SNOW_ERR_FORMAT, "'origin'", "2 values, expected 3");
     expect_edit_fails(p, origin_inf, SNOW_ERR_FORMAT, "'origin'", "not finite");
     expect_edit_fails(p, drop_time, SNOW_ERR_FORMAT, "'time'", "missing");
     expect_edit_fails(p, time_inf, SNOW_ERR_FORMAT, "'time'", "not finite");
-    expect_edit_fails(p, step_negative, SNOW_ERR_FORMAT, "'step'", ">= 0");
+    expect_edit_fails(p, step_negative, SNOW_ERR_FORMAT, "'step'", "allowed range 0..");
     expect_edit_fails(p, step_float, SNOW_ERR_FORMAT, "'step'", "expected an integer");
 }
 END_TEST
@@ -867,17 +867,23 @@ START_TEST(exceeds_max_voxels)
     def.max_voxels = 63; /* the file holds 4x4x4 = 64 */
     expect_load_fail(p, &def, SNOW_ERR_LIMIT, "/voxels/material", "memory limit of 63");
 
-    /* Extra arrays are guarded too: at most 9 bytes per allowed voxel. */
+    /* Extra arrays are guarded too: max_array_bytes for all of them together. */
     hid_t f = open_rw(p);
-    const hsize_t dims[1] = {100}; /* 800 bytes > 9 x 64 */
-    put_dataset(f, "/vortices/omega", H5T_NATIVE_DOUBLE, 1, dims, NULL, NULL);
+    const hsize_t dims[1] = {100}; /* 800 bytes */
+    const double zeros[100] = {0};
+    put_dataset(f, "/vortices/omega", H5T_NATIVE_DOUBLE, 1, dims, NULL, zeros);
+    put_dataset(f, "/vortices/radius", H5T_NATIVE_DOUBLE, 1, dims, NULL, zeros);
     close_file(f);
     def.max_voxels = 64;
-    expect_load_fail(p, &def, SNOW_ERR_LIMIT, "/vortices/omega", "memory limit");
-    def.max_voxels = 100;
+    def.max_array_bytes = 1599; /* one byte short of both */
+    expect_load_fail(p, &def, SNOW_ERR_LIMIT, "/vortices/radius", "max_array_bytes = 1599");
+    def.max_array_bytes = 1600;
     snow_grid *g = NULL;
     ck_assert_int_eq(snow_grid_load(p, &def, &g), SNOW_OK);
     snow_grid_free(g);
+    def.max_array_bytes = -1;
+    ck_assert_int_eq(snow_grid_load(p, &def, &g), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "max_array_bytes = -1 must be >= 0"));
     unlink(p);
 }
 END_TEST
@@ -966,13 +972,13 @@ END_TEST
 static void array_i16(hid_t f)
 {
     const hsize_t dims[1] = {3};
-    put_dataset(f, "/flakes/kind", H5T_STD_I16LE, 1, dims, NULL, NULL);
+    put_dataset(f, "/drops/kind", H5T_STD_I16LE, 1, dims, NULL, NULL);
 }
 
 static void array_scalar(hid_t f)
 {
     hid_t space = H5Screate(H5S_SCALAR);
-    hid_t g = H5Gcreate2(f, "/flakes", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t g = H5Gcreate2(f, "/drops", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     hid_t ds = H5Dcreate2(g, "count", H5T_NATIVE_INT32, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     ck_assert_int_ge(ds, 0);
     H5Dclose(ds);
@@ -983,7 +989,7 @@ static void array_scalar(hid_t f)
 static void array_bad_name(hid_t f)
 {
     const hsize_t dims[1] = {2};
-    put_dataset(f, "/flakes/bad-name", H5T_NATIVE_FLOAT, 1, dims, NULL, NULL);
+    put_dataset(f, "/drops/bad-name", H5T_NATIVE_FLOAT, 1, dims, NULL, NULL);
 }
 
 static void history_not_group(hid_t f)
@@ -1006,9 +1012,9 @@ static void history_compound_attr(hid_t f)
 START_TEST(bad_arrays_and_history)
 {
     const char *p = SNOW_TEST_PATH("io_bad_extra.h5");
-    expect_edit_fails(p, array_i16, SNOW_ERR_FORMAT, "/flakes/kind", "type i16");
-    expect_edit_fails(p, array_scalar, SNOW_ERR_FORMAT, "/flakes/count", "rank 0");
-    expect_edit_fails(p, array_bad_name, SNOW_ERR_FORMAT, "/flakes/bad-name", "letters");
+    expect_edit_fails(p, array_i16, SNOW_ERR_FORMAT, "/drops/kind", "type i16");
+    expect_edit_fails(p, array_scalar, SNOW_ERR_FORMAT, "/drops/count", "rank 0");
+    expect_edit_fails(p, array_bad_name, SNOW_ERR_FORMAT, "/drops/bad-name", "letters");
     expect_edit_fails(p, history_not_group, SNOW_ERR_FORMAT, "/history/0_fall", "not a group");
     expect_edit_fails(p, history_compound_attr, SNOW_ERR_FORMAT, "/history/0_fall: attribute 'pair'",
                       "compound");

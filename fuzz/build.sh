@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer target fuzz/build/fuzz_load with clang, ASan and UBSan
+# from the library's reader/writer sources (no OpenMP, no PNG: loading needs
+# neither). Usage: fuzz/build.sh [clang]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cc=${1:-clang}
+out=fuzz/build
+mkdir -p "$out"
+printf '#define SNOW_VERSION_STRING "fuzz"\n#define SNOW_THREAD_LOCAL __thread\n' > "$out/snow_config.h"
+hdf5_cflags=$(pkg-config --cflags hdf5 2>/dev/null || echo -I/usr/include/hdf5/serial)
+hdf5_libs=$(pkg-config --libs hdf5 2>/dev/null || echo "-L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5")
+srcs=(status.c grid.c history.c io_common.c io_heap.c io_atomic.c io_read.c io_write.c)
+"$cc" -g -O1 -std=c99 -D_POSIX_C_SOURCE=200809L -DSNOW_BUILDING_LIBRARY \
+  -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+  -Iinclude -Ilibsnow -I"$out" $hdf5_cflags \
+  fuzz/fuzz_load.c "${srcs[@]/#/libsnow/}" $hdf5_libs -lm -o "$out/fuzz_load"
+echo "$out/fuzz_load"
