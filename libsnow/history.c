@@ -51,8 +51,22 @@ snow_status snow_grid_history_append(snow_grid *g, const char *stage, snow_histo
                    "snow_grid_history_append: NULL argument");
     SNOW_RETURN_IF(!valid_stage(stage), SNOW_ERR_ARGUMENT,
                    "history stage '%s' must be 1..32 characters of [a-z0-9_]", stage);
-    char name[48];
-    snprintf(name, sizeof name, "%d_%s", g->history_count, stage);
+    /* The next number after the largest any entry carries, not the entry
+     * count: a file whose "0_scene" was deleted holds "1_x" and "2_y", and a
+     * count-based "2_melt" would collide with it at save time. */
+    long long next = 0;
+    for (int i = 0; i < g->history_count; ++i) {
+        const char *n = g->history[i].name;
+        long long v = 0;
+        int digits = 0;
+        for (; *n >= '0' && *n <= '9' && digits < 18; ++n, ++digits) v = 10 * v + (*n - '0');
+        if (digits > 0 && v >= next) next = v + 1;
+    }
+    char name[64];
+    snprintf(name, sizeof name, "%lld_%s", next, stage);
+    for (int i = 0; i < g->history_count; ++i) /* "123456789012345678999_x": give up cleanly */
+        SNOW_RETURN_IF(strcmp(g->history[i].name, name) == 0, SNOW_ERR_LIMIT,
+                       "history entry '%s' already exists", name);
     snow_history_entry *e;
     SNOW_FORWARD(snow_history_adopt(g, name, &e));
     char created[32];

@@ -738,7 +738,18 @@ static snow_status load_file(const char *path, long long size, const snow_load_d
     r.def = *def;
     r.file_size = size;
     r.root = -1;
-    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    /* STRONG: closing the file closes every object still open in it, so an
+     * error path inside HDF5 that leaves one open (seen in H5Oopen on
+     * corrupted object headers) cannot keep the file, and its memory, alive
+     * until the library shuts down ("infinite loop closing library"). */
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    if (fapl < 0 || H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0) {
+        snow_status rc = snow_h5_fail(SNOW_ERR_INTERNAL, "cannot make the file access property list");
+        snow_h5_close(fapl);
+        return rc;
+    }
+    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, fapl);
+    H5Pclose(fapl);
     if (file < 0) return snow_h5_fail(SNOW_ERR_FORMAT, "HDF5 cannot open the file");
     snow_status rc = SNOW_OK;
     r.root = H5Gopen2(file, "/", H5P_DEFAULT);

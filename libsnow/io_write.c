@@ -2,6 +2,7 @@
  * memory, then written to a temporary file beside the target and renamed
  * over it (io_atomic.c). Nothing half-written is ever left. */
 #include <errno.h>
+#include <math.h>
 #include <fcntl.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -301,10 +302,34 @@ done:
     return rc;
 }
 
+/* libsnow writes only what it reads back: the ranges of io.h. */
+static snow_status check_values(const snow_grid *g)
+{
+    SNOW_RETURN_IF(!(g->voxel_size >= SNOW_FILE_VOXEL_SIZE_MIN && g->voxel_size <= SNOW_FILE_VOXEL_SIZE_MAX),
+                   SNOW_ERR_ARGUMENT, "voxel size %g m is outside the range a scene file allows, %g..%g m",
+                   g->voxel_size, SNOW_FILE_VOXEL_SIZE_MIN, SNOW_FILE_VOXEL_SIZE_MAX);
+    for (int k = 0; k < 3; ++k)
+        SNOW_RETURN_IF(!(fabs(g->origin[k]) <= SNOW_FILE_COORD_MAX), SNOW_ERR_ARGUMENT,
+                       "origin[%d] = %g m is outside the range a scene file allows, -%g..%g m", k, g->origin[k],
+                       SNOW_FILE_COORD_MAX, SNOW_FILE_COORD_MAX);
+    SNOW_RETURN_IF(!(fabs(g->time) <= SNOW_FILE_TIME_MAX), SNOW_ERR_ARGUMENT,
+                   "time %g s is outside the range a scene file allows, -%g..%g s", g->time, SNOW_FILE_TIME_MAX,
+                   SNOW_FILE_TIME_MAX);
+    SNOW_RETURN_IF(g->step < 0 || g->step > SNOW_FILE_STEP_MAX, SNOW_ERR_ARGUMENT,
+                   "step %lld is outside the range a scene file allows, 0..%lld", (long long)g->step,
+                   (long long)SNOW_FILE_STEP_MAX);
+    return SNOW_OK;
+}
+
 snow_status snow_grid_save(const snow_grid *grid, const char *path)
 {
     SNOW_RETURN_IF(grid == NULL, SNOW_ERR_ARGUMENT, "snow_grid_save: grid is NULL");
     SNOW_FORWARD(snow_check_output_path(path));
+    snow_status vrc = check_values(grid);
+    if (vrc != SNOW_OK) {
+        snow_error_prefix("%s", path);
+        return vrc;
+    }
     void *image = NULL;
     size_t size = 0;
     snow_h5_quiet quiet;
