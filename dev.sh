@@ -11,7 +11,7 @@ venv=$root/.venv
 
 log() { [ -n "${SNOW_QUIET:-}" ] || echo "== $*" >&2; }
 
-debian_packages=(build-essential pkg-config libhdf5-dev libpng-dev check python3-venv)
+debian_packages=(build-essential pkg-config libhdf5-dev libpng-dev check python3-venv clang libclang-rt-dev)
 
 setup_system() {
   local missing=()
@@ -105,8 +105,25 @@ run_tests() {
   build build-asan -Dbuildtype=debug -Db_sanitize=address,undefined -Dpython=false
   ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     "$venv/bin/meson" test -C build-asan --print-errorlogs
+  fuzz_smoke
   log "Python tests"
   "$venv/bin/python" -m pytest -q tests/python
+}
+
+# ~30 s of libFuzzer on snow_grid_load (fuzz/README.md): every seed and fixed
+# reproducer in fuzz/corpus, then a fixed-seed run of mutations from them.
+fuzz_smoke() {
+  log "fuzz smoke: snow_grid_load under libFuzzer + ASan/UBSan"
+  fuzz/build.sh >/dev/null
+  local work
+  work=$(mktemp -d)
+  cp fuzz/corpus/* "$work/"
+  SNOW_FUZZ_DIR=$work ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 \
+    fuzz/build/fuzz_load -seed=1 -runs=2500 -max_total_time=60 -max_len=20000 -timeout=20 \
+    -rss_limit_mb=1500 -malloc_limit_mb=1500 -artifact_prefix="$work/" "$work" 2>"$work/log" \
+    || { tail -40 "$work/log" >&2; echo "fuzz smoke failed: reproducer in $work" >&2; return 1; }
+  grep -E "^Done|stat::number_of_executed_units" "$work/log" | tail -1 >&2 || true
+  rm -rf "$work"
 }
 
 case "${1:-}" in

@@ -257,6 +257,8 @@ snow_status snow_h5_group_create(hid_t loc, const char *name, const char *what, 
 
 /* ---- reading attributes ---- */
 
+enum { ATTR_BYTES_MAX = 1 << 20 };
+
 /* The type and number of values of an attribute, for the readers below. */
 static snow_status attr_shape(hid_t attr, const char *what, hid_t *type, int64_t *count)
 {
@@ -271,6 +273,16 @@ static snow_status attr_shape(hid_t attr, const char *what, hid_t *type, int64_t
     }
     *count = snow_h5_space_elements(space);
     H5Sclose(space);
+    /* An attribute lives in an object header (64 KiB at most unless stored
+     * densely): one declaring more would only make HDF5 allocate for it. */
+    const size_t bytes = H5Tget_size(*type);
+    if (*count < 0 || bytes == 0 || (uint64_t)*count > ATTR_BYTES_MAX / bytes) {
+        snow_status rc = snow_fail(SNOW_ERR_FORMAT, "%s: %lld values of %zu bytes is more than the %d bytes "
+                                   "an attribute may hold", what, (long long)*count, bytes, ATTR_BYTES_MAX);
+        H5Tclose(*type);
+        *type = -1;
+        return rc;
+    }
     return SNOW_OK;
 }
 
@@ -334,6 +346,17 @@ snow_status snow_h5_attr_read_doubles(hid_t attr, const char *what, double **val
 
 static snow_status read_variable_string(hid_t attr, hid_t type, const char *what, char **value)
 {
+    /* The characters' own type: HDF5 1.10 sizes its conversion buffer as
+     * length x character size before reading, so a corrupted character size
+     * (seen: 2^31 + 1 bytes) is an allocation of gigabytes. The global heap
+     * the characters come from was checked before the file was opened
+     * (io_heap.c). */
+    hid_t chars = H5Tget_super(type);
+    size_t char_size = chars >= 0 ? H5Tget_size(chars) : 0;
+    if (chars >= 0) H5Tclose(chars);
+    SNOW_RETURN_IF(char_size != 1, SNOW_ERR_FORMAT,
+                   "%s: variable-length string of %zu-byte characters, expected 1-byte characters", what,
+                   char_size);
     hid_t mem = H5Tcopy(H5T_C_S1);
     char *raw = NULL;
     snow_status rc = SNOW_OK;
@@ -354,7 +377,7 @@ static snow_status read_variable_string(hid_t attr, hid_t type, const char *what
 static snow_status read_fixed_string(hid_t attr, hid_t type, const char *what, char **value)
 {
     size_t n = H5Tget_size(type);
-    SNOW_RETURN_IF(n == 0 || n > ((size_t)1 << 30), SNOW_ERR_FORMAT,
+    SNOW_RETURN_IF(n == 0 || n > (size_t)ATTR_BYTES_MAX, SNOW_ERR_FORMAT,
                    "%s: fixed string of %zu bytes is out of range", what, n);
     char *buf = malloc(n + 1);
     SNOW_RETURN_IF(buf == NULL, SNOW_ERR_NOMEM, "%s: out of memory", what);
