@@ -1024,6 +1024,181 @@ END_TEST
 /* A file written by another tool: fixed-length strings, other integer and
  * float widths, f64 temperatures, i64 deposit steps, and /history without
  * creation order (entries sorted by their number, not their name). */
+/* ---- hostile files (docs/security.md) ---- */
+
+/* issue 17.1: a dataset whose bytes live in another local file. */
+START_TEST(external_storage_is_refused)
+{
+    const char *p = SNOW_TEST_PATH("io_external.h5"), *secret = SNOW_TEST_PATH("io_secret.bin");
+    write_text(secret, "root:x:0:0:root:/root:/bin/sh root:x:0:0:root:/root:/bin/sh");
+    save_good(p);
+    hid_t f = open_rw(p);
+    const hsize_t dims[1] = {16};
+    hid_t space = H5Screate_simple(1, dims, NULL);
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    ck_assert_int_ge(H5Pset_external(dcpl, secret, 0, 16), 0);
+    hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+    H5Pset_create_intermediate_group(lcpl, 1);
+    hid_t ds = H5Dcreate2(f, "/misc/leak", H5T_STD_U8LE, space, lcpl, dcpl, H5P_DEFAULT);
+    ck_assert_int_ge(ds, 0);
+    H5Dclose(ds);
+    H5Pclose(lcpl);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    close_file(f);
+    expect_load_fail(p, NULL, SNOW_ERR_FORMAT, "/misc/leak", "external raw storage");
+    unlink(p);
+    unlink(secret);
+}
+END_TEST
+
+/* issue 17.2: one corrupted length in the global heap (under ASan this was
+ * a heap-buffer-overflow inside H5Aread). */
+START_TEST(corrupted_global_heap_is_refused)
+{
+    const char *p = SNOW_TEST_PATH("io_heap.h5");
+    save_good(p); /* libsnow writes its strings variable-length: they live in a GCOL */
+    FILE *f = fopen(p, "r+b");
+    ck_assert_ptr_nonnull(f);
+    static unsigned char buf[1 << 16];
+    size_t n = fread(buf, 1, sizeof buf, f);
+    long at = -1;
+    for (size_t i = 0; i + 4 <= n && at < 0; ++i)
+        if (memcmp(buf + i, "GCOL", 4) == 0) at = (long)i;
+    ck_assert_int_gt(at, 0);
+    /* The first object's size (after the 16-byte collection header). */
+    const unsigned char big[8] = {0, 0, 0x10, 0, 0, 0, 0, 0}; /* 1 MiB */
+    ck_assert_int_eq(fseek(f, at + 16 + 8, SEEK_SET), 0);
+    ck_assert_int_eq(fwrite(big, 1, 8, f), 8);
+    fclose(f);
+    expect_load_fail(p, NULL, SNOW_ERR_FORMAT, "global heap collection", "1048576 bytes");
+    unlink(p);
+}
+END_TEST
+
+/* issue 17.3: a never-written dataset declares far more than it stores. */
+START_TEST(amplification_is_refused)
+{
+    const char *p = SNOW_TEST_PATH("io_amplify.h5");
+    save_good(p);
+    hid_t f = open_rw(p);
+    const hsize_t dims[1] = {(hsize_t)1 << 26}, chunk[1] = {1 << 16}; /* 64 MiB, nothing written */
+    put_dataset(f, "/misc/big", H5T_STD_U8LE, 1, dims, chunk, NULL);
+    close_file(f);
+    expect_load_fail(p, NULL, SNOW_ERR_LIMIT, "/misc/big", "declares 67108864 bytes but stores only 0");
+    unlink(p);
+}
+END_TEST
+
+/* issues 17.4 / 18.9: out-of-range values and a clock that cannot advance. */
+static void voxel_size_tiny(hid_t f) { put_f64(f, "voxel_size", 1e-300); }
+static void voxel_size_micro(hid_t f) { put_f64(f, "voxel_size", 1e-6); }
+static void origin_far(hid_t f) { put_attr(f, "origin", H5T_NATIVE_DOUBLE, 3, (const double[]){0, 0, 1e300}); }
+static void step_max(hid_t f) { put_i64(f, "step", INT64_MAX); }
+static void flakes_without_landed(hid_t f)
+{
+    const hsize_t d2[2] = {2, 3};
+    const float zero[6] = {0};
+    put_dataset(f, "/flakes/position", H5T_NATIVE_FLOAT, 2, d2, NULL, zero);
+    put_dataset(f, "/flakes/velocity", H5T_NATIVE_FLOAT, 2, d2, NULL, zero);
+}
+static void flakes_nan_velocity(hid_t f)
+{
+    const hsize_t d2[2] = {2, 3}, d1[1] = {2};
+    const float pos[6] = {0}, vel[6] = {0, 0, 0, 0, NAN, 0};
+    const uint8_t landed[2] = {0, 1};
+    put_dataset(f, "/flakes/position", H5T_NATIVE_FLOAT, 2, d2, NULL, pos);
+    put_dataset(f, "/flakes/velocity", H5T_NATIVE_FLOAT, 2, d2, NULL, vel);
+    put_dataset(f, "/flakes/landed", H5T_NATIVE_UINT8, 1, d1, NULL, landed);
+}
+
+START_TEST(bad_values_are_refused_at_load)
+{
+    const char *p = SNOW_TEST_PATH("io_bad_values.h5");
+    expect_edit_fails(p, voxel_size_tiny, SNOW_ERR_FORMAT, "'voxel_size' = 1e-300", "allowed range");
+    expect_edit_fails(p, voxel_size_micro, SNOW_ERR_FORMAT, "'voxel_size' = 1e-06", "allowed range");
+    expect_edit_fails(p, origin_far, SNOW_ERR_FORMAT, "'origin' value 2", "allowed range");
+    expect_edit_fails(p, step_max, SNOW_ERR_FORMAT, "'step' = 9223372036854775807", "cannot advance");
+    expect_edit_fails(p, flakes_without_landed, SNOW_ERR_FORMAT, "/flakes/landed is missing", NULL);
+    expect_edit_fails(p, flakes_nan_velocity, SNOW_ERR_FORMAT, "/flakes/velocity: flake 1 component 1", NULL);
+
+    /* and the writer refuses what the reader would */
+    snow_grid *g = test_grid_new(2, 2, 2, 0.02);
+    ck_assert_int_eq(snow_grid_set_clock(g, 0.0, INT64_MAX), SNOW_OK);
+    ck_assert_int_eq(snow_grid_save(g, p), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "outside the range a scene file allows"));
+    ck_assert_int_ne(access(p, F_OK), 0);
+    snow_grid_free(g);
+}
+END_TEST
+
+/* issue 18.6: "1_melt", "2_melt" without "0_scene": the next is "3_melt". */
+START_TEST(history_names_never_collide)
+{
+    snow_grid *g = test_grid_new(2, 2, 2, 0.02);
+    snow_history_entry *e;
+    ck_assert_int_eq(snow_history_adopt(g, "1_melt", &e), SNOW_OK);
+    ck_assert_int_eq(snow_history_adopt(g, "2_melt", &e), SNOW_OK);
+    ck_assert_int_eq(snow_grid_history_append(g, "melt", &e), SNOW_OK);
+    ck_assert_str_eq(snow_history_name(e), "3_melt");
+    const char *p = SNOW_TEST_PATH("io_history_names.h5");
+    ck_assert_int_eq(snow_grid_save(g, p), SNOW_OK);
+    snow_grid_free(g);
+    unlink(p);
+}
+END_TEST
+
+static mode_t mode_of(const char *path)
+{
+    struct stat st;
+    ck_assert_int_eq(stat(path, &st), 0);
+    return st.st_mode & 07777;
+}
+
+/* issues 18.3 and 18.5: never over the input; mode kept; read-only refused;
+ * symlinks written through. */
+START_TEST(replacing_outputs)
+{
+    const char *in = SNOW_TEST_PATH("io_rep_in.h5"), *hard = SNOW_TEST_PATH("io_rep_hard.h5"),
+               *sym = SNOW_TEST_PATH("io_rep_sym.h5"), *out = SNOW_TEST_PATH("io_rep_out.h5");
+    unlink(hard), unlink(sym), unlink(out);
+    save_good(in);
+    ck_assert_int_eq(link(in, hard), 0);
+    ck_assert_int_eq(symlink("scratch_io_rep_in.h5", sym), 0);
+    const char *same[] = {in, hard, sym};
+    for (int i = 0; i < 3; ++i) {
+        ck_assert_int_eq(snow_check_output_for_input(same[i], in), SNOW_ERR_ARGUMENT);
+        ck_assert_ptr_nonnull(strstr(snow_last_error(), "is the input file"));
+    }
+    ck_assert_int_eq(snow_check_output_for_input(out, in), SNOW_OK); /* does not exist yet */
+    save_good(out);
+    ck_assert_int_eq(snow_check_output_for_input(out, in), SNOW_OK);
+
+    ck_assert_int_eq(chmod(out, 0600), 0);
+    save_good(out);
+    ck_assert_uint_eq(mode_of(out), 0600);
+
+    ck_assert_int_eq(chmod(out, 0444), 0);
+    snow_grid *g = test_grid_new(2, 2, 2, 0.02);
+    ck_assert_int_eq(snow_grid_save(g, out), SNOW_ERR_IO);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "read-only (mode 0444)"));
+    ck_assert_int_eq(chmod(out, 0644), 0);
+
+    /* through the symlink: the link stays, its target is replaced */
+    ck_assert_int_eq(snow_grid_save(g, sym), SNOW_OK);
+    struct stat st;
+    ck_assert_int_eq(lstat(sym, &st), 0);
+    ck_assert(S_ISLNK(st.st_mode));
+    snow_grid *back = NULL;
+    ck_assert_int_eq(snow_grid_load(in, NULL, &back), SNOW_OK);
+    ck_assert_int_eq(snow_grid_voxel_count(back), 8);
+    snow_grid_free(back);
+    snow_grid_free(g);
+    unlink(in), unlink(hard), unlink(sym), unlink(out);
+    assert_no_open_ids();
+}
+END_TEST
+
 START_TEST(foreign_file)
 {
     const char *path = SNOW_TEST_PATH("io_foreign.h5");
@@ -1127,6 +1302,12 @@ Suite *make_suite(void)
     tcase_add_test(tc, bad_voxel_fields);
     tcase_add_test(tc, bad_arrays_and_history);
     tcase_add_test(tc, foreign_file);
+    tcase_add_test(tc, external_storage_is_refused);
+    tcase_add_test(tc, corrupted_global_heap_is_refused);
+    tcase_add_test(tc, amplification_is_refused);
+    tcase_add_test(tc, bad_values_are_refused_at_load);
+    tcase_add_test(tc, history_names_never_collide);
+    tcase_add_test(tc, replacing_outputs);
     suite_add_tcase(s, tc);
     return s;
 }
