@@ -174,12 +174,15 @@ static snow_status check_storage(reader *r, hid_t ds, const char *what, int64_t 
     }
     H5Pclose(dcpl);
     SNOW_FORWARD(rc);
-    const long long stored = (long long)H5Dget_storage_size(ds);
+    const hsize_t raw = H5Dget_storage_size(ds);
+    SNOW_RETURN_IF(raw > (hsize_t)r->file_size || (long long)raw > r->file_size - r->stored, SNOW_ERR_FORMAT,
+                   "%s: its datasets claim to store %llu more bytes in a file of %lld", what,
+                   (unsigned long long)raw, r->file_size);
+    const long long stored = (long long)raw;
     r->stored += stored;
-    SNOW_RETURN_IF(stored > r->file_size || r->stored > r->file_size, SNOW_ERR_FORMAT,
-                   "%s: its datasets claim to store %lld bytes in a file of %lld", what, r->stored,
-                   r->file_size);
-    SNOW_RETURN_IF(declared_bytes > (int64_t)AMPLIFY_RATIO * stored + AMPLIFY_SLACK, SNOW_ERR_LIMIT,
+    /* Divided, not multiplied: no overflow whatever the sizes. */
+    SNOW_RETURN_IF(declared_bytes > AMPLIFY_SLACK && (declared_bytes - AMPLIFY_SLACK) / AMPLIFY_RATIO > stored,
+                   SNOW_ERR_LIMIT,
                    "%s declares %lld bytes but stores only %lld (more than %d:1; never written?)", what,
                    (long long)declared_bytes, stored, AMPLIFY_RATIO);
     return SNOW_OK;
@@ -739,9 +742,9 @@ static snow_status load_file(const char *path, long long size, const snow_load_d
     r.file_size = size;
     r.root = -1;
     /* STRONG: closing the file closes every object still open in it, so an
-     * error path inside HDF5 that leaves one open (seen in H5Oopen on
-     * corrupted object headers) cannot keep the file, and its memory, alive
-     * until the library shuts down ("infinite loop closing library"). */
+     * HDF5 error path that leaves one open (reported for H5Oopen on corrupted
+     * object headers) cannot keep the file and its memory alive until the
+     * library shuts down ("infinite loop closing library"). */
     hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
     if (fapl < 0 || H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0) {
         snow_status rc = snow_h5_fail(SNOW_ERR_INTERNAL, "cannot make the file access property list");
