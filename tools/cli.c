@@ -248,20 +248,22 @@ int cli_load(const char *cmd, const char *path, snow_grid **out)
     return rc == SNOW_ERR_NOMEM ? EXIT_RUNTIME : EXIT_BAD_INPUT;
 }
 
-int cli_check_output(const char *cmd, const char *path)
+/* An output that cannot be written is a usage error (exit 2). */
+static int output_verdict(const char *cmd, snow_status rc)
 {
-    snow_status rc = snow_check_output_path(path);
     if (rc == SNOW_OK) return EXIT_OK;
     fprintf(stderr, "snowtool %s: %s\n", cmd, snow_last_error());
     return EXIT_USAGE;
 }
 
+int cli_check_output(const char *cmd, const char *path)
+{
+    return output_verdict(cmd, snow_check_output_path(path));
+}
+
 int cli_check_output_for(const char *cmd, const char *path, const char *input)
 {
-    snow_status rc = snow_check_output_for_input(path, input);
-    if (rc == SNOW_OK) return EXIT_OK;
-    fprintf(stderr, "snowtool %s: %s\n", cmd, snow_last_error());
-    return EXIT_USAGE;
+    return output_verdict(cmd, snow_check_output_for_input(path, input));
 }
 
 int cli_prepare_dir(const char *cmd, const char *flag, const char *dir)
