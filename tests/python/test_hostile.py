@@ -7,6 +7,7 @@ import os
 import resource
 import stat
 import subprocess
+from pathlib import Path
 import sys
 
 import h5py
@@ -408,3 +409,15 @@ def test_history_without_its_first_entry_gets_a_fresh_name(snowtool, tmp_path):
     out = tmp_path / "h_out.h5"
     snowtool("melt", path, out, "--steps", 1, check=0)
     assert [n for n, _ in libsnow.Scene.load(out).history] == ["1_melt", "2_melt", "3_melt"]
+
+
+# ---- the fuzzer's findings that libsnow now refuses (fuzz/README.md) ----
+
+FIXED = sorted((Path(__file__).resolve().parents[2] / "fuzz" / "corpus").glob("fixed_*.h5"))
+
+
+@pytest.mark.parametrize("path", FIXED, ids=[p.stem for p in FIXED])
+def test_fixed_fuzz_findings_exit_3(snowtool, path):
+    proc = snowtool("info", path)
+    assert proc.returncode == 3, (proc.returncode, proc.stderr)
+    assert str(path) in proc.stderr
