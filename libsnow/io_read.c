@@ -731,6 +731,7 @@ static snow_status read_scene(reader *r)
     snow_h5_names_free(&top);
     SNOW_FORWARD(rc);
     SNOW_FORWARD(check_flakes(r->g));
+    SNOW_FORWARD(snow_surface_validate(r->g)); /* the object surfaces' own checks (libsnow/surface.c) */
     return read_history(r);
 }
 
