@@ -7,6 +7,8 @@ libsnow_sources = files(
   'scene_builtin.c',
   'surface.c', 'mesh_tess.c', 'mesh_core.c', 'mesh_load.c', 'mesh_voxel.c', 'mesh_scene.c',
   'io_common.c',
+  'io_heap.c',
+  'io_atomic.c',
   'io_read.c',
   'io_write.c',
   'io_xdmf.c',
