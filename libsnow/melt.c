@@ -111,6 +111,7 @@ snow_status snow_melt_create(snow_grid *grid, const snow_melt_def *def, snow_mel
     m->created = omp_get_wtime();
     snow_status rc = init_temperature(m);
     if (rc == SNOW_OK) rc = load_state(m);
+    if (rc == SNOW_OK) rc = melt_heat_init(m);
     if (rc == SNOW_OK) {
         m->changed = calloc((size_t)m->count, sizeof *m->changed);
         m->stamp = calloc((size_t)m->count, sizeof *m->stamp);
@@ -190,6 +191,7 @@ snow_status snow_melt_sync(snow_melt *m)
     const double clock[2] = {m->elapsed, (double)m->melt_step};
     const int64_t two = 2;
     SNOW_FORWARD(snow_grid_set_array(m->grid, CLOCK_PATH, SNOW_DTYPE_F64, 1, &two, clock));
+    SNOW_FORWARD(melt_heat_sync(m));
     if (m->melt_fraction != NULL) {
         const int64_t shape[3] = {m->nz, m->ny, m->nx};
         SNOW_FORWARD(snow_grid_set_array(m->grid, FRACTION_PATH, SNOW_DTYPE_F32, 3, shape, m->melt_fraction));
@@ -241,6 +243,7 @@ void snow_melt_free(snow_melt *m)
 {
     if (m == NULL) return;
     free(m->runs);
+    free(m->temp);
     free(m->t_alt);
     free(m->is_snow);
     free(m->run_surf);

@@ -160,6 +160,7 @@ static void move_clump(snow_melt *m, int64_t *v, int64_t count, int64_t drop, ui
             int64_t to = from - drop * m->plane;
             mat[to] = SNOW_SNOW;
             T[to] = T[from];
+            m->temp[to] = m->temp[from]; /* the float64 state moves along (melt_heat.c) */
             if (dep) dep[to] = dep[from];
             if (frac) frac[to] = frac[from];
             m->stamp[to] = moved;

@@ -12,7 +12,16 @@
  * the maximum principle holds and the scheme is stable for any dt; h is also
  * at most def.substep, which bounds the splitting error. It converges to the
  * heat equation (first order in time, second in space).
- * explicit_update: the thesis's single forward-Euler step of everything. */
+ * explicit_update: the thesis's single forward-Euler step of everything.
+ *
+ * The state the solver updates is float64 (m->temp, with the ping-pong
+ * partner m->t_alt): a sub-step's increment can be far below a float32 ulp
+ * of T (at 31 sub-steps per 560 s step a float32 state stalled 4.9e-4 C
+ * short of the steady profile between two plates, docs/melt.md). The grid's
+ * float32 voxels are that state rounded to nearest, written after every
+ * step; the float64 state is saved as /melt/temperature64 for a bitwise
+ * resume. Objects and ground keep the float32 temperatures they were given. */
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -22,6 +31,49 @@
 /* Below this many snow voxels a step is too small to share: a parallel
  * region would cost more than it saves (and threads only change speed). */
 enum { MELT_PARALLEL_MIN = 2048 };
+
+static const char *STATE_PATH = "melt/temperature64"; /* f64 [nz,ny,nx]: the solver's temperatures */
+
+/* Every voxel's float64 temperature: the saved state where it rounds to the
+ * voxel's float32 temperature (a resume), else the float32 value (a new
+ * melt, or a voxel whose temperature was changed since the state was saved:
+ * the voxels win, as they do over the def's t_* values). */
+snow_status melt_heat_init(snow_melt *m)
+{
+    const float *T = m->grid->temperature;
+    m->temp = malloc((size_t)m->count * sizeof *m->temp);
+    /* Zeros: t_alt must be finite wherever the conduction may read it before writing. */
+    m->t_alt = calloc((size_t)m->count, sizeof *m->t_alt);
+    SNOW_RETURN_IF(m->temp == NULL || m->t_alt == NULL, SNOW_ERR_NOMEM,
+                   "melt: out of memory for the float64 temperatures of %lld voxels", (long long)m->count);
+    snow_dtype dt;
+    int ndim;
+    int64_t shape[4];
+    const double *saved = snow_grid_array(m->grid, STATE_PATH, &dt, &ndim, shape);
+    SNOW_RETURN_IF(saved != NULL && (dt != SNOW_DTYPE_F64 || ndim != 3 || shape[0] != m->nz || shape[1] != m->ny ||
+                                     shape[2] != m->nx),
+                   SNOW_ERR_FORMAT, "melt: /%s must be float64 [nz, ny, nx] like the voxels", STATE_PATH);
+    for (int64_t i = 0; i < m->count; ++i) {
+        double v = saved != NULL ? saved[i] : T[i];
+        /* fabs(v) <= FLT_MAX first: a larger (or NaN) double has no float to compare. */
+        m->temp[i] = fabs(v) <= FLT_MAX && (float)v == T[i] ? v : T[i];
+    }
+    return SNOW_OK;
+}
+
+/* Writes the float64 state into the grid. Non-snow voxels hold no state (the
+ * conduction only reads them with a zero factor, objects and ground from the
+ * float32 voxels): they are set to their float32 value first, so that the
+ * saved array is the same whenever it is saved. */
+snow_status melt_heat_sync(snow_melt *m)
+{
+    const uint8_t *mat = m->grid->material;
+    const float *T = m->grid->temperature;
+    for (int64_t i = 0; i < m->count; ++i)
+        if (mat[i] != SNOW_SNOW) m->temp[i] = T[i];
+    const int64_t shape[3] = {m->nz, m->ny, m->nx};
+    return snow_grid_set_array(m->grid, STATE_PATH, SNOW_DTYPE_F64, 3, shape, m->temp);
+}
 
 static snow_status push_run(snow_melt *m, int x0, int x1, int y, int z)
 {
@@ -71,11 +123,9 @@ snow_status melt_rebuild_runs(snow_melt *m)
 {
     const uint8_t *mat = m->grid->material;
     if (m->is_snow == NULL) {
-        /* Zeros: t_alt must be finite wherever the conduction may read it before writing. */
         m->is_snow = calloc((size_t)m->count, sizeof *m->is_snow);
-        m->t_alt = calloc((size_t)m->count, sizeof *m->t_alt);
-        SNOW_RETURN_IF(m->is_snow == NULL || m->t_alt == NULL, SNOW_ERR_NOMEM,
-                       "melt: out of memory for %lld voxels", (long long)m->count);
+        SNOW_RETURN_IF(m->is_snow == NULL, SNOW_ERR_NOMEM, "melt: out of memory for %lld voxels",
+                       (long long)m->count);
     }
     if (m->snow_dirty == 1) {
         int64_t old_count = m->run_count;
@@ -100,9 +150,9 @@ snow_status melt_rebuild_runs(snow_melt *m)
     }
     m->snow_dirty = 0;
     if (m->snow_count > m->fix_cap) {
-        float *fg = realloc(m->fix_g, (size_t)m->snow_count * sizeof *fg);
+        double *fg = realloc(m->fix_g, (size_t)m->snow_count * sizeof *fg);
         if (fg) m->fix_g = fg;
-        float *ft = realloc(m->fix_t, (size_t)m->snow_count * sizeof *ft);
+        double *ft = realloc(m->fix_t, (size_t)m->snow_count * sizeof *ft);
         if (ft) m->fix_t = ft;
         SNOW_RETURN_IF(!fg || !ft, SNOW_ERR_NOMEM, "melt: out of memory for %lld snow voxels",
                        (long long)m->snow_count);
@@ -196,8 +246,8 @@ static void fixed_faces(snow_melt *m, double dt)
                 ft += g * T[nb[k]];
             }
             int64_t p = run->start + (x - run->x0);
-            m->fix_g[p] = (float)fg;
-            m->fix_t[p] = (float)ft;
+            m->fix_g[p] = fg;
+            m->fix_t[p] = ft;
         }
         for (int k = 0; k < 4 && !(kind & RUN_MASKED); ++k)
             for (int x = run->x0; x < run->x1; ++x)
@@ -216,15 +266,15 @@ static void fixed_faces(snow_melt *m, double dt)
  * run without object or ground faces the fix_g/fix_t loads (it adds
  * 0 - 0 t, exactly what zero fix_g, fix_t give): the same arithmetic with
  * fewer streams. */
-static inline void row_body(int n, const float *restrict tc, const float *restrict ta, const float *restrict tb,
-                            const float *restrict td, const float *restrict tu, const float *restrict sa,
+static inline void row_body(int n, const double *restrict tc, const double *restrict ta, const double *restrict tb,
+                            const double *restrict td, const double *restrict tu, const float *restrict sa,
                             const float *restrict sb, const float *restrict sd, const float *restrict su,
-                            const float *restrict fg, const float *restrict ft, float *restrict o, float gs,
+                            const double *restrict fg, const double *restrict ft, double *restrict o, double gs,
                             const int masked, const int fixed)
 {
     for (int x = 0; x < n; ++x) {
-        float t = tc[x];
-        float acc = gs * (tc[x - 1] - t) + gs * (tc[x + 1] - t);
+        double t = tc[x];
+        double acc = gs * (tc[x - 1] - t) + gs * (tc[x + 1] - t);
         if (masked) {
             acc += (gs * sa[x]) * (ta[x] - t) + (gs * sb[x]) * (tb[x] - t);
             acc += (gs * sd[x]) * (td[x] - t) + (gs * su[x]) * (tu[x] - t);
@@ -232,7 +282,7 @@ static inline void row_body(int n, const float *restrict tc, const float *restri
             acc += gs * (ta[x] - t) + gs * (tb[x] - t);
             acc += gs * (td[x] - t) + gs * (tu[x] - t);
         }
-        float f = fixed ? ft[x] - fg[x] * t : 0.0f - 0.0f * t;
+        double f = fixed ? ft[x] - fg[x] * t : 0.0 - 0.0 * t;
         o[x] = t + (acc + f);
     }
 }
@@ -240,7 +290,7 @@ static inline void row_body(int n, const float *restrict tc, const float *restri
 /* Each its own function with restrict pointers: twelve streams are more
  * than gcc will check for aliasing before vectorising. Where the compiler
  * can, each is also built for AVX2 and picked at run time (the default
- * build targets plain x86-64, SSE2): element-wise float arithmetic with
+ * build targets plain x86-64, SSE2): element-wise double arithmetic with
  * contraction off, so both give bitwise the same temperatures. */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
 #define ROW_CLONES __attribute__((target_clones("avx2", "default")))
@@ -248,30 +298,31 @@ static inline void row_body(int n, const float *restrict tc, const float *restri
 #define ROW_CLONES
 #endif
 #define ROW_ARGS                                                                                                    \
-    int n, const float *restrict tc, const float *restrict ta, const float *restrict tb, const float *restrict td, \
-        const float *restrict tu, const float *restrict sa, const float *restrict sb, const float *restrict sd,    \
-        const float *restrict su, const float *restrict fg, const float *restrict ft, float *restrict o, float gs
+    int n, const double *restrict tc, const double *restrict ta, const double *restrict tb,                      \
+        const double *restrict td, const double *restrict tu, const float *restrict sa, const float *restrict sb, \
+        const float *restrict sd, const float *restrict su, const double *restrict fg, const double *restrict ft,  \
+        double *restrict o, double gs
 ROW_CLONES static void row_plain(ROW_ARGS) { row_body(n, tc, ta, tb, td, tu, sa, sb, sd, su, fg, ft, o, gs, 0, 0); }
 ROW_CLONES static void row_fixed(ROW_ARGS) { row_body(n, tc, ta, tb, td, tu, sa, sb, sd, su, fg, ft, o, gs, 0, 1); }
 ROW_CLONES static void row_masked(ROW_ARGS) { row_body(n, tc, ta, tb, td, tu, sa, sb, sd, su, fg, ft, o, gs, 1, 0); }
 ROW_CLONES static void row_masked_fixed(ROW_ARGS) { row_body(n, tc, ta, tb, td, tu, sa, sb, sd, su, fg, ft, o, gs, 1, 1); }
 #undef ROW_ARGS
 
-typedef void (*row_kernel)(int, const float *, const float *, const float *, const float *, const float *,
-                           const float *, const float *, const float *, const float *, const float *, const float *,
-                           float *, float);
+typedef void (*row_kernel)(int, const double *, const double *, const double *, const double *, const double *,
+                           const float *, const float *, const float *, const float *, const double *,
+                           const double *, double *, double);
 static const row_kernel ROW_KERNELS[4] = {row_plain, row_fixed, row_masked, row_masked_fixed};
 
 /* The exact relaxation of a surface voxel over half a sub-step. */
-static inline float relax_one(double t_eq, double decay, float t)
+static inline double relax_one(double t_eq, double decay, double t)
 {
-    return (float)(t_eq + (t - t_eq) * decay);
+    return t_eq + (t - t_eq) * decay;
 }
 
 /* `times` (1 or 2) relaxations of n consecutive surface voxels: the top of
  * a snow layer is whole runs of them, so this vectorises (in double, the
  * same arithmetic as one voxel at a time). */
-ROW_CLONES static void relax_span(int64_t n, float *restrict t, const double *restrict t_eq,
+ROW_CLONES static void relax_span(int64_t n, double *restrict t, const double *restrict t_eq,
                                   const double *restrict decay, int times)
 {
     if (times == 2) {
@@ -280,6 +331,12 @@ ROW_CLONES static void relax_span(int64_t n, float *restrict t, const double *re
         for (int64_t i = 0; i < n; ++i) t[i] = relax_one(t_eq[i], decay[i], t[i]);
     }
 }
+
+/* The float32 voxels of a row: the float64 state rounded to nearest. */
+ROW_CLONES static void round_row(int64_t n, const double *restrict t, float *restrict out)
+{
+    for (int64_t i = 0; i < n; ++i) out[i] = (float)t[i];
+}
 #undef ROW_CLONES
 
 /* One forward-Euler conduction step of length `dt` from `src` into `dst`
@@ -287,15 +344,16 @@ ROW_CLONES static void relax_span(int64_t n, float *restrict t, const double *re
  * for the same dt, followed on the run's surface voxels by `relaxations`
  * (0..2) half-sub-step relaxations: the end of this sub-step's Strang split
  * and the start of the next one, fused so that neither needs a pass of its
- * own. A neighbour beyond a side or the bottom is the voxel itself (mirror),
+ * own. With `voxels` (the last sub-step) the run is also rounded into the
+ * grid's float32 temperatures while it is in cache. A neighbour beyond a side or the bottom is the voxel itself (mirror),
  * one above the top is air: both give exactly zero flux. Non-snow
  * neighbours enter only through fix_g/fix_t (their is_snow is 0), so what
  * `src` holds there only has to be finite. Snow faces conduct with
  * gs * is_snow: float loads, where the material bytes would need slow
  * byte-to-float conversions (SSE2). */
-static void conduct(snow_melt *m, double dt, const float *src, float *dst, int relaxations)
+static void conduct(snow_melt *m, double dt, const double *src, double *dst, int relaxations, float *voxels)
 {
-    const float gs = (float)(m->g[SNOW_SNOW] * dt / m->heat_cap);
+    const double gs = m->g[SNOW_SNOW] * dt / m->heat_cap;
     const int nx = m->nx;
     const int64_t runs = m->run_count;
 #pragma omp for schedule(static)
@@ -305,50 +363,50 @@ static void conduct(snow_melt *m, double dt, const float *src, float *dst, int r
         neighbour_rows(m, run, &base, nb);
         int64_t ym = nb[0], yp = nb[1], zm = nb[2], zp = nb[3];
         /* One pointer per neighbouring row keeps the loads contiguous. */
-        const float *tc = src + base, *ta = src + ym, *tb = src + yp, *td = src + zm, *tu = src + zp;
+        const double *tc = src + base, *ta = src + ym, *tb = src + yp, *td = src + zm, *tu = src + zp;
         const float *sn = m->is_snow, *mc = sn + base, *ma = sn + ym, *mb = sn + yp, *md = sn + zm, *mu = sn + zp;
-        float *o = dst + base;
-        const float *fg = m->fix_g + run->start - run->x0, *ft = m->fix_t + run->start - run->x0;
+        double *o = dst + base;
+        const double *fg = m->fix_g + run->start - run->x0, *ft = m->fix_t + run->start - run->x0;
         /* Inside the run both x-neighbours are snow; its two ends check. */
         int x0 = run->x0, x1 = run->x1;
         for (int end = 0; end < 2; ++end) {
             int x = end ? x1 - 1 : x0;
             if (end && x == x0) break;
-            float t = tc[x];
+            double t = tc[x];
             int xl = x > 0 ? x - 1 : x, xr = x < nx - 1 ? x + 1 : x;
-            float acc = (gs * mc[xl]) * (tc[xl] - t) + (gs * mc[xr]) * (tc[xr] - t);
+            double acc = (gs * mc[xl]) * (tc[xl] - t) + (gs * mc[xr]) * (tc[xr] - t);
             acc += (gs * ma[x]) * (ta[x] - t) + (gs * mb[x]) * (tb[x] - t);
             acc += (gs * md[x]) * (td[x] - t) + (gs * mu[x]) * (tu[x] - t);
-            float f = m->run_kind[r] & RUN_FIXED ? ft[x] - fg[x] * t : 0.0f - 0.0f * t;
+            double f = m->run_kind[r] & RUN_FIXED ? ft[x] - fg[x] * t : 0.0 - 0.0 * t;
             o[x] = t + (acc + f);
         }
         if (x1 - x0 > 2)
             ROW_KERNELS[m->run_kind[r]](x1 - x0 - 2, tc + x0 + 1, ta + x0 + 1, tb + x0 + 1, td + x0 + 1,
                                         tu + x0 + 1, ma + x0 + 1, mb + x0 + 1, md + x0 + 1, mu + x0 + 1,
                                         fg + x0 + 1, ft + x0 + 1, o + x0 + 1, gs);
-        if (relaxations == 0) continue;
-        for (int64_t i = m->run_surf[r]; i < m->run_surf[r + 1]; ++i) {
+        for (int64_t i = m->run_surf[r]; relaxations > 0 && i < m->run_surf[r + 1]; ++i) {
             const melt_span *sp = &m->spans[i];
             relax_span(sp->n, dst + sp->idx, m->relax_teq + sp->first, m->relax_decay + sp->first, relaxations);
         }
+        if (voxels != NULL) round_row(x1 - x0, o + x0, voxels + base + x0);
     }
 }
 
-/* copy_runs and relax are worksharing loops (as is conduct): called inside
+/* round_runs and relax are worksharing loops (as is conduct): called inside
  * a parallel region they split their rows among its threads, outside it
  * they run on the calling thread. */
-static void copy_runs(snow_melt *m, const float *src, float *dst)
+static void round_runs(snow_melt *m, const double *T)
 {
     const int64_t runs = m->run_count;
 #pragma omp for schedule(static)
     for (int64_t r = 0; r < runs; ++r) {
         const melt_run *run = &m->runs[r];
         int64_t at = ((int64_t)run->z * m->ny + run->y) * m->nx + run->x0;
-        memcpy(dst + at, src + at, (size_t)(run->x1 - run->x0) * sizeof(float));
+        round_row(run->x1 - run->x0, T + at, m->grid->temperature + at);
     }
 }
 
-static void relax(snow_melt *m, float *T)
+static void relax(snow_melt *m, double *T)
 {
     const int64_t ns = m->surf_count;
 #pragma omp for schedule(static)
@@ -378,7 +436,8 @@ static void surface_spans(snow_melt *m)
 
 snow_status melt_heat(snow_melt *m, int64_t *substeps)
 {
-    float *T = m->grid->temperature;
+    double *T = m->temp, *A = m->t_alt;
+    float *voxels = m->grid->temperature;
     const double dt = m->def.dt;
     const int64_t ns = m->surf_count;
     const int parallel = m->snow_count > MELT_PARALLEL_MIN;
@@ -389,19 +448,20 @@ snow_status melt_heat(snow_melt *m, int64_t *substeps)
                        "melt dt = %g s needs %d conduction sub-steps, more than max_substeps = %d (allowed 1..%d)",
                        dt, n, m->def.max_substeps, SNOW_MELT_SUBSTEPS_MAX);
     }
-    float *A = m->t_alt;
     if (m->def.explicit_update) {
 #pragma omp parallel if (parallel)
         {
             fixed_faces(m, dt);
-            conduct(m, dt, T, A, 0);
+            conduct(m, dt, T, A, 0, NULL);
 #pragma omp for schedule(static)
             for (int64_t i = 0; i < ns; ++i) {
                 const melt_surface *sv = &m->surf[i];
-                A[sv->idx] += (float)(dt * sv->k_relax * (sv->t_eq - T[sv->idx]));
+                A[sv->idx] += dt * sv->k_relax * (sv->t_eq - T[sv->idx]);
             }
-            copy_runs(m, A, T);
+            round_runs(m, A);
         }
+        m->temp = A;
+        m->t_alt = T;
         *substeps = 1;
         return SNOW_OK;
     }
@@ -420,8 +480,9 @@ snow_status melt_heat(snow_melt *m, int64_t *substeps)
     surface_spans(m);
     /* Strang splitting: half a relaxation, the conduction, half a relaxation.
      * One team for all sub-steps; each phase is a worksharing loop with its
-     * barrier. The sub-steps alternate between the grid's temperatures and
-     * t_alt (no copy back); an odd count ends in t_alt and copies once. */
+     * barrier. The sub-steps alternate between temp and t_alt (no copy
+     * back; an odd count swaps the two), the last one also rounding into
+     * the grid's float32 voxels. */
 #pragma omp parallel if (parallel)
     {
         fixed_faces(m, h);
@@ -433,8 +494,11 @@ snow_status melt_heat(snow_melt *m, int64_t *substeps)
         }
         relax(m, T);
         for (int s = 0; s < n; ++s)
-            conduct(m, h, s % 2 ? A : T, s % 2 ? T : A, s == n - 1 ? 1 : 2);
-        if (n % 2) copy_runs(m, A, T);
+            conduct(m, h, s % 2 ? A : T, s % 2 ? T : A, s == n - 1 ? 1 : 2, s == n - 1 ? voxels : NULL);
+    }
+    if (n % 2) {
+        m->temp = A;
+        m->t_alt = T;
     }
     *substeps = n;
     return SNOW_OK;
@@ -443,7 +507,8 @@ snow_status melt_heat(snow_melt *m, int64_t *substeps)
 int64_t melt_melting(snow_melt *m)
 {
     uint8_t *mat = m->grid->material;
-    float *T = m->grid->temperature;
+    double *T = m->temp;
+    float *voxels = m->grid->temperature;
     uint32_t *dep = m->grid->deposit_step;
     /* Fraction of L m gained per kelvin above 0 C. */
     const double per_kelvin = m->def.snow_heat_capacity / m->def.latent_heat_value;
@@ -453,17 +518,18 @@ int64_t melt_melting(snow_melt *m)
         int64_t base = ((int64_t)run->z * m->ny + run->y) * m->nx;
         for (int64_t idx = base + run->x0; idx < base + run->x1; ++idx) {
             if (m->melt_fraction != NULL) {
-                if (T[idx] <= 0.0f) continue;
+                if (T[idx] <= 0.0) continue;
                 m->melt_fraction[idx] += (float)(per_kelvin * T[idx]);
-                T[idx] = 0.0f;
+                T[idx] = 0.0;
+                voxels[idx] = 0.0f;
                 if (m->melt_fraction[idx] < 1.0f) continue;
                 m->melt_fraction[idx] = 0.0f;
-            } else if (T[idx] < 0.0f) {
+            } else if (T[idx] < 0.0) {
                 continue;
             }
             mat[idx] = SNOW_AIR;
             m->is_snow[idx] = 0.0f;
-            T[idx] = (float)m->def.t_air;
+            voxels[idx] = (float)m->def.t_air;
             if (dep) dep[idx] = 0;
             melt_mark_changed(m, idx);
             ++melted;

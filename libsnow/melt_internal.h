@@ -68,9 +68,11 @@ struct snow_melt {
     melt_run *runs;
     int64_t run_count, run_cap;
     int64_t snow_count;
-    float *t_alt;             /* [count]: the other temperature grid of the sub-step ping-pong; finite everywhere */
+    double *temp;             /* [count]: the solver's float64 temperatures (snow voxels; the grid's float32 are
+                                 these rounded), /melt/temperature64 */
+    double *t_alt;            /* [count]: the other temperature grid of the sub-step ping-pong; finite everywhere */
     float *is_snow;           /* [count]: 1 where snow, 0 elsewhere (what the conduction loads instead of bytes) */
-    float *fix_g, *fix_t;     /* per packed snow voxel: fixed-neighbour conductance and inflow of a sub-step */
+    double *fix_g, *fix_t;    /* per packed snow voxel: fixed-neighbour conductance and inflow of a sub-step */
     int64_t fix_cap;
     int64_t *run_surf;        /* [run_count + 1]: first relax span (index into spans) of each run */
     uint8_t *run_kind;        /* [run_count + 1]: what the run's row kernel needs (melt_heat.c), set per step */
@@ -127,6 +129,10 @@ void melt_bounds_init(snow_melt *m);
 void melt_free_slot(snow_melt *m, int64_t idx);
 
 /* melt_heat.c */
+/* The float64 state from /melt/temperature64 (where it still rounds to the voxels) or the voxels. */
+snow_status melt_heat_init(snow_melt *m);
+/* Writes the float64 state to /melt/temperature64. */
+snow_status melt_heat_sync(snow_melt *m);
 snow_status melt_rebuild_runs(snow_melt *m);
 /* Relaxation and conduction over dt; returns the sub-steps used. */
 snow_status melt_heat(snow_melt *m, int64_t *substeps);

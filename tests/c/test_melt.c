@@ -581,6 +581,14 @@ START_TEST(resume_equals_one_run)
     ck_assert(same_state(once, twice));
     ck_assert(snow_grid_time(once) == snow_grid_time(twice) && snow_grid_step(once) == snow_grid_step(twice));
     ck_assert_int_eq(snow_grid_step(once), 81);
+    /* The float64 state too: what the next resume starts from. */
+    snow_dtype ta, tb;
+    int na, nb;
+    int64_t sa[4], sb[4];
+    const double *a = snow_grid_array(once, "melt/temperature64", &ta, &na, sa);
+    const double *b = snow_grid_array(twice, "melt/temperature64", &tb, &nb, sb);
+    ck_assert(a != NULL && b != NULL && ta == SNOW_DTYPE_F64 && na == 3);
+    ck_assert(memcmp(a, b, (size_t)once->count * sizeof *a) == 0);
     snow_grid_free(once);
     snow_grid_free(twice);
 }
@@ -696,6 +704,222 @@ START_TEST(parameters_are_checked)
 }
 END_TEST
 
+/* ---- The float64 heat state (issue 12): the solver's temperatures are
+ * float64 (saved as /melt/temperature64 next to the float32 voxels), so
+ * small sub-step increments are not rounded away. */
+
+/* The solver's temperature of voxel i: the float64 state where the grid has
+ * it (after snow_melt_sync), else the float32 voxels. */
+static double state_t(const snow_grid *g, int64_t i)
+{
+    snow_dtype t;
+    int ndim;
+    int64_t shape[4];
+    const double *t64 = snow_grid_array(g, "melt/temperature64", &t, &ndim, shape);
+    return t64 != NULL ? t64[i] : g->temperature[i];
+}
+
+/* conduction_only() with steps of the conduction limit `cond` split into
+ * exactly `n` sub-steps (n >= 2). */
+static snow_melt_def substeps_def(double cond, int n, int steps)
+{
+    snow_melt_def d = conduction_only();
+    d.dt = cond;
+    d.substep = cond / n * (1.0 + 1e-12);
+    d.steps = steps;
+    d.max_substeps = SNOW_MELT_SUBSTEPS_MAX;
+    return d;
+}
+
+static const double T_LO = -15.0, T_HI = -2.0;
+
+/* Snow between a ground plate at T_LO (z = 0) and an object plate at T_HI
+ * (z = nz - 1), mirror sides, from -20 C run to steady state with `n`
+ * sub-steps per step: the largest deviation from the exact steady profile
+ * (linear between the plate centres, the discrete one too), and that of the
+ * float32 voxels in *saved. */
+static double plates_error(int n, double *saved)
+{
+    const int nx = 8, ny = 2, nz = 12;
+    snow_grid *g = test_grid_new(nx, ny, nz, 0.02);
+    ck_assert_int_eq(snow_grid_add_temperature(g, -20.0f), SNOW_OK);
+    for (int z = 0; z < nz; ++z)
+        for (int y = 0; y < ny; ++y)
+            for (int x = 0; x < nx; ++x) {
+                size_t i = snow_index(g, x, y, z);
+                g->material[i] = z == 0 ? SNOW_GROUND : z == nz - 1 ? SNOW_OBJECT : SNOW_SNOW;
+                g->temperature[i] = (float)(z == 0 ? T_LO : z == nz - 1 ? T_HI : -20.0);
+            }
+    snow_melt_def d = conduction_only();
+    double cond;
+    ck_assert_int_eq(snow_melt_explicit_limits(&d, 0.02, &cond, NULL), SNOW_OK);
+    /* The slowest mode decays at 4 alpha/d^2 sin^2(pi/22) = 2.4e-5 /s: 1.5e6 s leaves 1e-14 C. */
+    d = substeps_def(cond, n, (int)ceil(1.5e6 / cond));
+    snow_melt_profile p;
+    ck_assert_msg(snow_melt_run(g, &d, &p) == SNOW_OK, "%s", snow_last_error());
+    ck_assert_int_eq(p.substeps, (int64_t)d.steps * n);
+    double err = 0.0;
+    *saved = 0.0;
+    for (int z = 1; z < nz - 1; ++z)
+        for (int y = 0; y < ny; ++y)
+            for (int x = 0; x < nx; ++x) {
+                size_t i = snow_index(g, x, y, z);
+                double exact = T_LO + (T_HI - T_LO) * z / (nz - 1);
+                err = fmax(err, fabs(state_t(g, i) - exact));
+                *saved = fmax(*saved, fabs(g->temperature[i] - exact));
+                /* The file's float32 voxels are the float64 state rounded to nearest. */
+                ck_assert(g->temperature[i] == (float)state_t(g, i));
+            }
+    snow_grid_free(g);
+    return err;
+}
+
+START_TEST(steady_profile_between_plates_is_exact)
+{
+    /* float32 state: 2.7e-5, 1.2e-4, 4.9e-4 C (worse with more sub-steps). */
+    const int n[3] = {7, 15, 31};
+    for (int k = 0; k < 3; ++k) {
+        double saved, err = plates_error(n[k], &saved);
+        ck_assert_msg(err < 1e-9, "%d sub-steps: steady profile off by %g C", n[k], err);
+        /* Rounding at save: half a float32 ulp of |T| <= 15 C. */
+        ck_assert_msg(saved <= 4.8e-7, "%d sub-steps: saved voxels off by %g C", n[k], saved);
+    }
+}
+END_TEST
+
+/* The Fourier box's mode amplitude from the solver's state. */
+static double amplitude_state(const snow_grid *g, int n)
+{
+    double num = 0, den = 0;
+    for (int z = 1; z < n - 1; ++z)
+        for (int y = 1; y < n - 1; ++y)
+            for (int x = 1; x < n - 1; ++x) {
+                double mode = sin(PI * x / (n - 1)) * sin(PI * y / (n - 1)) * sin(PI * z / (n - 1));
+                num += (state_t(g, snow_index(g, x, y, z)) - T_W) * mode;
+                den += mode * mode;
+            }
+    return num / den;
+}
+
+START_TEST(observed_time_order_is_one_down_to_tiny_substeps)
+{
+    /* 10^3 box: the mode is an eigenvector of the discrete operator with rate
+     * mu = -12 alpha sin^2(pi/18) / d^2, so the exact semi-discrete amplitude
+     * is a0 e^(mu t) and forward Euler gives a0 (1 + h mu)^K exactly: the time
+     * error alone, first order in h. */
+    const int n = 10, steps = 16;
+    const double dx = BOX / (n - 1);
+    snow_melt_def d = conduction_only();
+    double cond;
+    ck_assert_int_eq(snow_melt_explicit_limits(&d, dx, &cond, NULL), SNOW_OK);
+    double alpha = d.snow_conductivity / (d.snow_density * d.snow_heat_capacity);
+    double s = sin(PI / (2.0 * (n - 1))), mu = -12.0 * alpha * s * s / (dx * dx);
+    double err[9];
+    for (int k = 0; k < 9; ++k) {
+        int sub = 2 << k; /* 2 .. 512 sub-steps per step of the conduction limit */
+        snow_grid *g = fourier_box(n);
+        double a0 = amplitude_state(g, n);
+        d = substeps_def(cond, sub, steps);
+        snow_melt_profile p;
+        ck_assert_msg(snow_melt_run(g, &d, &p) == SNOW_OK, "%s", snow_last_error());
+        ck_assert_int_eq(p.substeps, (int64_t)steps * sub);
+        double h = cond / sub, t = steps * cond, a = amplitude_state(g, n);
+        double euler = a0 * pow(1.0 + h * mu, (double)steps * sub);
+        ck_assert_msg(fabs(a - euler) < 1e-11 * fabs(a), "%d sub-steps: %.17g against forward Euler %.17g", sub, a,
+                      euler);
+        err[k] = fabs(a - a0 * exp(mu * t)) / fabs(a0 * exp(mu * t));
+        snow_grid_free(g);
+    }
+    for (int k = 0; k + 1 < 9; ++k) {
+        double p = log(err[k] / err[k + 1]) / log(2.0);
+        ck_assert_msg(p > 0.97 && p < 1.03, "order %g from %d to %d sub-steps (errors %g, %g)", p, 2 << k, 4 << k,
+                      err[k], err[k + 1]);
+    }
+}
+END_TEST
+
+/* n voxels in a column: object at z = 0 and z = n - 1 at T_W, snow between
+ * in the mode T_W + AMP sin(pi z / (n - 1)), sides mirrored (1D). */
+static double column_decay_error(int n, double t_end)
+{
+    snow_grid *g = test_grid_new(1, 1, n, BOX / (n - 1));
+    ck_assert_int_eq(snow_grid_add_temperature(g, (float)T_W), SNOW_OK);
+    for (int z = 0; z < n; ++z) {
+        int wall = z == 0 || z == n - 1;
+        g->material[z] = wall ? (z == 0 ? SNOW_GROUND : SNOW_OBJECT) : SNOW_SNOW;
+        g->temperature[z] = (float)(wall ? T_W : T_W + AMP * sin(PI * z / (n - 1)));
+    }
+    snow_melt_def d = conduction_only();
+    double cond;
+    ck_assert_int_eq(snow_melt_explicit_limits(&d, BOX / (n - 1), &cond, NULL), SNOW_OK);
+    /* Sub-steps of a quarter of the conduction limit (so h ~ d^2 too), 32 per step. */
+    d.substep = 0.25 * cond;
+    d.steps = (int)ceil(t_end / (32 * d.substep));
+    d.dt = t_end / d.steps;
+    d.max_substeps = SNOW_MELT_SUBSTEPS_MAX;
+    run_steps(g, &d);
+    double num = 0, den = 0;
+    for (int z = 1; z < n - 1; ++z) {
+        double mode = sin(PI * z / (n - 1));
+        num += (state_t(g, z) - T_W) * mode;
+        den += mode * mode;
+    }
+    double alpha = d.snow_conductivity / (d.snow_density * d.snow_heat_capacity);
+    double exact = exp(-alpha * PI * PI / (BOX * BOX) * t_end);
+    snow_grid_free(g);
+    return fabs(num / den / AMP - exact) / exact;
+}
+
+START_TEST(observed_space_order_is_two_down_to_fine_grids)
+{
+    /* The mode decays to e^-1; d halves from one size to the next. */
+    double alpha = 0.10 / (400.0 * 2100.0), t_end = BOX * BOX / (alpha * PI * PI);
+    const int sizes[5] = {10, 19, 37, 73, 145};
+    double err[5];
+    for (int k = 0; k < 5; ++k) err[k] = column_decay_error(sizes[k], t_end);
+    for (int k = 0; k + 1 < 5; ++k) {
+        double p = log(err[k] / err[k + 1]) / log(2.0);
+        ck_assert_msg(p > 1.9 && p < 2.1, "order %g from %d to %d voxels (errors %g, %g)", p, sizes[k], sizes[k + 1],
+                      err[k], err[k + 1]);
+    }
+}
+END_TEST
+
+START_TEST(saved_state_is_used_only_where_it_matches_the_voxels)
+{
+    snow_grid *g = test_scene_new("lantern", 24, 3);
+    snow_melt_def d = snow_melt_def_default();
+    d.steps = 5;
+    run_steps(g, &d);
+    snow_dtype t;
+    int ndim;
+    int64_t shape[4];
+    const double *saved = snow_grid_array(g, "melt/temperature64", &t, &ndim, shape);
+    ck_assert_ptr_nonnull(saved);
+    int64_t kept = -1, edited = -1;
+    for (int64_t i = 0; i < g->count && edited < 0; ++i)
+        if (g->material[i] == SNOW_SNOW && (double)g->temperature[i] != saved[i]) {
+            if (kept < 0) kept = i;
+            else edited = i;
+        }
+    ck_assert(kept >= 0 && edited >= 0);
+    double kept_t = saved[kept];
+    /* A voxel changed after the save (a user, another stage): its float32 value wins. */
+    g->temperature[edited] = -7.25f;
+    snow_melt *m = NULL;
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
+    ck_assert(m->temp[kept] == kept_t && m->temp[edited] == -7.25);
+    snow_melt_free(m);
+    /* A state of the wrong shape is refused, naming the dataset. */
+    const int64_t wrong[3] = {1, 1, 1};
+    const double one = 0.0;
+    ck_assert_int_eq(snow_grid_set_array(g, "melt/temperature64", SNOW_DTYPE_F64, 3, wrong, &one), SNOW_OK);
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_ERR_FORMAT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "melt/temperature64"));
+    snow_grid_free(g);
+}
+END_TEST
+
 Suite *make_suite(void)
 {
     Suite *s = suite_create("melt");
@@ -718,6 +942,10 @@ Suite *make_suite(void)
     tcase_add_test(tc, mass_and_latent_heat);
     tcase_add_test(tc, temperatures_from_the_grid_are_used);
     tcase_add_test(tc, parameters_are_checked);
+    tcase_add_test(tc, steady_profile_between_plates_is_exact);
+    tcase_add_test(tc, observed_time_order_is_one_down_to_tiny_substeps);
+    tcase_add_test(tc, observed_space_order_is_two_down_to_fine_grids);
+    tcase_add_test(tc, saved_state_is_used_only_where_it_matches_the_voxels);
     tcase_set_timeout(tc, 600);
     suite_add_tcase(s, tc);
     return s;

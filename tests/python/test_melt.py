@@ -114,6 +114,11 @@ def test_resume_through_files_is_bitwise(snowtool, tmp_path):
     a, b = read(tmp_path / "all.h5"), read(tmp_path / "rest.h5")
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
     assert a[2:4] == b[2:4] and np.array_equal(a[4], b[4]) and a[3] == 81
+    # The float64 state the next resume starts from, and the voxels are it rounded (docs/melt.md).
+    with h5py.File(tmp_path / "all.h5") as fa, h5py.File(tmp_path / "rest.h5") as fb:
+        sa, sb = fa["melt/temperature64"][...], fb["melt/temperature64"][...]
+    assert sa.dtype == np.float64 and np.array_equal(sa, sb)
+    assert np.array_equal(sa.astype(np.float32), a[1])
     # The same through Python, preset first and flags over it.
     scene = small()
     libsnow.melt(scene, preset="sun", steps=81)
