@@ -106,6 +106,7 @@ snow_status snow_melt_create(snow_grid *grid, const snow_melt_def *def, snow_mel
     m->g[SNOW_SNOW] = def->snow_conductivity * m->d;
     m->g[SNOW_OBJECT] = 0.5 * (def->snow_conductivity + def->object_conductivity) * m->d;
     m->g[SNOW_GROUND] = 0.5 * (def->snow_conductivity + def->ground_conductivity) * m->d;
+    melt_sun_def(def, &m->sun);
     m->first_step = 1;
     m->snow_dirty = 2;
     m->created = omp_get_wtime();
@@ -137,13 +138,13 @@ snow_status snow_melt_create(snow_grid *grid, const snow_melt_def *def, snow_mel
     return SNOW_OK;
 }
 
-/* The sun at the middle of the step; the day advances past midnight. */
+/* The sun at the middle of the step (SPA, melt_sun.c). */
 static snow_status sun_now(const snow_melt *m, double sun[3])
 {
-    double hours = m->def.start_hour + (m->elapsed + 0.5 * m->def.dt) / 3600.0;
-    double days = floor(hours / 24.0);
-    int day = (int)fmod(m->def.day - 1 + days, 365.0) + 1;
-    return snow_sun_direction(m->def.latitude, day, hours - 24.0 * days, sun);
+    snow_sun s;
+    SNOW_FORWARD(snow_sun_position(&m->sun, m->elapsed + 0.5 * m->def.dt, &s));
+    memcpy(sun, s.direction, sizeof s.direction);
+    return SNOW_OK;
 }
 
 snow_status snow_melt_step(snow_melt *m)
@@ -204,9 +205,13 @@ snow_status snow_melt_record(snow_melt *m)
     SNOW_FORWARD(snow_melt_sync(m));
     const snow_melt_def *d = &m->def;
     snow_history_entry *e;
+    /* The sun at the melt clock: what a picture of this grid is lit by (render). */
+    snow_sun sun;
+    SNOW_FORWARD(snow_sun_position(&m->sun, m->elapsed, &sun));
     SNOW_FORWARD(snow_grid_history_append(m->grid, "melt", &e));
     const struct { const char *key; double v; } reals[] = {
-        {"dt", d->dt}, {"start_hour", d->start_hour}, {"latitude", d->latitude},
+        {"dt", d->dt}, {"start_hour", d->start_hour}, {"utc_offset", d->utc_offset}, {"latitude", d->latitude},
+        {"longitude", d->longitude}, {"sun_azimuth", sun.azimuth}, {"sun_elevation", sun.elevation},
         {"t_sun", d->t_sun}, {"t_sky", d->t_sky}, {"t_ground", d->t_ground}, {"t_object", d->t_object},
         {"t_air", d->t_air}, {"t_snow_initial", d->t_snow_initial}, {"snow_conductivity", d->snow_conductivity},
         {"snow_density", d->snow_density}, {"snow_heat_capacity", d->snow_heat_capacity},
@@ -218,7 +223,8 @@ snow_status snow_melt_record(snow_melt *m)
         {"wall_time_s", omp_get_wtime() - m->created},
     };
     const struct { const char *key; int64_t v; } ints[] = {
-        {"steps", m->profile.steps}, {"day", d->day}, {"sky_rays", d->sky_rays}, {"object_rays", d->object_rays},
+        {"steps", m->profile.steps}, {"year", d->year}, {"month", d->month}, {"day", d->day},
+        {"refraction", d->refraction}, {"sky_rays", d->sky_rays}, {"object_rays", d->object_rays},
         {"samples", d->samples}, {"sun", d->sun}, {"sky", d->sky}, {"objects", d->objects}, {"air", d->air},
         {"collapse", d->collapse}, {"explicit_update", d->explicit_update}, {"fresh_rays", d->fresh_rays},
         {"full_work", d->full_work}, {"latent_heat", d->latent_heat}, {"max_substeps", d->max_substeps},

@@ -9,9 +9,17 @@ snow_melt_def snow_melt_def_default(void)
 {
     snow_melt_def d;
     memset(&d, 0, sizeof d);
-    d.start_hour = 9.0;      /* thesis Table 1 */
-    d.latitude = 39.7;       /* Morioka, where the thesis was written */
-    d.day = 15;              /* mid-January: a low winter sun (docs/melt.md) */
+    /* The thesis's place and morning: Morioka, mid-January, 09:00 local
+     * solar time (Table 1) as a clock time (docs/melt.md). */
+    snow_sun_def sun = snow_sun_def_default();
+    d.year = sun.year;
+    d.month = sun.month;
+    d.day = sun.day;
+    d.start_hour = sun.hour;
+    d.utc_offset = sun.utc_offset;
+    d.latitude = sun.latitude;
+    d.longitude = sun.longitude;
+    d.refraction = sun.refraction;
     d.samples = 64;
     d.snow_conductivity = 0.10;
     d.snow_density = 400.0;
@@ -37,7 +45,7 @@ snow_status snow_melt_preset(snow_melt_def *d, const char *name)
     SNOW_CHECK_DEF(d, "snow_melt_def");
     SNOW_RETURN_IF(name == NULL, SNOW_ERR_ARGUMENT, "melt preset name is NULL (allowed: sun, radiation)");
     /* Thesis Table 1; both start at 09:00 and have 1 C sky, 1 C ground, 0 C air. */
-    d->start_hour = 9.0;
+    d->start_hour = SNOW_SUN_THESIS_START_HOUR; /* 09:00 local solar time at the default place and date */
     d->t_sky = 1.0;
     d->t_ground = 1.0;
     d->t_air = 0.0;
@@ -81,9 +89,16 @@ snow_status snow_melt_def_validate(const snow_melt_def *d)
     SNOW_CHECK_DEF(d, "snow_melt_def");
     SNOW_FORWARD(irange(d->steps, 0, SNOW_MELT_STEPS_MAX, "steps"));
     SNOW_FORWARD(range(d->dt, 0, 1e7, 1, 0, "dt (s)"));
-    SNOW_FORWARD(range(d->start_hour, 0, 24, 0, 1, "start_hour (h)"));
-    SNOW_FORWARD(range(d->latitude, -90, 90, 0, 0, "latitude (degrees)"));
-    SNOW_FORWARD(irange(d->day, 1, 366, "day"));
+    SNOW_FORWARD(irange(d->year, -2000, 6000, "year"));
+    SNOW_FORWARD(irange(d->month, 1, 12, "month"));
+    SNOW_FORWARD(range(d->start_hour, 0, 24, 0, 1, "start_hour (h, clock time)"));
+    SNOW_FORWARD(range(d->utc_offset, -14, 14, 0, 0, "utc_offset (h east of UTC)"));
+    SNOW_FORWARD(range(d->latitude, -90, 90, 0, 0, "latitude (degrees north)"));
+    SNOW_FORWARD(range(d->longitude, -180, 180, 0, 0, "longitude (degrees east)"));
+    SNOW_FORWARD(irange(d->refraction, 0, 1, "refraction"));
+    snow_sun_def sun;
+    melt_sun_def(d, &sun);
+    SNOW_FORWARD(snow_sun_def_validate(&sun)); /* what is left: the day of that month */
     SNOW_FORWARD(irange(d->sky_rays, 1, SNOW_MELT_RAYS_MAX, "sky_rays"));
     SNOW_FORWARD(irange(d->object_rays, 1, SNOW_MELT_RAYS_MAX, "object_rays"));
     SNOW_FORWARD(irange(d->samples, 1, SNOW_MELT_SAMPLES_MAX, "samples"));
@@ -115,6 +130,28 @@ snow_status snow_melt_def_validate(const snow_melt_def *d)
     SNOW_FORWARD(irange(d->max_substeps, 1, SNOW_MELT_SUBSTEPS_MAX, "max_substeps"));
     SNOW_FORWARD(range(d->substep, 0, 1e7, 1, 0, "substep (s)"));
     return SNOW_OK;
+}
+
+/* The sun's inputs from the melt def's fields. */
+void melt_sun_def(const snow_melt_def *d, snow_sun_def *sun)
+{
+    *sun = snow_sun_def_default();
+    sun->year = d->year;
+    sun->month = d->month;
+    sun->day = d->day;
+    sun->hour = d->start_hour;
+    sun->utc_offset = d->utc_offset;
+    sun->latitude = d->latitude;
+    sun->longitude = d->longitude;
+    sun->refraction = d->refraction;
+}
+
+snow_status snow_melt_sun(const snow_melt_def *d, double seconds, snow_sun *out)
+{
+    SNOW_FORWARD(snow_melt_def_validate(d));
+    snow_sun_def sun;
+    melt_sun_def(d, &sun);
+    return snow_sun_position(&sun, seconds, out);
 }
 
 snow_status snow_melt_explicit_limits(const snow_melt_def *d, double voxel_size, double *conduction_s,

@@ -59,6 +59,7 @@ struct snow_melt {
     int64_t count, plane;     /* voxels, nx*ny */
     double d, heat_cap;       /* voxel edge m, c_p rho d^3 J/K */
     double g[SNOW_MATERIAL_COUNT]; /* conductance snow <-> material, W/K (0 for air) */
+    snow_sun_def sun;         /* where and when the melt clock starts (melt_sun_def) */
     double elapsed;           /* melt clock, s */
     int64_t melt_step;        /* melt steps taken (also the ray counter) */
     int first_step;           /* the next step relabels everything */
@@ -127,6 +128,9 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
                    const double dir[3], double *dist);
 void melt_bounds_init(snow_melt *m);
 void melt_free_slot(snow_melt *m, int64_t idx);
+
+/* melt_def.c: the sun's inputs from the melt def's fields. */
+void melt_sun_def(const snow_melt_def *d, snow_sun_def *sun);
 
 /* melt_heat.c */
 /* The float64 state from /melt/temperature64 (where it still rounds to the voxels) or the voxels. */

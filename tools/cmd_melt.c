@@ -20,13 +20,29 @@ static const char *find_preset(int argc, char **argv)
     return found;
 }
 
-/* "HH:MM" -> hours in [0, 24). */
+/* "HH:MM" or "HH:MM:SS" -> hours in [0, 24). */
 static int parse_clock(const char *text, double *hours)
 {
-    int h, m;
+    int h, m, sec = 0, n;
     char tail;
-    if (sscanf(text, "%d:%d%c", &h, &m, &tail) != 2 || h < 0 || h > 23 || m < 0 || m > 59) return 0;
-    *hours = h + m / 60.0;
+    n = sscanf(text, "%d:%d:%d%c", &h, &m, &sec, &tail);
+    if (n != 3 && !(n == 2 && sscanf(text, "%d:%d%c", &h, &m, &tail) == 2)) return 0;
+    if (h < 0 || h > 23 || m < 0 || m > 59 || sec < 0 || sec > 59) return 0;
+    *hours = h + m / 60.0 + sec / 3600.0;
+    return 1;
+}
+
+/* "YYYY-MM-DD" (a leading '-' for years before 0) -> year, month, day; the
+ * day's range is checked with the def. */
+static int parse_date(const char *text, int *year, int *month, int *day)
+{
+    int y, mo, d;
+    char tail;
+    const char *t = text[0] == '-' ? text + 1 : text;
+    if (sscanf(t, "%d-%d-%d%c", &y, &mo, &d, &tail) != 3 || y < 0) return 0;
+    *year = text[0] == '-' ? -y : y;
+    *month = mo;
+    *day = d;
     return 1;
 }
 
@@ -61,16 +77,19 @@ int cmd_melt(int argc, char **argv)
         fprintf(stderr, "snowtool melt: --preset: %s\n", snow_last_error());
         return EXIT_USAGE;
     }
-    const char *preset_flag = NULL, *start = NULL, *frames = NULL;
-    int no_sun = 0, no_sky = 0, no_objects = 0, no_air = 0, no_collapse = 0;
+    const char *preset_flag = NULL, *start = NULL, *date = NULL, *frames = NULL;
+    int no_sun = 0, no_sky = 0, no_objects = 0, no_air = 0, no_collapse = 0, no_refraction = 0;
     uint64_t seed = def.seed;
     const cli_flag flags[] = {
         {"--preset", CLI_STRING, &preset_flag, 0, 0, "NAME", "thesis Table 1 preset: sun (Fig. 12) or radiation (Fig. 13)"},
         {"--steps", CLI_INT, &def.steps, 0, SNOW_MELT_STEPS_MAX, "N", "steps to run"},
         {"--dt", CLI_DOUBLE, &def.dt, 1e-6, 1e7, "S", "step in seconds"},
-        {"--start", CLI_STRING, &start, 0, 0, "HH:MM", "local solar time at melt clock 0 (default 09:00)"},
-        {"--latitude", CLI_DOUBLE, &def.latitude, -90, 90, "DEG", "latitude, degrees north"},
-        {"--day", CLI_INT, &def.day, 1, 366, "N", "day of the year"},
+        {"--date", CLI_STRING, &date, 0, 0, "YYYY-MM-DD", "date at melt clock 0 in the --utc-offset zone (default 2026-01-15)"},
+        {"--start", CLI_STRING, &start, 0, 0, "HH:MM[:SS]", "clock time at melt clock 0 (default 08:44:37: 09:00 solar time)"},
+        {"--utc-offset", CLI_DOUBLE, &def.utc_offset, -14, 14, "H", "time zone, hours east of UTC (default 9, JST)"},
+        {"--latitude", CLI_DOUBLE, &def.latitude, -90, 90, "DEG", "latitude, degrees north (default 39.7)"},
+        {"--longitude", CLI_DOUBLE, &def.longitude, -180, 180, "DEG", "longitude, degrees east (default 141.15)"},
+        {"--no-refraction", CLI_SWITCH, &no_refraction, 0, 0, NULL, "the sun's direction without refraction"},
         {"--sky-rays", CLI_INT, &def.sky_rays, 1, SNOW_MELT_RAYS_MAX, "N", "n of eq. 8: sky weight n/(n+1); rays with --fresh-rays"},
         {"--object-rays", CLI_INT, &def.object_rays, 1, SNOW_MELT_RAYS_MAX, "M", "m of eq. 9: object rays with --fresh-rays"},
         {"--samples", CLI_INT, &def.samples, 1, SNOW_MELT_SAMPLES_MAX, "N", "cached hemisphere rays per surface voxel"},
@@ -118,9 +137,14 @@ int cmd_melt(int argc, char **argv)
         return EXIT_OK;
     }
     if (start != NULL && !parse_clock(start, &def.start_hour)) {
-        fprintf(stderr, "snowtool melt: --start '%s' is not a time HH:MM (allowed 00:00..23:59)\n", start);
+        fprintf(stderr, "snowtool melt: --start '%s' is not a time HH:MM[:SS] (allowed 00:00..23:59:59)\n", start);
         return EXIT_USAGE;
     }
+    if (date != NULL && !parse_date(date, &def.year, &def.month, &def.day)) {
+        fprintf(stderr, "snowtool melt: --date '%s' is not a date YYYY-MM-DD (years -2000..6000)\n", date);
+        return EXIT_USAGE;
+    }
+    def.refraction = !no_refraction;
     def.sun = !no_sun;
     def.sky = !no_sky;
     def.objects = !no_objects;

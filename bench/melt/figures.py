@@ -11,7 +11,6 @@ from the south-west and from the north), melt_radiation.png (warm cylinder
 and without latent heat) and prints the melt fractions the SPEC compares
 (CSV, also saved as melt_figures.csv).
 """
-import math
 import sys
 from pathlib import Path
 
@@ -19,7 +18,7 @@ import numpy as np
 from PIL import Image
 
 import libsnow
-from libsnow.melt import defaults as melt_defaults, sun_direction
+from libsnow.melt import defaults as melt_defaults, melt_sun
 from libsnow.preview import montage, shade
 
 SNOW_DEPTH = 10  # voxels laid by the scene on every open surface (docs/melt.md)
@@ -28,9 +27,8 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def sun_angles(params, step):
     """Compass azimuth and elevation (degrees) of the melt sun in the middle of `step`."""
-    hours = params["start_hour"] + (step - 0.5) * params["dt"] / 3600.0
-    e, n, u = sun_direction(params["latitude"], params["day"], hours)
-    return math.degrees(math.atan2(e, n)) % 360.0, max(5.0, math.degrees(math.asin(u)))
+    sun = melt_sun((step - 0.5) * params["dt"], **params)
+    return sun["azimuth"], max(5.0, sun["elevation"])
 
 
 def run(scene_name, size, preset, frames, views, **extra):

@@ -33,12 +33,55 @@ enum snow_melt_limits {
     SNOW_MELT_SUBSTEPS_MAX = 10000000 /* max_substeps */
 };
 
+/* Where and when the sun is computed (the inputs of NREL's SPA, Reda and
+ * Andreas 2004): a civil date and clock time in a zone, and a place. */
+typedef struct snow_sun_def {
+    int year, month, day;      /* date in the zone: year -2000..6000, month 1..12, day 1..days of the month */
+    double hour;               /* clock time in the zone, hours, [0, 24) */
+    double utc_offset;         /* the zone, hours east of UTC (JST +9, MST -7), [-14, 14] */
+    double latitude;           /* degrees north, [-90, 90] */
+    double longitude;          /* degrees east, [-180, 180] */
+    double elevation;          /* observer above sea level, m, [-1e4, 1e5] (parallax) */
+    double pressure;           /* mbar, (0, 5000] (refraction) */
+    double temperature;        /* air, C, (-273, 1000] (refraction) */
+    double delta_t;            /* TT - UT, s, [-8000, 8000]; NaN (default): estimated from the date */
+    int refraction;            /* 1: the apparent (refracted) sun; 0 or 1 */
+    uint32_t cookie;           /* set by snow_sun_def_default; do not touch */
+} snow_sun_def;
+
+/* The sun seen from the def's place. */
+typedef struct snow_sun {
+    double zenith;             /* topocentric zenith angle, degrees */
+    double elevation;          /* 90 - zenith, degrees */
+    double azimuth;            /* degrees eastward from north, [0, 360) */
+    double direction[3];       /* unit (east, north, up) toward the sun */
+    double declination;        /* topocentric, degrees */
+    double hour_angle;         /* topocentric local hour angle, degrees, (-180, 180]: 15 per hour of
+                                  apparent solar time from noon */
+    double julian_day;         /* UT */
+} snow_sun;
+
+/* The thesis's morning (Table 1: 09:00 local solar time, docs/melt.md):
+ * 08:44:37 JST at Morioka (39.7 N, 141.15 E) on 2026-01-15, when the sun's
+ * hour angle is -45 degrees. */
+#define SNOW_SUN_THESIS_START_HOUR (8.0 + 44.0 / 60.0 + 37.0 / 3600.0)
+
+/* Defaults: Morioka, 2026-01-15 at SNOW_SUN_THESIS_START_HOUR JST, sea level,
+ * 1010 mbar, 10 C, delta_t estimated, refraction on. */
+SNOW_API snow_sun_def snow_sun_def_default(void);
+SNOW_API snow_status snow_sun_def_validate(const snow_sun_def *def);
+/* The sun `seconds` after the def's date and time (any sign; dates roll over). */
+SNOW_API snow_status snow_sun_position(const snow_sun_def *def, double seconds, snow_sun *out);
+
 typedef struct snow_melt_def {
     int steps;                 /* steps to run, 0..SNOW_MELT_STEPS_MAX */
     double dt;                 /* step, s, (0, 1e7] */
-    double start_hour;         /* local solar time at melt clock 0, hours, [0, 24) */
+    int year, month, day;      /* date at melt clock 0 in the zone utc_offset (snow_sun_def) */
+    double start_hour;         /* clock time at melt clock 0 in that zone, hours, [0, 24) */
+    double utc_offset;         /* the zone, hours east of UTC, [-14, 14] */
     double latitude;           /* degrees north, [-90, 90] */
-    int day;                   /* day of the year, 1..366 */
+    double longitude;          /* degrees east, [-180, 180] */
+    int refraction;            /* 1: the sun's direction includes refraction (1010 mbar, 10 C); 0 or 1 */
     int sky_rays;              /* n of eq. 8: sky weight n/(n+1) against the sun's 1/(n+1),
                                   and the sky sample count with fresh_rays; 1..SNOW_MELT_RAYS_MAX */
     int object_rays;           /* m of eq. 9: object sample count with fresh_rays (eq. 9 is a
@@ -114,8 +157,13 @@ SNOW_API snow_status snow_melt_def_validate(const snow_melt_def *def);
 SNOW_API snow_status snow_melt_explicit_limits(const snow_melt_def *def, double voxel_size,
                                                double *conduction_s, double *update_s);
 
-/* Unit vector (east, north, up) toward the sun at local solar time `hour`
- * (Spencer 1971 declination, docs/melt.md). Below the horizon when up <= 0. */
+/* The sun of the melt def at `seconds` on the melt clock: its fields in a
+ * snow_sun_def, at sea level, 1010 mbar and 10 C, delta_t estimated. */
+SNOW_API snow_status snow_melt_sun(const snow_melt_def *def, double seconds, snow_sun *out);
+
+/* The melt stage's earlier sun, for the history entries it wrote (render):
+ * unit vector (east, north, up) at local solar time `hour` of day of the
+ * year `day` (Spencer 1971 declination; 0.15-0.29 degrees off SPA). */
 SNOW_API snow_status snow_sun_direction(double latitude, int day, double hour, double dir[3]);
 
 /* A melt in progress on `grid` (borrowed: the grid must outlive it). */

@@ -17,7 +17,8 @@ from ._ffi import ffi, lib
 
 # def fields a caller may set, in header order (progress and cookie are not parameters).
 PARAMETERS = (
-    "steps", "dt", "start_hour", "latitude", "day", "sky_rays", "object_rays", "samples",
+    "steps", "dt", "year", "month", "day", "start_hour", "utc_offset", "latitude", "longitude", "refraction",
+    "sky_rays", "object_rays", "samples",
     "t_sun", "t_sky", "t_ground", "t_object", "t_air", "t_snow_initial",
     "snow_conductivity", "snow_density", "snow_heat_capacity", "object_conductivity",
     "ground_conductivity", "air_transfer", "nu", "xi", "c",
@@ -45,11 +46,37 @@ def explicit_limits(voxel_size=0.02, **params):
     return out[0], out[1]
 
 
-def sun_direction(latitude, day, hour):
-    """Unit (east, north, up) vector toward the sun at local solar time `hour`."""
-    out = ffi.new("double[3]")
-    check(lib.snow_sun_direction(latitude, day, hour, out))
-    return tuple(out)
+SUN_PARAMETERS = ("year", "month", "day", "hour", "utc_offset", "latitude", "longitude", "elevation",
+                  "pressure", "temperature", "delta_t", "refraction")
+SUN_FIELDS = ("zenith", "elevation", "azimuth", "declination", "hour_angle", "julian_day")
+
+
+def sun_position(seconds=0.0, **params):
+    """The sun (NREL SPA, C snow_sun_position) `seconds` after a date and
+    clock time in a zone: keywords are the snow_sun_def fields (year, month,
+    day, hour, utc_offset, latitude, longitude, elevation, pressure,
+    temperature, delta_t (None: estimated), refraction); defaults: the
+    thesis's morning at Morioka. Returns {zenith, elevation, azimuth (east of
+    north), declination, hour_angle (degrees), julian_day, direction
+    (east, north, up)}."""
+    d = ffi.new("snow_sun_def *", lib.snow_sun_def_default())
+    for name, value in params.items():
+        if name not in SUN_PARAMETERS:
+            raise SnowValueError(f"sun: unknown parameter '{name}' (allowed: {', '.join(SUN_PARAMETERS)})")
+        setattr(d, name, float("nan") if name == "delta_t" and value is None else value)
+    out = ffi.new("snow_sun *")
+    check(lib.snow_sun_position(d, seconds, out))
+    return {**{name: getattr(out, name) for name in SUN_FIELDS}, "direction": tuple(out.direction)}
+
+
+def melt_sun(seconds=0.0, preset=None, **params):
+    """The melt's sun at `seconds` on the melt clock for these melt keywords
+    (year, month, day, start_hour, utc_offset, latitude, longitude,
+    refraction, ...): the dict of sun_position()."""
+    d = _make_def(preset, params)
+    out = ffi.new("snow_sun *")
+    check(lib.snow_melt_sun(d, seconds, out))
+    return {**{name: getattr(out, name) for name in SUN_FIELDS}, "direction": tuple(out.direction)}
 
 
 def _make_def(preset, params):

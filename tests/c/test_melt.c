@@ -920,6 +920,94 @@ START_TEST(saved_state_is_used_only_where_it_matches_the_voxels)
 }
 END_TEST
 
+/* ---- Solar position (SPA, issue 12). */
+
+START_TEST(sun_matches_the_spa_papers_example)
+{
+    /* Reda and Andreas (2004), Table A5.1 and A5.2: 2003-10-17 12:30:30 at
+     * UTC-7, 39.742476 N, 105.1786 W, 1830.14 m, 820 mbar, 11 C, delta_t 67 s. */
+    snow_sun_def d = snow_sun_def_default();
+    d.year = 2003;
+    d.month = 10;
+    d.day = 17;
+    d.hour = 12.0 + 30.0 / 60.0 + 30.0 / 3600.0;
+    d.utc_offset = -7.0;
+    d.latitude = 39.742476;
+    d.longitude = -105.1786;
+    d.elevation = 1830.14;
+    d.pressure = 820.0;
+    d.temperature = 11.0;
+    d.delta_t = 67.0;
+    snow_sun s;
+    ck_assert_int_eq(snow_sun_position(&d, 0.0, &s), SNOW_OK);
+    ck_assert_msg(fabs(s.julian_day - 2452930.312847) < 1e-6, "JD %.7f", s.julian_day);
+    ck_assert_msg(fabs(s.zenith - 50.11162) < 1e-5, "zenith %.6f", s.zenith);
+    ck_assert_msg(fabs(s.azimuth - 194.34024) < 1e-5, "azimuth %.6f", s.azimuth);
+    ck_assert_msg(fabs(s.declination - -9.316179) < 1e-6, "topocentric declination %.7f", s.declination);
+    /* H' = H - delta alpha = 11.105900 + (202.22741 - 202.22704) (the paper's H, alpha, alpha'). */
+    ck_assert_msg(fabs(s.hour_angle - 11.10627) < 1e-5, "topocentric hour angle %.6f", s.hour_angle);
+    double len = s.direction[0] * s.direction[0] + s.direction[1] * s.direction[1] + s.direction[2] * s.direction[2];
+    ck_assert(fabs(len - 1.0) < 1e-14);
+    ck_assert(fabs(asin(s.direction[2]) * 180 / PI - s.elevation) < 1e-9);
+    /* The same instant given in UTC and a second later by the seconds argument. */
+    snow_sun u;
+    d.utc_offset = 0.0;
+    d.hour = 19.0 + 30.0 / 60.0 + 29.0 / 3600.0;
+    ck_assert_int_eq(snow_sun_position(&d, 1.0, &u), SNOW_OK);
+    ck_assert(fabs(u.zenith - s.zenith) < 1e-8 && fabs(u.azimuth - s.azimuth) < 1e-8);
+    /* Refraction: 0.0165 degrees here (e0 = 39.9 degrees), scaled by P/1010 and 283/(273 + T). */
+    d.refraction = 0;
+    ck_assert_int_eq(snow_sun_position(&d, 1.0, &u), SNOW_OK);
+    double e0 = u.elevation, want = 820.0 / 1010.0 * 283.0 / 284.0 * 1.02 / (60 * tan((e0 + 10.3 / (e0 + 5.11)) * PI / 180));
+    ck_assert(fabs((s.elevation - u.elevation) - want) < 1e-9 && want > 0.015 && want < 0.02);
+    /* Bad input is named. */
+    d.month = 2;
+    d.day = 29;
+    d.year = 2023;
+    ck_assert_int_eq(snow_sun_position(&d, 0.0, &u), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "1..28"));
+    d.year = 2024; /* a leap year */
+    ck_assert_int_eq(snow_sun_position(&d, 0.0, &u), SNOW_OK);
+    d.longitude = 181.0;
+    ck_assert_int_eq(snow_sun_position(&d, 0.0, &u), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "longitude"));
+}
+END_TEST
+
+START_TEST(melt_sun_keeps_the_thesis_morning)
+{
+    /* The default and both presets start at 09:00 local apparent solar time
+     * (hour angle -45 degrees, to 0.01 degrees = 2.4 s) in mid-January at 39.7 N. */
+    snow_melt_def d = snow_melt_def_default();
+    const char *presets[2] = {"sun", "radiation"};
+    for (int k = 0; k < 2; ++k) {
+        ck_assert_int_eq(snow_melt_preset(&d, presets[k]), SNOW_OK);
+        snow_sun s;
+        ck_assert_int_eq(snow_melt_sun(&d, 0.0, &s), SNOW_OK);
+        ck_assert_msg(fabs(s.hour_angle + 45.0) < 0.01, "hour angle %g", s.hour_angle);
+        ck_assert(d.month == 1 && d.day == 15 && d.latitude == 39.7);
+        /* Low winter sun in the south-east, rising: 16.1 degrees at 09:00. */
+        ck_assert(s.elevation > 15.0 && s.elevation < 17.5 && s.azimuth > 130 && s.azimuth < 140);
+    }
+    /* The clock runs through midnight into the next date: 24 h later the sun
+     * is back, the declination moved by the day's change (0.19 degrees). */
+    snow_sun a, b;
+    ck_assert_int_eq(snow_melt_sun(&d, 0.0, &a), SNOW_OK);
+    ck_assert_int_eq(snow_melt_sun(&d, 86400.0, &b), SNOW_OK);
+    ck_assert(b.declination - a.declination > 0.15 && b.declination - a.declination < 0.25);
+    ck_assert(fabs(b.hour_angle - a.hour_angle) < 0.1);
+    /* The melt field names are checked by the melt def. */
+    d.utc_offset = 15.0;
+    ck_assert_int_eq(snow_melt_def_validate(&d), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "utc_offset"));
+    d = snow_melt_def_default();
+    d.month = 4;
+    d.day = 31;
+    ck_assert_int_eq(snow_melt_def_validate(&d), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "day = 31"));
+}
+END_TEST
+
 Suite *make_suite(void)
 {
     Suite *s = suite_create("melt");
@@ -946,6 +1034,8 @@ Suite *make_suite(void)
     tcase_add_test(tc, observed_time_order_is_one_down_to_tiny_substeps);
     tcase_add_test(tc, observed_space_order_is_two_down_to_fine_grids);
     tcase_add_test(tc, saved_state_is_used_only_where_it_matches_the_voxels);
+    tcase_add_test(tc, sun_matches_the_spa_papers_example);
+    tcase_add_test(tc, melt_sun_keeps_the_thesis_morning);
     tcase_set_timeout(tc, 600);
     suite_add_tcase(s, tc);
     return s;

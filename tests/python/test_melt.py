@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import libsnow
-from libsnow.melt import PARAMETERS, defaults, explicit_limits, sun_direction
+from libsnow.melt import PARAMETERS, defaults, explicit_limits, melt_sun
 
 
 def small(name="lantern", size=32, depth=3):
@@ -41,7 +41,7 @@ def test_explicit_limits_in_parameter_units():
 
 
 def test_sun_rises_in_the_east():
-    e, n, u = sun_direction(39.7, 15, 9.0)
+    e, n, u = melt_sun(0.0)["direction"]
     assert e > 0 and n < 0 and 0 < u < 0.5
 
 
@@ -83,7 +83,8 @@ def test_snowtool_help_and_exit_codes(snowtool, tmp_path):
     small().save(src)
     out = tmp_path / "out.h5"
     h = snowtool("melt", "--help", check=0).stdout
-    for flag in ("--preset", "--steps", "--dt", "--start", "--latitude", "--day", "--sky-rays", "--object-rays",
+    for flag in ("--preset", "--steps", "--dt", "--date", "--start", "--utc-offset", "--latitude", "--longitude",
+                 "--no-refraction", "--sky-rays", "--object-rays",
                  "--t-sun", "--t-sky", "--t-ground", "--t-object", "--t-air", "--t-snow-initial",
                  "--snow-conductivity", "--snow-density", "--snow-heat-capacity", "--object-conductivity",
                  "--ground-conductivity", "--air-transfer", "--nu", "--xi", "--c", "--no-sun", "--no-sky",
