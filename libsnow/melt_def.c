@@ -89,16 +89,9 @@ snow_status snow_melt_def_validate(const snow_melt_def *d)
     SNOW_CHECK_DEF(d, "snow_melt_def");
     SNOW_FORWARD(irange(d->steps, 0, SNOW_MELT_STEPS_MAX, "steps"));
     SNOW_FORWARD(range(d->dt, 0, 1e7, 1, 0, "dt (s)"));
-    SNOW_FORWARD(irange(d->year, -2000, 6000, "year"));
-    SNOW_FORWARD(irange(d->month, 1, 12, "month"));
-    SNOW_FORWARD(range(d->start_hour, 0, 24, 0, 1, "start_hour (h, clock time)"));
-    SNOW_FORWARD(range(d->utc_offset, -14, 14, 0, 0, "utc_offset (h east of UTC)"));
-    SNOW_FORWARD(range(d->latitude, -90, 90, 0, 0, "latitude (degrees north)"));
-    SNOW_FORWARD(range(d->longitude, -180, 180, 0, 0, "longitude (degrees east)"));
-    SNOW_FORWARD(irange(d->refraction, 0, 1, "refraction"));
     snow_sun_def sun;
     melt_sun_def(d, &sun);
-    SNOW_FORWARD(snow_sun_def_validate(&sun)); /* what is left: the day of that month */
+    SNOW_FORWARD(melt_sun_validate(&sun, "melt", "start_hour")); /* date, time, zone, place */
     SNOW_FORWARD(irange(d->sky_rays, 1, SNOW_MELT_RAYS_MAX, "sky_rays"));
     SNOW_FORWARD(irange(d->object_rays, 1, SNOW_MELT_RAYS_MAX, "object_rays"));
     SNOW_FORWARD(irange(d->samples, 1, SNOW_MELT_SAMPLES_MAX, "samples"));

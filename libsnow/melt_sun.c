@@ -119,21 +119,26 @@ snow_sun_def snow_sun_def_default(void)
 snow_status snow_sun_def_validate(const snow_sun_def *d)
 {
     SNOW_CHECK_DEF(d, "snow_sun_def");
+    return melt_sun_validate(d, "sun", "hour");
+}
+
+snow_status melt_sun_validate(const snow_sun_def *d, const char *who, const char *hour_name)
+{
     SNOW_RETURN_IF(d->year < -2000 || d->year > 6000, SNOW_ERR_ARGUMENT,
-                   "sun year = %d is outside the allowed range -2000..6000 (SPA)", d->year);
-    SNOW_RETURN_IF(d->month < 1 || d->month > 12, SNOW_ERR_ARGUMENT, "sun month = %d is outside the allowed range 1..12",
-                   d->month);
+                   "%s year = %d is outside the allowed range -2000..6000 (SPA)", who, d->year);
+    SNOW_RETURN_IF(d->month < 1 || d->month > 12, SNOW_ERR_ARGUMENT, "%s month = %d is outside the allowed range 1..12",
+                   who, d->month);
     int dim = days_in_month(d->year, d->month);
     SNOW_RETURN_IF(d->day < 1 || d->day > dim, SNOW_ERR_ARGUMENT,
-                   "day = %d is outside the allowed range 1..%d of %04d-%02d", d->day, dim, d->year, d->month);
+                   "%s day = %d is outside the allowed range 1..%d of %04d-%02d", who, d->day, dim, d->year, d->month);
     SNOW_RETURN_IF(!snow_is_finite(d->hour) || d->hour < 0 || d->hour >= 24, SNOW_ERR_ARGUMENT,
-                   "sun hour = %g is outside the allowed range [0, 24) (clock time, hours)", d->hour);
+                   "%s %s = %g is outside the allowed range [0, 24) (clock time, hours)", who, hour_name, d->hour);
     SNOW_RETURN_IF(!snow_is_finite(d->utc_offset) || fabs(d->utc_offset) > 14, SNOW_ERR_ARGUMENT,
-                   "sun utc_offset = %g is outside the allowed range [-14, 14] hours", d->utc_offset);
+                   "%s utc_offset = %g is outside the allowed range [-14, 14] hours east of UTC", who, d->utc_offset);
     SNOW_RETURN_IF(!snow_is_finite(d->latitude) || fabs(d->latitude) > 90, SNOW_ERR_ARGUMENT,
-                   "sun latitude = %g is outside the allowed range [-90, 90] degrees", d->latitude);
+                   "%s latitude = %g is outside the allowed range [-90, 90] degrees north", who, d->latitude);
     SNOW_RETURN_IF(!snow_is_finite(d->longitude) || fabs(d->longitude) > 180, SNOW_ERR_ARGUMENT,
-                   "sun longitude = %g is outside the allowed range [-180, 180] degrees east", d->longitude);
+                   "%s longitude = %g is outside the allowed range [-180, 180] degrees east", who, d->longitude);
     SNOW_RETURN_IF(!snow_is_finite(d->elevation) || d->elevation < -1e4 || d->elevation > 1e5, SNOW_ERR_ARGUMENT,
                    "sun elevation = %g is outside the allowed range [-10000, 100000] m", d->elevation);
     SNOW_RETURN_IF(!snow_is_finite(d->pressure) || d->pressure <= 0 || d->pressure > 5000, SNOW_ERR_ARGUMENT,
@@ -144,7 +149,7 @@ snow_status snow_sun_def_validate(const snow_sun_def *d)
     SNOW_RETURN_IF(!isnan(d->delta_t) && !(fabs(d->delta_t) <= 8000), SNOW_ERR_ARGUMENT,
                    "sun delta_t = %g is outside the allowed range [-8000, 8000] s (NaN: estimated)", d->delta_t);
     SNOW_RETURN_IF(d->refraction != 0 && d->refraction != 1, SNOW_ERR_ARGUMENT,
-                   "sun refraction = %d is outside the allowed range 0..1", d->refraction);
+                   "%s refraction = %d is outside the allowed range 0..1", who, d->refraction);
     return SNOW_OK;
 }
 
