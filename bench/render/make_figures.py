@@ -68,11 +68,10 @@ def main(out):
     d = ffi.new("snow_render_def *", lib.snow_render_def_default())
     lib.snow_render_view(dry._ptr, lib.SNOW_RENDER_VIEW_ISO, d)
     fixed = dict(camera=tuple(d.camera.position), look_at=tuple(d.camera.look_at))
-    from libsnow.melt import defaults as melt_defaults
+    from libsnow.melt import defaults as melt_defaults, melt_sun
     melt = melt_defaults("sun")
-    toward = ffi.new("double[3]")
-    lib.snow_sun_direction(melt["latitude"], melt["day"], melt["start_hour"], toward)
-    sun0 = (float(np.degrees(np.arctan2(toward[0], toward[1]))) % 360.0, float(np.degrees(np.arcsin(toward[2]))))
+    start = melt_sun(0.0, preset="sun")
+    sun0 = (start["azimuth"], start["elevation"])
     frames, names = [], []
     scene = dry.copy()
     for k in range(5):

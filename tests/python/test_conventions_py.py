@@ -30,7 +30,7 @@ def test_stage_modules_are_modules_and_callable():
 
     for module in (m, r, accumulate, fall):
         assert isinstance(module, types.ModuleType) and callable(module)
-    assert m is libsnow.melt and m.defaults()["steps"] == 81 and callable(m.sun_direction)
+    assert m is libsnow.melt and m.defaults()["steps"] == 81 and callable(m.melt_sun)
     assert inspect.signature(libsnow.melt) == inspect.signature(m.melt)
     assert "progress" in inspect.signature(libsnow.render).parameters
     scene = small()
