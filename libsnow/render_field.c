@@ -251,6 +251,47 @@ double render_sigma_smooth(const snow_render_ctx *c, const double p[3])
     return factor > 0.0 ? c->def.optical_depth * smoothstep(BAND_LO, BAND_HI, b) * factor : 0.0;
 }
 
+/* The grain-free density shape smoothstep(o) (1 + A_b n) integrated over
+ * t in [t0, t1] of a segment along which the blurred occupancy o and the
+ * bulk noise n are linear in t (a segment between grid nodes of one grid
+ * plane, where the trilinear field is bilinear and so linear along it).
+ * Between the band's ends the integrand is a polynomial of degree <= 4, so
+ * 3-point Gauss-Legendre per piece is exact. */
+static double band_integral(double oa, double ob, double na, double nb, double amp, double t0, double t1)
+{
+    static const double gx[3] = {-0.77459666924148337704, 0.0, 0.77459666924148337704};
+    static const double gw[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
+    double cut[4] = {t0, t1, t1, t1};
+    int nc = 1;
+    if (ob != oa) {
+        const double ends[2] = {(BAND_LO - oa) / (ob - oa), (BAND_HI - oa) / (ob - oa)};
+        double e0 = ends[0] < ends[1] ? ends[0] : ends[1], e1 = ends[0] < ends[1] ? ends[1] : ends[0];
+        if (e0 > t0 && e0 < t1) cut[nc++] = e0;
+        if (e1 > t0 && e1 < t1) cut[nc++] = e1;
+    }
+    cut[nc] = t1;
+    double sum = 0.0;
+    for (int piece = 0; piece < nc; ++piece) {
+        const double a = cut[piece], b = cut[piece + 1], mid = 0.5 * (a + b), half = 0.5 * (b - a);
+        for (int k = 0; k < 3; ++k) {
+            const double t = mid + half * gx[k];
+            const double o = oa + (ob - oa) * t, factor = 1.0 + amp * (na + (nb - na) * t);
+            if (o > BAND_LO && factor > 0.0) sum += gw[k] * half * smoothstep(BAND_LO, BAND_HI, o) * factor;
+        }
+    }
+    return sum;
+}
+
+double render_depth_fraction(const snow_render_ctx *c, double oa, double na, double ob, double nb, double r)
+{
+    if (!(r > 0.0)) return 0.0;
+    if (!(r < 1.0)) return 1.0;
+    if (oa <= BAND_LO && ob <= BAND_LO) return r;
+    const double amp = c->def.bulk_amplitude;
+    const double head = band_integral(oa, ob, na, nb, amp, 0.0, r), tail = band_integral(oa, ob, na, nb, amp, r, 1.0);
+    return head + tail > 1e-12 ? head / (head + tail) : r;
+}
+
 /* Lattice values uniform in [-1, 1], four per Philox draw. */
 static void build_noise(snow_render_ctx *c)
 {

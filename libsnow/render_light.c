@@ -96,11 +96,60 @@ static int block_marked(const snow_render_ctx *c, const render_sweep_geom *g, in
     return c->block[((size_t)(v[2] / RENDER_BLOCK) * c->by + v[1] / RENDER_BLOCK) * c->bx + v[0] / RENDER_BLOCK];
 }
 
-/* The bilinear upstream stencil of one sweep: weights and in-slice offsets. */
+/* The bilinear upstream stencil of one sweep: weights and in-slice offsets
+ * (the four taps at (ou, ow) + {0, 1}^2, fractions ru, rw). */
 typedef struct sweep_stencil {
     double wt[4];
     int du[4], dw[4];
+    int ou, ow;
+    double ru, rw;
 } sweep_stencil;
+
+/* Optical depth at the in-slice point (iu + ru, iw + rw) of slice j of a
+ * light volume, 0 <= ru, rw < 1: bilinear across the plane, first along u
+ * on both rows, then along w. With `weighted`, each fraction is the
+ * density-weighted one of render_depth_fraction: where a lit face crosses
+ * the plane, the depth is far from linear between the voxel centres (it
+ * grows from 0 to sigma / mu0 per voxel across the band), and the linear
+ * fraction overestimated it by up to 2.4x at a low sun. Taps beyond a side
+ * face read 0 (sky there), with linear fractions. */
+static double plane_depth(const snow_render_ctx *c, const render_sweep_geom *g, const float *tau, int j, int iu,
+                          int iw, double ru, double rw, int weighted)
+{
+    const int u1 = ru > 0.0 ? iu + 1 : iu, w1 = rw > 0.0 ? iw + 1 : iw;
+    if (iu < 0 || iw < 0 || u1 >= g->nu || w1 >= g->nw) {
+        const double wt[4] = {(1 - ru) * (1 - rw), ru * (1 - rw), (1 - ru) * rw, ru * rw};
+        const int du[4] = {0, 1, 0, 1}, dw[4] = {0, 0, 1, 1};
+        double sum = 0.0;
+        for (int q = 0; q < 4; ++q) {
+            int aa = iu + du[q], bb = iw + dw[q];
+            if (aa < 0 || bb < 0 || aa >= g->nu || bb >= g->nw || wt[q] == 0.0) continue;
+            sum += wt[q] * (double)tau[(long long)j * g->sm + (long long)aa * g->su + (long long)bb * g->sw];
+        }
+        return sum;
+    }
+    const long long base = (long long)j * g->sm;
+    const long long i00 = base + (long long)iu * g->su + (long long)iw * g->sw;
+    const long long i10 = base + (long long)u1 * g->su + (long long)iw * g->sw;
+    const long long i01 = base + (long long)iu * g->su + (long long)w1 * g->sw;
+    const long long i11 = base + (long long)u1 * g->su + (long long)w1 * g->sw;
+    const double t00 = tau[i00], t10 = tau[i10], t01 = tau[i01], t11 = tau[i11];
+    double fu0 = ru, fu1 = ru, fw = rw;
+    if (weighted) {
+        const float *f = c->field;
+        fu0 = render_depth_fraction(c, f[2 * i00], f[2 * i00 + 1], f[2 * i10], f[2 * i10 + 1], ru);
+        fu1 = render_depth_fraction(c, f[2 * i01], f[2 * i01 + 1], f[2 * i11], f[2 * i11 + 1], ru);
+        /* The segment across the rows at u = iu + ru, where the trilinear
+         * field is the linear blend of the two columns. */
+        const double oa = f[2 * i00] + ru * (f[2 * i10] - f[2 * i00]);
+        const double na = f[2 * i00 + 1] + ru * (f[2 * i10 + 1] - f[2 * i00 + 1]);
+        const double ob = f[2 * i01] + ru * (f[2 * i11] - f[2 * i01]);
+        const double nb = f[2 * i01 + 1] + ru * (f[2 * i11 + 1] - f[2 * i01 + 1]);
+        fw = render_depth_fraction(c, oa, na, ob, nb, rw);
+    }
+    const double ta = t00 + fu0 * (t10 - t00), tb = t01 + fu1 * (t11 - t01);
+    return ta + fw * (tb - ta);
+}
 
 /* Inlined into the loops of each sweep order, with `exact` a constant
  * there: as a call, the per-voxel work cost twice as much. */
@@ -117,7 +166,11 @@ SWEEP_INLINE void sweep_voxel(const snow_render_ctx *c, const render_sweep_geom 
     const int kp = k + g->sgn;
     const float *sigma = c->sigma;
     double tau_in = 0.0, sig_up = 0.0;
-    if (kp >= 0 && kp < g->nm)
+    /* The sun: density-weighted where the block holds density (an
+     * unmarked block's upstream taps hold none, block_marked). */
+    if (exact && kp >= 0 && kp < g->nm)
+        tau_in = plane_depth(c, g, tau, kp, a + st->ou, b + st->ow, st->ru, st->rw, block_marked(c, g, k, a, b));
+    else if (kp >= 0 && kp < g->nm)
         for (int q = 0; q < 4; ++q) {
             int aa = a + st->du[q], bb = b + st->dw[q];
             if (aa < 0 || bb < 0 || aa >= g->nu || bb >= g->nw || st->wt[q] == 0.0) continue;
@@ -246,7 +299,11 @@ void render_sweep(const snow_render_ctx *c, const double toward[3], float *tau, 
     const int ou = (int)fu, ow = (int)fw;
     const sweep_stencil st = {{(1 - ru) * (1 - rw), ru * (1 - rw), (1 - ru) * rw, ru * rw},
                               {ou, ou + 1, ou, ou + 1},
-                              {ow, ow, ow + 1, ow + 1}};
+                              {ow, ow, ow + 1, ow + 1},
+                              ou,
+                              ow,
+                              ru,
+                              rw};
     if (exact)
         sweep_loops(c, &g, &st, toward, tau, 1);
     else
@@ -275,16 +332,7 @@ double render_sun_depth(const snow_render_ctx *c, const double p[3], double sigm
     if (j >= 0 && j < g->nm) {
         double qu = p[g->u] - 0.5 + delta * g->eu, qw = p[g->w] - 0.5 + delta * g->ew;
         double fu = floor(qu), fw = floor(qw);
-        int iu = (int)fu, iw = (int)fw;
-        double ru = qu - fu, rw = qw - fw;
-        const double wt[4] = {(1 - ru) * (1 - rw), ru * (1 - rw), (1 - ru) * rw, ru * rw};
-        const int du[4] = {0, 1, 0, 1}, dw[4] = {0, 0, 1, 1};
-        for (int q = 0; q < 4; ++q) {
-            int aa = iu + du[q], bb = iw + dw[q];
-            if (aa < 0 || bb < 0 || aa >= g->nu || bb >= g->nw) continue;
-            tau_plane += wt[q] * (double)c->tau_sun[(long long)j * g->sm + (long long)aa * g->su +
-                                                   (long long)bb * g->sw];
-        }
+        tau_plane = plane_depth(c, g, c->tau_sun, j, (int)fu, (int)fw, qu - fu, qw - fw, 1);
     }
     if (!(delta > 0.0)) return tau_plane;
     double q[3];

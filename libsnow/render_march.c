@@ -237,7 +237,8 @@ static void trace(const snow_render_ctx *c, const double o[3], const double dir[
         }
     }
     double T = 1.0, acc_sun = 0.0, acc_sky = 0.0;
-    double prev_tau = 0.0;
+    /* The far end of the previous sample's segment, reused by the next. */
+    double prev_sigma = 0.0, prev_tau = 0.0;
     long long prev_i = -2;
     long long i = (long long)ceil((t_first - t0) / delta - jitter);
     if (i < 0) i = 0;
@@ -273,28 +274,48 @@ static void trace(const snow_render_ctx *c, const double o[3], const double dir[
         }
         double rho = render_density(c, p);
         if (rho > 0.0) {
-            /* The sample stands for the segment [t - delta/2, t + delta/2]:
-             * extinction constant over it, the sun's optical depth linear
-             * with the slope from the previous sample (0 at the first of a
-             * run), integrated exactly. Plain alpha * S at the sample would
-             * miss the light's decay across the segment: -15 % on a slab lit
-             * head-on at optical depth 1.5 per step. */
-            double sigma = sigma_scale * rho;
-            double alpha = -expm1(-sigma * delta);
+            /* The sample stands for its segment [t - delta/2, t + delta/2]:
+             * the view's optical depth over it by Simpson (ends and
+             * middle), the sun's depth linear between the values at its
+             * ends, and the source weighted by the segment's mean
+             * extinction, integrated exactly. Where the sun's depth is a
+             * multiple of the view's (a flat face) the segments then
+             * telescope to the closed form whatever the density profile;
+             * the depth at the sample with a slope from the previous sample
+             * instead was +5 % on a slab with the sun 5 degrees up and
+             * plain alpha * S(sample) -15 % lit head-on at 1.5 optical
+             * depths per step. The far end is the next segment's near end. */
+            double ends[2][3];
+            for (int r = 0; r < 3; ++r) {
+                ends[0][r] = p[r] - 0.5 * delta * dir[r];
+                ends[1][r] = p[r] + 0.5 * delta * dir[r];
+            }
+            double sigma_near, tau_near;
+            if (prev_i == i - 1) {
+                sigma_near = prev_sigma;
+                tau_near = prev_tau;
+            } else {
+                sigma_near = sigma_scale * render_density(c, ends[0]);
+                tau_near = c->sun_up ? render_sun_depth(c, ends[0], sigma_near) : 0.0;
+            }
+            const double sigma_far = sigma_scale * render_density(c, ends[1]);
+            const double tau_far = c->sun_up ? render_sun_depth(c, ends[1], sigma_far) : 0.0;
+            prev_sigma = sigma_far;
+            prev_tau = tau_far;
+            prev_i = i;
+            const double depth = (sigma_near + 4.0 * sigma_scale * rho + sigma_far) * delta / 6.0;
+            const double sigma = depth / delta;
+            const double alpha = -expm1(-depth);
             double sun = 0.0;
             if (c->sun_up) {
-                double tau = render_sun_depth(c, p, sigma);
-                double slope = prev_i == i - 1 ? (tau - prev_tau) / delta : 0.0;
-                prev_tau = tau;
-                prev_i = i;
-                double tau_start = tau - 0.5 * delta * slope;
+                const double slope = (tau_far - tau_near) / delta;
                 for (int k = 0; k < d->octaves; ++k) {
                     /* Past e^-40 the light is nil; skipping it also keeps exp
                      * out of the slow subnormal range deep in shadow. */
-                    if (ext[k] * tau_start >= 40.0) continue;
+                    if (ext[k] * tau_near >= 40.0) continue;
                     double x = sigma + ext[k] * slope;
                     double seg = fabs(x * delta) < 1e-9 ? delta : -expm1(-x * delta) / x;
-                    sun += phase[k] * exp(-ext[k] * tau_start) * sigma * seg;
+                    sun += phase[k] * exp(-ext[k] * tau_near) * sigma * seg;
                 }
             }
             double sky = render_sample(c, c->sky, p);

@@ -130,6 +130,64 @@ static void check_slab(double sigma, int thickness, double g_phase, double step,
     snow_grid_free(g);
 }
 
+/* A homogeneous layer lit from any direction: snow where the coordinate
+ * along `axis` (0: a wall facing east, 2: a slab facing up) lies in
+ * [lo, lo + thickness); the camera looks straight at its face. Plane-
+ * parallel single scattering gives, for ANY density profile across the
+ * layer (the integrand is a total derivative of the two transmittances),
+ *   L = 2 w E p(cos) mu0 / (mu0 + mu) (1 - e^(-tau (1/mu0 + 1/mu)))
+ * with mu = 1 (view along the normal) and mu0 the sun's cosine to the
+ * normal. Gives L / closed form - 1 at draft and at final quality. */
+static void layer_error(int axis, int n, int lo, int thickness, double sigma, double azimuth, double elevation,
+                        double err[2])
+{
+    int dims[3] = {n, n, n};
+    dims[axis] = lo + thickness + 4;
+    snow_grid *g = test_grid_new(dims[0], dims[1], dims[2], 1.0);
+    for (int z = 0; z < dims[2]; ++z)
+        for (int y = 0; y < dims[1]; ++y)
+            for (int x = 0; x < dims[0]; ++x) {
+                const int v[3] = {x, y, z};
+                if (v[axis] >= lo && v[axis] < lo + thickness) g->material[snow_index(g, x, y, z)] = SNOW_SNOW;
+            }
+    snow_render_def d = plain_def();
+    d.optical_depth = sigma;
+    d.albedo = 0.9;
+    d.g = 0.25;
+    d.sun_azimuth = azimuth;
+    d.sun_elevation = elevation;
+    d.sky_directions = 1;
+    snow_render_ctx *c;
+    ck_assert_msg(snow_render_prepare(g, &d, &c) == SNOW_OK, "%s", snow_last_error());
+    /* Look at a point near the face away from the sun: the light reaching
+     * it has come the longest way through the layer, so the finite grid's
+     * side faces (sky beyond) matter least. */
+    for (int k = 0; k < 3; ++k) {
+        double s = k == axis ? 0.0 : c->sun_dir[k];
+        d.camera.position[k] = d.camera.look_at[k] =
+            fabs(s) > 1e-9 ? dims[k] / 2.0 - (s > 0 ? 1 : -1) * (dims[k] / 2.0 - 4) : dims[k] / 2.0;
+    }
+    d.camera.position[axis] = dims[axis] + 40.0;
+    d.camera.look_at[axis] = 0.0;
+    d.camera.fov = 2.0;
+    d.camera.width = d.camera.height = 3;
+    const double mu0 = c->sun_dir[axis], tau = sigma * thickness;
+    double view[3] = {0, 0, 0};
+    view[axis] = -1.0;
+    const double cos_theta = c->sun_dir[0] * view[0] + c->sun_dir[1] * view[1] + c->sun_dir[2] * view[2];
+    const double expected = 2.0 * d.albedo * render_phase_hg(d.g, cos_theta) * mu0 / (mu0 + 1.0) *
+                            (1.0 - exp(-tau * (1.0 / mu0 + 1.0)));
+    /* Step and spp act on the draw only: one prepared context serves both. */
+    for (int q = 0; q < 2; ++q) {
+        ck_assert_int_eq(snow_render_set_quality(&c->def, q ? SNOW_RENDER_FINAL : SNOW_RENDER_DRAFT), SNOW_OK);
+        float rad[3 * 3 * 3];
+        ck_assert_msg(snow_render_draw_radiance(c, &d.camera, rad) == SNOW_OK, "%s", snow_last_error());
+        err[q] = rad[3 * 4] / expected - 1.0;
+    }
+    snow_render_free(c);
+    snow_grid_free(g);
+}
+
 /* The light sweeps visit the voxels in an order chosen per slice axis and
  * sign; whatever the order, mirroring the scene and the light direction
  * across x or y must mirror the optical depths. */
@@ -203,6 +261,42 @@ START_TEST(slab_matches_single_scattering_closed_form)
     check_slab(3.0, 8, 0.25, 0.5, 1);
     check_slab(3.0, 8, 0.25, 0.25, 8);
     check_slab(1.0, 8, 0.85, 0.5, 1);
+}
+END_TEST
+
+/* Issue 12: the light sweep overestimated the sun's depth whenever its
+ * slice axis was not along the density gradient (-8 % at 30 degrees, -49 %
+ * at 5 on a slab; a wall lit from the east was wrong at 60). Every sun
+ * direction, both presets, a translucent and the default snow. */
+START_TEST(slab_matches_closed_form_for_every_sun)
+{
+    static const double elevations[] = {5, 10, 20, 40, 60, 90};
+    static const double azimuths[] = {0, 45, 120, 250};
+    static const double sigmas[] = {3.0, 1.0};
+    for (int k = 0; k < 2; ++k)
+        for (int e = 0; e < 6; ++e)
+            for (int a = 0; a < 4; ++a) {
+                double err[2];
+                layer_error(2, 32, 2, 6, sigmas[k], azimuths[a], elevations[e], err);
+                for (int q = 0; q < 2; ++q)
+                    ck_assert_msg(fabs(err[q]) < 0.01, "sigma %g, sun %g/%g, %s: %+.2f %% off the closed form",
+                                  sigmas[k], azimuths[a], elevations[e], q ? "final" : "draft", 100 * err[q]);
+            }
+}
+END_TEST
+
+START_TEST(wall_lit_from_the_east_matches_closed_form)
+{
+    static const double suns[][2] = {{90, 5}, {90, 30}, {90, 60}, {90, 80}, {60, 30}, {120, 60}};
+    static const double sigmas[] = {3.0, 1.0};
+    for (int k = 0; k < 2; ++k)
+        for (int s = 0; s < 6; ++s) {
+            double err[2];
+            layer_error(0, 32, 2, 6, sigmas[k], suns[s][0], suns[s][1], err);
+            for (int q = 0; q < 2; ++q)
+                ck_assert_msg(fabs(err[q]) < 0.01, "wall, sigma %g, sun %g/%g, %s: %+.2f %% off the closed form",
+                              sigmas[k], suns[s][0], suns[s][1], q ? "final" : "draft", 100 * err[q]);
+        }
 }
 END_TEST
 
@@ -513,6 +607,8 @@ Suite *make_suite(void)
     tcase_set_timeout(t, 120);
     tcase_add_test(t, empty_scene_is_background);
     tcase_add_test(t, slab_matches_single_scattering_closed_form);
+    tcase_add_test(t, slab_matches_closed_form_for_every_sun);
+    tcase_add_test(t, wall_lit_from_the_east_matches_closed_form);
     tcase_add_test(t, light_volume_transmittance_is_exp_minus_tau);
     tcase_add_test(t, light_sweep_is_mirror_symmetric);
     tcase_add_test(t, view_transmittance_is_exp_minus_tau);
