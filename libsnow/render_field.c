@@ -288,6 +288,12 @@ double render_depth_fraction(const snow_render_ctx *c, double oa, double na, dou
     if (!(r < 1.0)) return 1.0;
     if (oa <= BAND_LO && ob <= BAND_LO) return r;
     const double amp = c->def.bulk_amplitude;
+    if (oa >= BAND_HI && ob >= BAND_HI) {
+        /* Full density: the integrand is 1 + A_b n(t), linear and (A_b <= 1,
+         * |n| <= 1) never negative. */
+        const double head = r + amp * (na * r + 0.5 * (nb - na) * r * r), whole = 1.0 + 0.5 * amp * (na + nb);
+        return whole > 1e-12 ? head / whole : r;
+    }
     const double head = band_integral(oa, ob, na, nb, amp, 0.0, r), tail = band_integral(oa, ob, na, nb, amp, r, 1.0);
     return head + tail > 1e-12 ? head / (head + tail) : r;
 }
