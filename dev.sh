@@ -11,7 +11,7 @@ venv=$root/.venv
 
 log() { [ -n "${SNOW_QUIET:-}" ] || echo "== $*" >&2; }
 
-debian_packages=(build-essential pkg-config libhdf5-dev libpng-dev check python3-venv)
+debian_packages=(build-essential pkg-config libhdf5-dev libpng-dev check python3-venv libembree-dev)
 
 setup_system() {
   local missing=()

@@ -11,6 +11,8 @@ add_project_arguments('-ffp-contract=off', '-D_POSIX_C_SOURCE=200809L', language
 
 openmp_dep = dependency('openmp')
 hdf5_dep = dependency('hdf5', language: 'c')
+# Intel Embree 3 (Debian libembree-dev ships no pkg-config file): the renderer's ray-triangle kernel.
+embree_dep = cc.find_library('embree3', has_headers: ['embree3/rtcore.h'])
 m_dep = cc.find_library('m', required: false)
 
 conf = configuration_data()

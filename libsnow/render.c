@@ -131,6 +131,8 @@ void snow_render_free(snow_render_ctx *c)
     free(c->opaque_block);
     free(c->block_free);
     free(c->noise);
+    free(c->sun_vis);
+    render_mesh_free(c->mesh);
     free(c);
 }
 
@@ -183,7 +185,9 @@ snow_status snow_render_prepare(const snow_grid *grid, const snow_render_def *de
     double white = def->albedo * (luminance(def->sun_color) + luminance(def->sky_color));
     c->exposure_scale = (white > 0.0 ? WHITE_INPUT / white : 1.0) * pow(2.0, def->exposure);
     snow_status rc = render_build_field(c, grid, c->threads);
+    if (rc == SNOW_OK) rc = render_mesh_build(c, grid);
     if (rc == SNOW_OK) rc = render_build_light(c, c->threads);
+    if (rc == SNOW_OK && c->mesh) rc = render_build_sun_visibility(c);
     if (rc != SNOW_OK) {
         snow_render_free(c);
         return rc;

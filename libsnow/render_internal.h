@@ -43,6 +43,18 @@ typedef struct render_sweep_geom {
     long long sm, su, sw;    /* strides */
 } render_sweep_geom;
 
+/* The objects' triangles (render_mesh.c), NULL where the grid has none. */
+typedef struct render_mesh render_mesh;
+
+/* A camera ray's first triangle: ray parameter, unit shading normal (the
+ * interpolated vertex normal) and unit face normal, both toward the ray's
+ * origin, and the part's material. */
+typedef struct render_hit {
+    double t;
+    double normal[3], face[3];
+    uint8_t material;
+} render_hit;
+
 struct snow_render_ctx {
     snow_render_def def;     /* light and medium parameters of the prepare call */
     int nx, ny, nz;
@@ -68,6 +80,9 @@ struct snow_render_ctx {
     int sun_up;              /* sun above the horizon */
     double exposure_scale;   /* radiance -> tone-mapper input */
     int threads;             /* OpenMP threads of every parallel loop, >= 1 */
+    render_mesh *mesh;       /* object triangles; NULL: objects are drawn as voxels */
+    float *sun_vis;          /* with a mesh: 1 where a voxel centre sees the sun past the triangles, else 0
+                              * (the sun sweep then passes objects: their shadows come from here) */
 };
 
 /* Index of voxel (x, y, z). */
@@ -110,6 +125,18 @@ double render_sun_depth(const snow_render_ctx *c, const double p[3], double sigm
 snow_status render_build_light(snow_render_ctx *c, int threads);
 /* The i-th of n cosine-distributed upper-hemisphere directions. */
 void render_sky_direction(int i, int n, double out[3]);
+
+/* render_mesh.c: the grid's surface arrays as an Embree scene. */
+snow_status render_mesh_build(snow_render_ctx *c, const snow_grid *grid);
+void render_mesh_free(render_mesh *m);
+/* The first triangle along o + t dir for t in (t0, t1); 0 if none. */
+int render_mesh_hit(const render_mesh *m, const double o[3], const double dir[3], double t0, double t1,
+                    render_hit *hit);
+/* 1 if p sees along dir up to t1 past every triangle the ray enters a
+ * solid through (crossings that leave a solid do not block). */
+int render_mesh_visible(const render_mesh *m, const double p[3], const double dir[3], double t1);
+/* c->sun_vis from c->tau_sun (after the sun sweep). */
+snow_status render_build_sun_visibility(snow_render_ctx *c);
 
 /* render_march.c: the per-pixel renderer and the tone curve. */
 double render_phase_hg(double g, double cos_theta);

@@ -198,7 +198,11 @@ SWEEP_INLINE void sweep_voxel(const snow_render_ctx *c, const render_sweep_geom 
     } else {
         step = 0.5 * g->ds * (sig_up + here);
     }
-    tau[i] = (float)(tau_in + step + (opaque ? RENDER_OPAQUE_TAU : 0.0));
+    /* With triangles the sun sweep passes objects: their shadows come from
+     * the triangles themselves (render_build_sun_visibility), not from a
+     * voxel staircase. */
+    const double block = exact && c->mesh ? 0.0 : RENDER_OPAQUE_TAU;
+    tau[i] = (float)(tau_in + step + (opaque ? block : 0.0));
 }
 
 /* One row along x (u = x) of a sky sweep. The voxels whose four upstream
@@ -386,12 +390,19 @@ snow_status render_build_light(snow_render_ctx *c, int threads)
         float *tau = scratch + (size_t)me * n;
         uint32_t *sum = acc + (size_t)me * n;
         render_sweep(c, d, tau, 0);
-        /* Most voxels see this direction unobstructed: exp(0) = 1 exactly. */
-        for (size_t i = 0; i < n; ++i)
-            if (tau[i] == 0.0f)
+        /* Most voxels see this direction unobstructed: exp(0) = 1 exactly.
+         * With triangles an object voxel keeps the sky it sees (without its
+         * own RENDER_OPAQUE_TAU): the surface lies somewhere inside it and
+         * reads the volume there. */
+        for (size_t i = 0; i < n; ++i) {
+            float t = tau[i];
+            if (c->mesh && (c->material[i] == SNOW_OBJECT || c->material[i] == SNOW_GROUND))
+                t -= RENDER_OPAQUE_TAU;
+            if (t <= 0.0f)
                 sum[i] += (uint32_t)SKY_FIXED;
-            else if (tau[i] < 40.0f)
-                sum[i] += (uint32_t)lround(SKY_FIXED * exp(-(double)tau[i]));
+            else if (t < 40.0f)
+                sum[i] += (uint32_t)lround(SKY_FIXED * exp(-(double)t));
+        }
     }
     const double scale = 1.0 / (SKY_FIXED * dirs);
 #pragma omp parallel for schedule(static) num_threads(threads)

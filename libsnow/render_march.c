@@ -191,6 +191,35 @@ static void shade_opaque(const snow_render_ctx *c, const double p[3], const doub
     for (int k = 0; k < 3; ++k) out[k] = albedo[k] * (sun * c->def.sun_color[k] + sky * c->def.sky_color[k]);
 }
 
+/* A triangle hit (render_mesh.c): Lambert with the interpolated vertex
+ * normal; the sun passes a shadow ray against the triangles (exact object
+ * shadows, no staircase) and the snow's optical depth read at the surface
+ * (the sun sweep passes objects when there are triangles, so the volume is
+ * smooth across them: snow on a roof shades the roof under it); the sky
+ * visibility is read a quarter voxel in front of the face. */
+static void shade_triangle(const snow_render_ctx *c, const double p[3], const render_hit *h, double out[3])
+{
+    const double *n = h->normal;
+    double sun = 0.0;
+    if (c->sun_up) {
+        double cs = n[0] * c->sun_dir[0] + n[1] * c->sun_dir[1] + n[2] * c->sun_dir[2];
+        double cf = h->face[0] * c->sun_dir[0] + h->face[1] * c->sun_dir[1] + h->face[2] * c->sun_dir[2];
+        if (cs > 0.0 && cf > -0.5) {
+            /* Off the surface along the face normal, so the ray does not
+             * hit the triangle it starts on. */
+            double q[3];
+            for (int k = 0; k < 3; ++k) q[k] = p[k] + 1e-3 * h->face[k];
+            if (render_mesh_visible(c->mesh, q, c->sun_dir, 4.0 * (c->nx + c->ny + c->nz)))
+                sun = cs * exp(-render_sun_depth(c, q, render_sigma_smooth(c, q)));
+        }
+    }
+    double qs[3];
+    for (int k = 0; k < 3; ++k) qs[k] = p[k] + 0.25 * h->face[k];
+    double sky = render_sample(c, c->sky, qs);
+    const double *albedo = h->material == SNOW_GROUND ? c->def.ground_albedo : c->def.object_albedo;
+    for (int k = 0; k < 3; ++k) out[k] = albedo[k] * (sun * c->def.sun_color[k] + sky * c->def.sky_color[k]);
+}
+
 /* Radiance along one ray; `jitter` in [0, 1) places the march samples. */
 static void trace(const snow_render_ctx *c, const double o[3], const double dir[3], double jitter, double out[3])
 {
@@ -202,8 +231,16 @@ static void trace(const snow_render_ctx *c, const double o[3], const double dir[
         return;
     }
     double t_hit = t1;
-    int hit_axis = 0, cell[3];
-    int hit = find_opaque(c, o, dir, t0, t1, entry_axis, &t_hit, &hit_axis, cell);
+    int hit_axis = 0, cell[3] = {0, 0, 0};
+    render_hit tri;
+    int hit;
+    if (c->mesh) {
+        /* From the pinhole: a face on the grid's boundary lies at t0. */
+        hit = render_mesh_hit(c->mesh, o, dir, 0.0, t1 * (1.0 + 1e-6) + 1e-4, &tri);
+        if (hit) t_hit = tri.t;
+    } else {
+        hit = find_opaque(c, o, dir, t0, t1, entry_axis, &t_hit, &hit_axis, cell);
+    }
     double t_end = hit ? t_hit : t1;
 
     const snow_render_def *d = &c->def;
@@ -317,6 +354,8 @@ static void trace(const snow_render_ctx *c, const double o[3], const double dir[
                     double seg = fabs(x * delta) < 1e-9 ? delta : -expm1(-x * delta) / x;
                     sun += phase[k] * exp(-ext[k] * tau_near) * sigma * seg;
                 }
+                /* Object shadows from the triangles (one-voxel penumbra). */
+                if (c->sun_vis && sun > 0.0) sun *= render_sample(c, c->sun_vis, p);
             }
             double sky = render_sample(c, c->sky, p);
             acc_sun += T * sun;
@@ -330,7 +369,10 @@ static void trace(const snow_render_ctx *c, const double o[3], const double dir[
     if (T >= RENDER_MIN_TRANSMITTANCE) {
         if (hit) {
             double p[3] = {o[0] + t_hit * dir[0], o[1] + t_hit * dir[1], o[2] + t_hit * dir[2]};
-            shade_opaque(c, p, dir, hit_axis, cell, behind);
+            if (c->mesh)
+                shade_triangle(c, p, &tri, behind);
+            else
+                shade_opaque(c, p, dir, hit_axis, cell, behind);
         } else {
             render_background(c, dir, behind);
         }

@@ -58,6 +58,128 @@ static snow_grid *small_lantern(void)
     return g;
 }
 
+/* A hand-built tessellated surface (the HELPERS surface arrays) and
+ * the voxels whose centres it holds, until the mesh stage writes them. */
+typedef struct test_mesh {
+    int nv, nt, np;
+    float v[4096][3], n[4096][3];
+    int32_t t[8192][3], part[8192];
+    uint8_t part_material[8];
+} test_mesh;
+
+static int mesh_vertex(test_mesh *m, double x, double y, double z, double nx, double ny, double nz)
+{
+    ck_assert_int_lt(m->nv, 4096);
+    const double len = sqrt(nx * nx + ny * ny + nz * nz);
+    m->v[m->nv][0] = (float)x, m->v[m->nv][1] = (float)y, m->v[m->nv][2] = (float)z;
+    m->n[m->nv][0] = (float)(nx / len), m->n[m->nv][1] = (float)(ny / len), m->n[m->nv][2] = (float)(nz / len);
+    return m->nv++;
+}
+
+static void mesh_triangle(test_mesh *m, int a, int b, int c)
+{
+    ck_assert_int_lt(m->nt, 8192);
+    m->t[m->nt][0] = a, m->t[m->nt][1] = b, m->t[m->nt][2] = c;
+    m->part[m->nt++] = m->np - 1;
+}
+
+/* A box [lo, hi] (metres), flat faces: 4 vertices per face (creases). */
+static void mesh_box(test_mesh *m, const double lo[3], const double hi[3], uint8_t material)
+{
+    m->part_material[m->np++] = material;
+    for (int axis = 0; axis < 3; ++axis)
+        for (int side = 0; side < 2; ++side) {
+            const int u = (axis + 1) % 3, w = (axis + 2) % 3;
+            double nrm[3] = {0, 0, 0};
+            nrm[axis] = side ? 1 : -1;
+            int q[4];
+            for (int k = 0; k < 4; ++k) {
+                double p[3];
+                p[axis] = side ? hi[axis] : lo[axis];
+                p[u] = (k == 1 || k == 2) ? hi[u] : lo[u];
+                p[w] = (k >= 2) ? hi[w] : lo[w];
+                q[k] = mesh_vertex(m, p[0], p[1], p[2], nrm[0], nrm[1], nrm[2]);
+            }
+            /* (u, w) is right-handed with the axis: counter-clockwise seen
+             * from +axis; flipped for the -axis face. */
+            if (side) {
+                mesh_triangle(m, q[0], q[1], q[2]);
+                mesh_triangle(m, q[0], q[2], q[3]);
+            } else {
+                mesh_triangle(m, q[0], q[2], q[1]);
+                mesh_triangle(m, q[0], q[3], q[2]);
+            }
+        }
+}
+
+/* A vertical cylinder, smooth side (vertex normals radial), flat caps. */
+static void mesh_cylinder(test_mesh *m, double cx, double cy, double r, double z0, double z1, int segments,
+                          uint8_t material)
+{
+    m->part_material[m->np++] = material;
+    const double PI2 = 6.28318530717958647692;
+    const int top = mesh_vertex(m, cx, cy, z1, 0, 0, 1), bottom = mesh_vertex(m, cx, cy, z0, 0, 0, -1);
+    for (int i = 0; i < segments; ++i) {
+        double a0 = PI2 * i / segments, a1 = PI2 * (i + 1) / segments;
+        double c0 = cos(a0), s0 = sin(a0), c1 = cos(a1), s1 = sin(a1);
+        int b0 = mesh_vertex(m, cx + r * c0, cy + r * s0, z0, c0, s0, 0);
+        int b1 = mesh_vertex(m, cx + r * c1, cy + r * s1, z0, c1, s1, 0);
+        int t0 = mesh_vertex(m, cx + r * c0, cy + r * s0, z1, c0, s0, 0);
+        int t1 = mesh_vertex(m, cx + r * c1, cy + r * s1, z1, c1, s1, 0);
+        mesh_triangle(m, b0, b1, t1);
+        mesh_triangle(m, b0, t1, t0);
+        int u0 = mesh_vertex(m, cx + r * c0, cy + r * s0, z1, 0, 0, 1), u1 = mesh_vertex(m, cx + r * c1, cy + r * s1, z1, 0, 0, 1);
+        mesh_triangle(m, top, u0, u1);
+        int d0 = mesh_vertex(m, cx + r * c0, cy + r * s0, z0, 0, 0, -1), d1 = mesh_vertex(m, cx + r * c1, cy + r * s1, z0, 0, 0, -1);
+        mesh_triangle(m, bottom, d1, d0);
+    }
+}
+
+/* Stores the surface arrays in the grid. */
+static void mesh_store(snow_grid *g, const test_mesh *m)
+{
+    int64_t sv[2] = {m->nv, 3}, st[2] = {m->nt, 3}, sp[1] = {m->nt}, sm[1] = {m->np};
+    ck_assert_int_eq(snow_grid_set_array(g, "surface/vertices", SNOW_DTYPE_F32, 2, sv, m->v), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "surface/normals", SNOW_DTYPE_F32, 2, sv, m->n), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "surface/triangles", SNOW_DTYPE_I32, 2, st, m->t), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "surface/part", SNOW_DTYPE_I32, 1, sp, m->part), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "surface/part_material", SNOW_DTYPE_U8, 1, sm, m->part_material),
+                     SNOW_OK);
+}
+
+/* The garden test scene (voxel size 1, origin 0): ground 0..2, a box
+ * 10..22 x 10..22 x 2..14 (a "roof" block) with snow on it, a cylinder
+ * r 4.3 at (36, 16) up to z 16, snow 2 voxels deep on the ground; the
+ * same objects as voxels and, with `triangles`, as a surface. */
+static snow_grid *garden(int triangles, test_mesh *m)
+{
+    snow_grid *g = test_grid_new(48, 32, 28, 1.0);
+    const double blo[3] = {10, 10, 2}, bhi[3] = {22, 22, 14};
+    for (int z = 0; z < 28; ++z)
+        for (int y = 0; y < 32; ++y)
+            for (int x = 0; x < 48; ++x) {
+                double px = x + 0.5, py = y + 0.5, pz = z + 0.5;
+                uint8_t mat = SNOW_AIR;
+                int in_box = px > blo[0] && px < bhi[0] && py > blo[1] && py < bhi[1] && pz > blo[2] && pz < bhi[2];
+                int in_cyl = (px - 36) * (px - 36) + (py - 16) * (py - 16) < 4.3 * 4.3 && pz > 2 && pz < 16;
+                if (z < 2) mat = SNOW_GROUND;
+                else if (in_box || in_cyl) mat = SNOW_OBJECT;
+                else if (z < 4) mat = SNOW_SNOW;
+                else if (px > blo[0] - 1 && px < bhi[0] + 1 && py > blo[1] - 1 && py < bhi[1] + 1 && pz > bhi[2] && pz < bhi[2] + 3)
+                    mat = SNOW_SNOW; /* a cap on the block, overhanging by a voxel */
+                g->material[snow_index(g, x, y, z)] = mat;
+            }
+    if (triangles) {
+        memset(m, 0, sizeof *m);
+        const double glo[3] = {0, 0, 0}, ghi[3] = {48, 32, 2};
+        mesh_box(m, glo, ghi, SNOW_GROUND);
+        mesh_box(m, blo, bhi, SNOW_OBJECT);
+        mesh_cylinder(m, 36, 16, 4.3, 2, 16, 48, SNOW_OBJECT);
+        mesh_store(g, m);
+    }
+    return g;
+}
+
 START_TEST(empty_scene_is_background)
 {
     snow_grid *g = test_grid_new(16, 16, 16, 1.0);
@@ -297,6 +419,171 @@ START_TEST(wall_lit_from_the_east_matches_closed_form)
                 ck_assert_msg(fabs(err[q]) < 0.01, "wall, sigma %g, sun %g/%g, %s: %+.2f %% off the closed form",
                               sigmas[k], suns[s][0], suns[s][1], q ? "final" : "draft", 100 * err[q]);
         }
+}
+END_TEST
+
+/* Radiance of the centre pixel of a 3x3 narrow view from `from` to `at`. */
+static double centre_radiance(snow_render_ctx *c, const double from[3], const double at[3])
+{
+    snow_render_camera cam;
+    memcpy(cam.position, from, sizeof cam.position);
+    memcpy(cam.look_at, at, sizeof cam.look_at);
+    cam.fov = 1.0;
+    cam.width = cam.height = 3;
+    float rad[27];
+    ck_assert_msg(snow_render_draw_radiance(c, &cam, rad) == SNOW_OK, "%s", snow_last_error());
+    return rad[12];
+}
+
+/* Issue 14: objects from their triangles. A smooth cylinder lit from the
+ * east and seen from the south: every pixel across it is Lambert with the
+ * true radial normal (analytic ray-cylinder hit); the voxel staircase of
+ * the same cylinder is far off. */
+START_TEST(triangles_shade_a_cylinder_smoothly)
+{
+    static test_mesh m;
+    double worst[2] = {0, 0};
+    for (int tri = 0; tri < 2; ++tri) {
+        snow_grid *g = test_grid_new(32, 32, 24, 1.0);
+        for (int z = 2; z < 22; ++z)
+            for (int y = 0; y < 32; ++y)
+                for (int x = 0; x < 32; ++x)
+                    if ((x + 0.5 - 16) * (x + 0.5 - 16) + (y + 0.5 - 16) * (y + 0.5 - 16) < 49.0)
+                        g->material[snow_index(g, x, y, z)] = SNOW_OBJECT;
+        if (tri) {
+            memset(&m, 0, sizeof m);
+            mesh_cylinder(&m, 16, 16, 7, 2, 22, 96, SNOW_OBJECT);
+            mesh_store(g, &m);
+        }
+        snow_render_def d = plain_def();
+        d.sun_azimuth = 90.0;
+        d.sun_elevation = 1.0;
+        d.sky_directions = 1;
+        snow_render_ctx *c;
+        ck_assert_msg(snow_render_prepare(g, &d, &c) == SNOW_OK, "%s", snow_last_error());
+        ck_assert(tri ? c->mesh != NULL : c->mesh == NULL);
+        /* Rays along +y at height 12, x across the lit half. */
+        for (double x = 16.2; x < 22.6; x += 0.4) {
+            const double from[3] = {x, -60.0, 12.0}, at[3] = {x, 16.0, 12.0};
+            double L = centre_radiance(c, from, at);
+            double yh = 16.0 - sqrt(49.0 - (x - 16.0) * (x - 16.0));
+            double n[3] = {(x - 16.0) / 7.0, (yh - 16.0) / 7.0, 0.0};
+            double expected = d.object_albedo[0] * (n[0] * c->sun_dir[0] + n[1] * c->sun_dir[1]);
+            worst[tri] = fmax(worst[tri], fabs(L - expected) / d.object_albedo[0]);
+        }
+        snow_render_free(c);
+        snow_grid_free(g);
+    }
+    /* 96 facets: the interpolated normal is within ~1e-3 of the radial one. */
+    ck_assert_msg(worst[1] < 0.01, "triangles: Lambert off by %g of the albedo", worst[1]);
+    ck_assert_msg(worst[0] > 0.05, "voxels were expected to be off (staircase), got %g", worst[0]);
+}
+END_TEST
+
+/* Snow on a block's flat top, black (albedo 0) so only the stone shows:
+ * the stone under it gets the sun through the snow's depth along the sun
+ * (tau / mu0) and is seen through the snow's depth along the view (tau):
+ * L = rho mu0 e^(-tau/mu0) e^(-tau), tau from the marcher's own density.
+ * Snow sits on the top face: no gap (tau is the whole layer's) and no
+ * voxel face in front of it. */
+START_TEST(triangles_under_snow_get_its_shadow_and_transmittance)
+{
+    static test_mesh m;
+    snow_grid *g = test_grid_new(40, 40, 24, 1.0);
+    for (int z = 0; z < 24; ++z)
+        for (int y = 0; y < 40; ++y)
+            for (int x = 0; x < 40; ++x)
+                g->material[snow_index(g, x, y, z)] = z < 12 ? SNOW_OBJECT : (z < 16 ? SNOW_SNOW : SNOW_AIR);
+    memset(&m, 0, sizeof m);
+    const double lo[3] = {0, 0, 0}, hi[3] = {40, 40, 12};
+    mesh_box(&m, lo, hi, SNOW_OBJECT);
+    mesh_store(g, &m);
+    snow_render_def d = plain_def();
+    d.optical_depth = 0.1;
+    d.albedo = 0.0;
+    d.sky_directions = 1;
+    d.step = 0.05;
+    d.sun_azimuth = 250.0;
+    const double elevations[] = {60.0, 20.0};
+    for (int e = 0; e < 2; ++e) {
+        d.sun_elevation = elevations[e];
+        snow_render_ctx *c;
+        ck_assert_msg(snow_render_prepare(g, &d, &c) == SNOW_OK, "%s", snow_last_error());
+        double tau = 0.0;
+        for (double z = 12.0 + 0.5e-3; z < 24.0; z += 1e-3) tau += render_sigma_smooth(c, (double[3]){26.0, 24.0, z}) * 1e-3;
+        ck_assert_msg(tau > 0.3 && tau < 0.45, "the layer's depth %g", tau);
+        const double mu0 = sin(elevations[e] * PI / 180.0);
+        const double expected = d.object_albedo[0] * mu0 * exp(-tau / mu0) * exp(-tau);
+        const double L = centre_radiance(c, (double[3]){26.0, 24.0, 60.0}, (double[3]){26.0, 24.0, 0.0});
+        ck_assert_msg(fabs(L / expected - 1.0) < 0.01, "sun %g up: L %g, expected %g (%+.2f %%)", elevations[e], L,
+                      expected, 100 * (L / expected - 1.0));
+        snow_render_free(c);
+    }
+    snow_grid_free(g);
+}
+END_TEST
+
+/* A block on the ground under a low western sun: the triangles' shadow
+ * falls on the snow east of it (the sun visibility is 0 there and 1 to the
+ * west), the snow there is darker than in the sun, and the picture is the
+ * same bytes for 1 and 2 threads. */
+START_TEST(triangles_cast_shadows_on_the_snow)
+{
+    static test_mesh m;
+    snow_grid *g = garden(1, &m);
+    snow_render_def d = plain_def();
+    d.sun_azimuth = 270.0;
+    d.sun_elevation = 30.0;
+    d.sky_directions = 4;
+    snow_render_ctx *c;
+    ck_assert_msg(snow_render_prepare(g, &d, &c) == SNOW_OK, "%s", snow_last_error());
+    /* The block spans x 10..22, y 10..22, z 2..14 (cap to 17): its shadow
+     * reaches ~ 14 / tan 30 = 24 voxels east along the snow at z 3. */
+    ck_assert_float_eq_tol(c->sun_vis[render_index(c, 26, 16, 3)], 0.0, 1e-6);
+    ck_assert_float_eq_tol(c->sun_vis[render_index(c, 6, 16, 3)], 1.0, 1e-6);
+    ck_assert_float_eq_tol(c->sun_vis[render_index(c, 26, 4, 3)], 1.0, 1e-6);
+    const double shade = centre_radiance(c, (double[3]){26.5, 16.5, 60}, (double[3]){26.5, 16.5, 0});
+    const double sun = centre_radiance(c, (double[3]){26.5, 4.5, 60}, (double[3]){26.5, 4.5, 0});
+    ck_assert_msg(shade < 0.2 * sun, "shadow %g vs sun %g", shade, sun);
+    snow_render_free(c);
+    uint8_t *img[2];
+    for (int t = 0; t < 2; ++t) {
+        snow_render_def q = snow_render_def_default();
+        ck_assert_int_eq(snow_render_view(g, SNOW_RENDER_VIEW_ISO, &q), SNOW_OK);
+        q.camera.width = 48;
+        q.camera.height = 32;
+        q.spp = 2;
+        q.threads = t + 1;
+        img[t] = malloc(48 * 32 * 3);
+        ck_assert_msg(snow_render_image(g, &q, img[t]) == SNOW_OK, "%s", snow_last_error());
+    }
+    ck_assert(memcmp(img[0], img[1], 48 * 32 * 3) == 0);
+    free(img[0]);
+    free(img[1]);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(bad_surface_arrays_fail_clearly)
+{
+    static test_mesh m;
+    snow_grid *g = garden(1, &m);
+    m.t[5][1] = m.nv + 3;
+    mesh_store(g, &m);
+    snow_render_def d = plain_def();
+    snow_render_ctx *c = NULL;
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_ERR_FORMAT);
+    ck_assert_ptr_null(c);
+    ck_assert_msg(strstr(snow_last_error(), "surface/triangles[5]") != NULL, "%s", snow_last_error());
+    m.t[5][1] = 0;
+    m.part_material[1] = SNOW_SNOW;
+    mesh_store(g, &m);
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_ERR_FORMAT);
+    ck_assert_msg(strstr(snow_last_error(), "part_material[1]") != NULL, "%s", snow_last_error());
+    snow_grid_drop_array(g, "surface/normals");
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_ERR_FORMAT);
+    ck_assert_msg(strstr(snow_last_error(), "surface/normals") != NULL, "%s", snow_last_error());
+    snow_grid_free(g);
 }
 END_TEST
 
@@ -609,6 +896,10 @@ Suite *make_suite(void)
     tcase_add_test(t, slab_matches_single_scattering_closed_form);
     tcase_add_test(t, slab_matches_closed_form_for_every_sun);
     tcase_add_test(t, wall_lit_from_the_east_matches_closed_form);
+    tcase_add_test(t, triangles_shade_a_cylinder_smoothly);
+    tcase_add_test(t, triangles_under_snow_get_its_shadow_and_transmittance);
+    tcase_add_test(t, triangles_cast_shadows_on_the_snow);
+    tcase_add_test(t, bad_surface_arrays_fail_clearly);
     tcase_add_test(t, light_volume_transmittance_is_exp_minus_tau);
     tcase_add_test(t, light_sweep_is_mirror_symmetric);
     tcase_add_test(t, view_transmittance_is_exp_minus_tau);
