@@ -39,6 +39,7 @@ if get_option('tests')
   subdir('tests')
 endif
 subdir('examples')
+subdir('bench/render')
 
 summary({
   'python bindings': get_option('python'),
