@@ -251,51 +251,33 @@ double render_sigma_smooth(const snow_render_ctx *c, const double p[3])
     return factor > 0.0 ? c->def.optical_depth * smoothstep(BAND_LO, BAND_HI, b) * factor : 0.0;
 }
 
-/* The grain-free density shape smoothstep(o) (1 + A_b n) integrated over
- * t in [t0, t1] of a segment along which the blurred occupancy o and the
- * bulk noise n are linear in t (a segment between grid nodes of one grid
- * plane, where the trilinear field is bilinear and so linear along it).
- * Between the band's ends the integrand is a polynomial of degree <= 4, so
- * 3-point Gauss-Legendre per piece is exact. */
-static double band_integral(double oa, double ob, double na, double nb, double amp, double t0, double t1)
+/* Antiderivative over the blurred occupancy o of the band's shape
+ * smoothstep(LO, HI, o): 0 below the band, (HI - LO)(x^3 - x^4/2) in it
+ * (x = (o - LO)/(HI - LO)), (HI - LO)/2 + (o - HI) above. */
+static double band_antiderivative(double o)
 {
-    static const double gx[3] = {-0.77459666924148337704, 0.0, 0.77459666924148337704};
-    static const double gw[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
-    double cut[4] = {t0, t1, t1, t1};
-    int nc = 1;
-    if (ob != oa) {
-        const double ends[2] = {(BAND_LO - oa) / (ob - oa), (BAND_HI - oa) / (ob - oa)};
-        double e0 = ends[0] < ends[1] ? ends[0] : ends[1], e1 = ends[0] < ends[1] ? ends[1] : ends[0];
-        if (e0 > t0 && e0 < t1) cut[nc++] = e0;
-        if (e1 > t0 && e1 < t1) cut[nc++] = e1;
-    }
-    cut[nc] = t1;
-    double sum = 0.0;
-    for (int piece = 0; piece < nc; ++piece) {
-        const double a = cut[piece], b = cut[piece + 1], mid = 0.5 * (a + b), half = 0.5 * (b - a);
-        for (int k = 0; k < 3; ++k) {
-            const double t = mid + half * gx[k];
-            const double o = oa + (ob - oa) * t, factor = 1.0 + amp * (na + (nb - na) * t);
-            if (o > BAND_LO && factor > 0.0) sum += gw[k] * half * smoothstep(BAND_LO, BAND_HI, o) * factor;
-        }
-    }
-    return sum;
+    const double w = BAND_HI - BAND_LO;
+    if (o <= BAND_LO) return 0.0;
+    if (o >= BAND_HI) return 0.5 * w + (o - BAND_HI);
+    const double x = (o - BAND_LO) / w;
+    return w * x * x * x * (1.0 - 0.5 * x);
 }
 
-double render_depth_fraction(const snow_render_ctx *c, double oa, double na, double ob, double nb, double r)
+double render_depth_fraction(double oa, double ob, double r)
 {
     if (!(r > 0.0)) return 0.0;
     if (!(r < 1.0)) return 1.0;
     if (oa <= BAND_LO && ob <= BAND_LO) return r;
-    const double amp = c->def.bulk_amplitude;
-    if (oa >= BAND_HI && ob >= BAND_HI) {
-        /* Full density: the integrand is 1 + A_b n(t), linear and (A_b <= 1,
-         * |n| <= 1) never negative. */
-        const double head = r + amp * (na * r + 0.5 * (nb - na) * r * r), whole = 1.0 + 0.5 * amp * (na + nb);
-        return whole > 1e-12 ? head / whole : r;
-    }
-    const double head = band_integral(oa, ob, na, nb, amp, 0.0, r), tail = band_integral(oa, ob, na, nb, amp, r, 1.0);
-    return head + tail > 1e-12 ? head / (head + tail) : r;
+    /* Along the segment o is linear, so the integral of the band's shape
+     * is a difference of antiderivatives: exact, no quadrature. The bulk
+     * noise (a factor 1 +- 0.25 varying over 4 voxels) is left out of the
+     * weights: they stay exact for a noise-free face and convex always. */
+    const double d = ob - oa;
+    if (fabs(d) < 1e-9) return r;
+    const double g0 = band_antiderivative(oa);
+    const double whole = band_antiderivative(ob) - g0;
+    if (!(fabs(whole) > 1e-12)) return r;
+    return (band_antiderivative(oa + d * r) - g0) / whole;
 }
 
 /* Lattice values uniform in [-1, 1], four per Philox draw. */

@@ -102,14 +102,14 @@ double render_sigma_smooth(const snow_render_ctx *c, const double p[3]);
 /* How far the optical depth toward a light has changed at t = r of the
  * straight segment from grid node A (t = 0) to grid node B (t = 1) of one
  * grid plane, as a fraction of its change from A to B, given the blurred
- * occupancy o and bulk noise n at both ends: the grain-free density
- * integrated over [0, r] over its integral over [0, 1] (r where the segment
- * holds no density). In a locally layered medium (density a function of
+ * occupancy o at both ends: the band's density shape integrated over
+ * [0, r] over its integral over [0, 1] (r where the segment holds no
+ * density). In a locally layered medium (density a function of
  * n.p, e.g. any flat snow face) the depth changes along any segment in
  * proportion to the density integrated along it, so interpolating with
  * this fraction is exact there; the linear fraction r overestimates the
  * depth where the segment crosses a lit surface (render_light.c). */
-double render_depth_fraction(const snow_render_ctx *c, double oa, double na, double ob, double nb, double r);
+double render_depth_fraction(double oa, double ob, double r);
 /* Trilinear value of a per-voxel float volume (clamped at the grid faces). */
 double render_sample(const snow_render_ctx *c, const float *vol, const double p[3]);
 

@@ -137,15 +137,12 @@ static double plane_depth(const snow_render_ctx *c, const render_sweep_geom *g, 
     double fu0 = ru, fu1 = ru, fw = rw;
     if (weighted) {
         const float *f = c->field;
-        fu0 = render_depth_fraction(c, f[2 * i00], f[2 * i00 + 1], f[2 * i10], f[2 * i10 + 1], ru);
-        fu1 = render_depth_fraction(c, f[2 * i01], f[2 * i01 + 1], f[2 * i11], f[2 * i11 + 1], ru);
+        const double o00 = f[2 * i00], o10 = f[2 * i10], o01 = f[2 * i01], o11 = f[2 * i11];
+        fu0 = render_depth_fraction(o00, o10, ru);
+        fu1 = render_depth_fraction(o01, o11, ru);
         /* The segment across the rows at u = iu + ru, where the trilinear
          * field is the linear blend of the two columns. */
-        const double oa = f[2 * i00] + ru * (f[2 * i10] - f[2 * i00]);
-        const double na = f[2 * i00 + 1] + ru * (f[2 * i10 + 1] - f[2 * i00 + 1]);
-        const double ob = f[2 * i01] + ru * (f[2 * i11] - f[2 * i01]);
-        const double nb = f[2 * i01 + 1] + ru * (f[2 * i11 + 1] - f[2 * i01 + 1]);
-        fw = render_depth_fraction(c, oa, na, ob, nb, rw);
+        fw = render_depth_fraction(o00 + ru * (o10 - o00), o01 + ru * (o11 - o01), rw);
     }
     const double ta = t00 + fu0 * (t10 - t00), tb = t01 + fu1 * (t11 - t01);
     return ta + fw * (tb - ta);
