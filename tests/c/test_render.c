@@ -11,6 +11,7 @@
 
 #include "check_suite.h"
 #include "render_internal.h"
+#include "bench/render/surface_shapes.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -58,100 +59,26 @@ static snow_grid *small_lantern(void)
     return g;
 }
 
-/* A hand-built tessellated surface (the HELPERS surface arrays) and
- * the voxels whose centres it holds, until the mesh stage writes them. */
-typedef struct test_mesh {
-    int nv, nt, np;
-    float v[4096][3], n[4096][3];
-    int32_t t[8192][3], part[8192];
-    uint8_t part_material[8];
-} test_mesh;
-
-static int mesh_vertex(test_mesh *m, double x, double y, double z, double nx, double ny, double nz)
+/* A hand-built tessellated surface (bench/render/surface_shapes.h) until
+ * the mesh stage writes the built-in scenes' own. */
+static surface_mesh *test_mesh_new(void)
 {
-    ck_assert_int_lt(m->nv, 4096);
-    const double len = sqrt(nx * nx + ny * ny + nz * nz);
-    m->v[m->nv][0] = (float)x, m->v[m->nv][1] = (float)y, m->v[m->nv][2] = (float)z;
-    m->n[m->nv][0] = (float)(nx / len), m->n[m->nv][1] = (float)(ny / len), m->n[m->nv][2] = (float)(nz / len);
-    return m->nv++;
+    static surface_mesh m;
+    surface_mesh_free(&m);
+    ck_assert_int_eq(surface_mesh_init(&m, 8192, 16384), 0);
+    return &m;
 }
 
-static void mesh_triangle(test_mesh *m, int a, int b, int c)
+static void mesh_store(snow_grid *g, const surface_mesh *m)
 {
-    ck_assert_int_lt(m->nt, 8192);
-    m->t[m->nt][0] = a, m->t[m->nt][1] = b, m->t[m->nt][2] = c;
-    m->part[m->nt++] = m->np - 1;
-}
-
-/* A box [lo, hi] (metres), flat faces: 4 vertices per face (creases). */
-static void mesh_box(test_mesh *m, const double lo[3], const double hi[3], uint8_t material)
-{
-    m->part_material[m->np++] = material;
-    for (int axis = 0; axis < 3; ++axis)
-        for (int side = 0; side < 2; ++side) {
-            const int u = (axis + 1) % 3, w = (axis + 2) % 3;
-            double nrm[3] = {0, 0, 0};
-            nrm[axis] = side ? 1 : -1;
-            int q[4];
-            for (int k = 0; k < 4; ++k) {
-                double p[3];
-                p[axis] = side ? hi[axis] : lo[axis];
-                p[u] = (k == 1 || k == 2) ? hi[u] : lo[u];
-                p[w] = (k >= 2) ? hi[w] : lo[w];
-                q[k] = mesh_vertex(m, p[0], p[1], p[2], nrm[0], nrm[1], nrm[2]);
-            }
-            /* (u, w) is right-handed with the axis: counter-clockwise seen
-             * from +axis; flipped for the -axis face. */
-            if (side) {
-                mesh_triangle(m, q[0], q[1], q[2]);
-                mesh_triangle(m, q[0], q[2], q[3]);
-            } else {
-                mesh_triangle(m, q[0], q[2], q[1]);
-                mesh_triangle(m, q[0], q[3], q[2]);
-            }
-        }
-}
-
-/* A vertical cylinder, smooth side (vertex normals radial), flat caps. */
-static void mesh_cylinder(test_mesh *m, double cx, double cy, double r, double z0, double z1, int segments,
-                          uint8_t material)
-{
-    m->part_material[m->np++] = material;
-    const double PI2 = 6.28318530717958647692;
-    const int top = mesh_vertex(m, cx, cy, z1, 0, 0, 1), bottom = mesh_vertex(m, cx, cy, z0, 0, 0, -1);
-    for (int i = 0; i < segments; ++i) {
-        double a0 = PI2 * i / segments, a1 = PI2 * (i + 1) / segments;
-        double c0 = cos(a0), s0 = sin(a0), c1 = cos(a1), s1 = sin(a1);
-        int b0 = mesh_vertex(m, cx + r * c0, cy + r * s0, z0, c0, s0, 0);
-        int b1 = mesh_vertex(m, cx + r * c1, cy + r * s1, z0, c1, s1, 0);
-        int t0 = mesh_vertex(m, cx + r * c0, cy + r * s0, z1, c0, s0, 0);
-        int t1 = mesh_vertex(m, cx + r * c1, cy + r * s1, z1, c1, s1, 0);
-        mesh_triangle(m, b0, b1, t1);
-        mesh_triangle(m, b0, t1, t0);
-        int u0 = mesh_vertex(m, cx + r * c0, cy + r * s0, z1, 0, 0, 1), u1 = mesh_vertex(m, cx + r * c1, cy + r * s1, z1, 0, 0, 1);
-        mesh_triangle(m, top, u0, u1);
-        int d0 = mesh_vertex(m, cx + r * c0, cy + r * s0, z0, 0, 0, -1), d1 = mesh_vertex(m, cx + r * c1, cy + r * s1, z0, 0, 0, -1);
-        mesh_triangle(m, bottom, d1, d0);
-    }
-}
-
-/* Stores the surface arrays in the grid. */
-static void mesh_store(snow_grid *g, const test_mesh *m)
-{
-    int64_t sv[2] = {m->nv, 3}, st[2] = {m->nt, 3}, sp[1] = {m->nt}, sm[1] = {m->np};
-    ck_assert_int_eq(snow_grid_set_array(g, "surface/vertices", SNOW_DTYPE_F32, 2, sv, m->v), SNOW_OK);
-    ck_assert_int_eq(snow_grid_set_array(g, "surface/normals", SNOW_DTYPE_F32, 2, sv, m->n), SNOW_OK);
-    ck_assert_int_eq(snow_grid_set_array(g, "surface/triangles", SNOW_DTYPE_I32, 2, st, m->t), SNOW_OK);
-    ck_assert_int_eq(snow_grid_set_array(g, "surface/part", SNOW_DTYPE_I32, 1, sp, m->part), SNOW_OK);
-    ck_assert_int_eq(snow_grid_set_array(g, "surface/part_material", SNOW_DTYPE_U8, 1, sm, m->part_material),
-                     SNOW_OK);
+    ck_assert_msg(surface_store(g, m) == SNOW_OK, "%s", snow_last_error());
 }
 
 /* The garden test scene (voxel size 1, origin 0): ground 0..2, a box
  * 10..22 x 10..22 x 2..14 (a "roof" block) with snow on it, a cylinder
  * r 4.3 at (36, 16) up to z 16, snow 2 voxels deep on the ground; the
  * same objects as voxels and, with `triangles`, as a surface. */
-static snow_grid *garden(int triangles, test_mesh *m)
+static snow_grid *garden(int triangles, surface_mesh **mesh)
 {
     snow_grid *g = test_grid_new(48, 32, 28, 1.0);
     const double blo[3] = {10, 10, 2}, bhi[3] = {22, 22, 14};
@@ -170,11 +97,11 @@ static snow_grid *garden(int triangles, test_mesh *m)
                 g->material[snow_index(g, x, y, z)] = mat;
             }
     if (triangles) {
-        memset(m, 0, sizeof *m);
-        const double glo[3] = {0, 0, 0}, ghi[3] = {48, 32, 2};
-        mesh_box(m, glo, ghi, SNOW_GROUND);
-        mesh_box(m, blo, bhi, SNOW_OBJECT);
-        mesh_cylinder(m, 36, 16, 4.3, 2, 16, 48, SNOW_OBJECT);
+        surface_mesh *m = *mesh = test_mesh_new();
+        const double glo[3] = {0, 0, 0}, ghi[3] = {48, 32, 2}, base[3] = {36, 16, 2};
+        surface_box(m, glo, ghi, SNOW_GROUND);
+        surface_box(m, blo, bhi, SNOW_OBJECT);
+        surface_frustum(m, base, 4.3, 4.3, 14, 48, SNOW_OBJECT);
         mesh_store(g, m);
     }
     return g;
@@ -441,7 +368,6 @@ static double centre_radiance(snow_render_ctx *c, const double from[3], const do
  * the same cylinder is far off. */
 START_TEST(triangles_shade_a_cylinder_smoothly)
 {
-    static test_mesh m;
     double worst[2] = {0, 0};
     for (int tri = 0; tri < 2; ++tri) {
         snow_grid *g = test_grid_new(32, 32, 24, 1.0);
@@ -451,9 +377,10 @@ START_TEST(triangles_shade_a_cylinder_smoothly)
                     if ((x + 0.5 - 16) * (x + 0.5 - 16) + (y + 0.5 - 16) * (y + 0.5 - 16) < 49.0)
                         g->material[snow_index(g, x, y, z)] = SNOW_OBJECT;
         if (tri) {
-            memset(&m, 0, sizeof m);
-            mesh_cylinder(&m, 16, 16, 7, 2, 22, 96, SNOW_OBJECT);
-            mesh_store(g, &m);
+            surface_mesh *m = test_mesh_new();
+            const double base[3] = {16, 16, 2};
+            surface_frustum(m, base, 7, 7, 20, 96, SNOW_OBJECT);
+            mesh_store(g, m);
         }
         snow_render_def d = plain_def();
         d.sun_azimuth = 90.0;
@@ -488,16 +415,15 @@ END_TEST
  * voxel face in front of it. */
 START_TEST(triangles_under_snow_get_its_shadow_and_transmittance)
 {
-    static test_mesh m;
     snow_grid *g = test_grid_new(40, 40, 24, 1.0);
     for (int z = 0; z < 24; ++z)
         for (int y = 0; y < 40; ++y)
             for (int x = 0; x < 40; ++x)
                 g->material[snow_index(g, x, y, z)] = z < 12 ? SNOW_OBJECT : (z < 16 ? SNOW_SNOW : SNOW_AIR);
-    memset(&m, 0, sizeof m);
+    surface_mesh *m = test_mesh_new();
     const double lo[3] = {0, 0, 0}, hi[3] = {40, 40, 12};
-    mesh_box(&m, lo, hi, SNOW_OBJECT);
-    mesh_store(g, &m);
+    surface_box(m, lo, hi, SNOW_OBJECT);
+    mesh_store(g, m);
     snow_render_def d = plain_def();
     d.optical_depth = 0.1;
     d.albedo = 0.0;
@@ -529,7 +455,7 @@ END_TEST
  * same bytes for 1 and 2 threads. */
 START_TEST(triangles_cast_shadows_on_the_snow)
 {
-    static test_mesh m;
+    surface_mesh *m;
     snow_grid *g = garden(1, &m);
     snow_render_def d = plain_def();
     d.sun_azimuth = 270.0;
@@ -566,18 +492,18 @@ END_TEST
 
 START_TEST(bad_surface_arrays_fail_clearly)
 {
-    static test_mesh m;
+    surface_mesh *m;
     snow_grid *g = garden(1, &m);
-    m.t[5][1] = m.nv + 3;
-    mesh_store(g, &m);
+    m->t[5][1] = m->nv + 3;
+    mesh_store(g, m);
     snow_render_def d = plain_def();
     snow_render_ctx *c = NULL;
     ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_ERR_FORMAT);
     ck_assert_ptr_null(c);
     ck_assert_msg(strstr(snow_last_error(), "surface/triangles[5]") != NULL, "%s", snow_last_error());
-    m.t[5][1] = 0;
-    m.part_material[1] = SNOW_SNOW;
-    mesh_store(g, &m);
+    m->t[5][1] = 0;
+    m->part_material[1] = SNOW_SNOW;
+    mesh_store(g, m);
     ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_ERR_FORMAT);
     ck_assert_msg(strstr(snow_last_error(), "part_material[1]") != NULL, "%s", snow_last_error());
     snow_grid_drop_array(g, "surface/normals");
