@@ -11,7 +11,7 @@
 
 #include "check_suite.h"
 #include "render_internal.h"
-#include "bench/render/surface_shapes.h"
+#include "surface_shapes.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -59,7 +59,7 @@ static snow_grid *small_lantern(void)
     return g;
 }
 
-/* A hand-built tessellated surface (bench/render/surface_shapes.h) until
+/* A hand-built tessellated surface (tests/c/surface_shapes.h) until
  * the mesh stage writes the built-in scenes' own. */
 static surface_mesh *test_mesh_new(void)
 {

@@ -1,12 +1,12 @@
 /* Tessellated primitives written as a grid's surface arrays (the HELPERS
  * interface: surface/vertices, normals, triangles, part, part_material),
- * for the render tests and bench_triangles.c until the mesh stage
- * tessellates the built-in scenes itself. Header-only (static functions):
+ * for the render tests (hand-built surfaces of known shape, beside the
+ * voxels of the same shape). Header-only (static inline functions):
  * test and bench code, not library API. Counter-clockwise triangles seen
  * from outside; flat faces get their own vertices (creases), curved sides
  * smooth vertex normals. */
-#ifndef SNOW_BENCH_SURFACE_SHAPES_H
-#define SNOW_BENCH_SURFACE_SHAPES_H
+#ifndef SNOW_TEST_SURFACE_SHAPES_H
+#define SNOW_TEST_SURFACE_SHAPES_H
 
 #include <math.h>
 #include <stdint.h>
