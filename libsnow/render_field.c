@@ -251,6 +251,35 @@ double render_sigma_smooth(const snow_render_ctx *c, const double p[3])
     return factor > 0.0 ? c->def.optical_depth * smoothstep(BAND_LO, BAND_HI, b) * factor : 0.0;
 }
 
+/* Antiderivative over the blurred occupancy o of the band's shape
+ * smoothstep(LO, HI, o): 0 below the band, (HI - LO)(x^3 - x^4/2) in it
+ * (x = (o - LO)/(HI - LO)), (HI - LO)/2 + (o - HI) above. */
+static double band_antiderivative(double o)
+{
+    const double w = BAND_HI - BAND_LO;
+    if (o <= BAND_LO) return 0.0;
+    if (o >= BAND_HI) return 0.5 * w + (o - BAND_HI);
+    const double x = (o - BAND_LO) / w;
+    return w * x * x * x * (1.0 - 0.5 * x);
+}
+
+double render_depth_fraction(double oa, double ob, double r)
+{
+    if (!(r > 0.0)) return 0.0;
+    if (!(r < 1.0)) return 1.0;
+    if (oa <= BAND_LO && ob <= BAND_LO) return r;
+    /* Along the segment o is linear, so the integral of the band's shape
+     * is a difference of antiderivatives: exact, no quadrature. The bulk
+     * noise (a factor 1 +- 0.25 varying over 4 voxels) is left out of the
+     * weights: they stay exact for a noise-free face and convex always. */
+    const double d = ob - oa;
+    if (fabs(d) < 1e-9) return r;
+    const double g0 = band_antiderivative(oa);
+    const double whole = band_antiderivative(ob) - g0;
+    if (!(fabs(whole) > 1e-12)) return r;
+    return (band_antiderivative(oa + d * r) - g0) / whole;
+}
+
 /* Lattice values uniform in [-1, 1], four per Philox draw. */
 static void build_noise(snow_render_ctx *c)
 {

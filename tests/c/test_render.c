@@ -11,6 +11,7 @@
 
 #include "check_suite.h"
 #include "render_internal.h"
+#include "surface_shapes.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -55,6 +56,54 @@ static snow_grid *small_lantern(void)
     sd.snow_depth = 2;
     snow_grid *g = NULL;
     ck_assert_msg(snow_scene_build(&sd, &g) == SNOW_OK, "%s", snow_last_error());
+    return g;
+}
+
+/* A hand-built tessellated surface (tests/c/surface_shapes.h) until
+ * the mesh stage writes the built-in scenes' own. */
+static surface_mesh *test_mesh_new(void)
+{
+    static surface_mesh m;
+    surface_mesh_free(&m);
+    ck_assert_int_eq(surface_mesh_init(&m, 8192, 16384), 0);
+    return &m;
+}
+
+static void mesh_store(snow_grid *g, const surface_mesh *m)
+{
+    ck_assert_msg(surface_store(g, m) == SNOW_OK, "%s", snow_last_error());
+}
+
+/* The garden test scene (voxel size 1, origin 0): ground 0..2, a box
+ * 10..22 x 10..22 x 2..14 (a "roof" block) with snow on it, a cylinder
+ * r 4.3 at (36, 16) up to z 16, snow 2 voxels deep on the ground; the
+ * same objects as voxels and, with `triangles`, as a surface. */
+static snow_grid *garden(int triangles, surface_mesh **mesh)
+{
+    snow_grid *g = test_grid_new(48, 32, 28, 1.0);
+    const double blo[3] = {10, 10, 2}, bhi[3] = {22, 22, 14};
+    for (int z = 0; z < 28; ++z)
+        for (int y = 0; y < 32; ++y)
+            for (int x = 0; x < 48; ++x) {
+                double px = x + 0.5, py = y + 0.5, pz = z + 0.5;
+                uint8_t mat = SNOW_AIR;
+                int in_box = px > blo[0] && px < bhi[0] && py > blo[1] && py < bhi[1] && pz > blo[2] && pz < bhi[2];
+                int in_cyl = (px - 36) * (px - 36) + (py - 16) * (py - 16) < 4.3 * 4.3 && pz > 2 && pz < 16;
+                if (z < 2) mat = SNOW_GROUND;
+                else if (in_box || in_cyl) mat = SNOW_OBJECT;
+                else if (z < 4) mat = SNOW_SNOW;
+                else if (px > blo[0] - 1 && px < bhi[0] + 1 && py > blo[1] - 1 && py < bhi[1] + 1 && pz > bhi[2] && pz < bhi[2] + 3)
+                    mat = SNOW_SNOW; /* a cap on the block, overhanging by a voxel */
+                g->material[snow_index(g, x, y, z)] = mat;
+            }
+    if (triangles) {
+        surface_mesh *m = *mesh = test_mesh_new();
+        const double glo[3] = {0, 0, 0}, ghi[3] = {48, 32, 2}, base[3] = {36, 16, 2};
+        surface_box(m, glo, ghi, SNOW_GROUND);
+        surface_box(m, blo, bhi, SNOW_OBJECT);
+        surface_frustum(m, base, 4.3, 4.3, 14, 48, SNOW_OBJECT);
+        mesh_store(g, m);
+    }
     return g;
 }
 
@@ -126,6 +175,64 @@ static void check_slab(double sigma, int thickness, double g_phase, double step,
     double got = rad[3 * 4];   /* centre pixel, red */
     ck_assert_msg(fabs(got / expected - 1.0) < 0.02, "sigma %g x %d voxels: L = %g, closed form %g (%.2f%%)",
                   sigma, thickness, got, expected, 100.0 * (got / expected - 1.0));
+    snow_render_free(c);
+    snow_grid_free(g);
+}
+
+/* A homogeneous layer lit from any direction: snow where the coordinate
+ * along `axis` (0: a wall facing east, 2: a slab facing up) lies in
+ * [lo, lo + thickness); the camera looks straight at its face. Plane-
+ * parallel single scattering gives, for ANY density profile across the
+ * layer (the integrand is a total derivative of the two transmittances),
+ *   L = 2 w E p(cos) mu0 / (mu0 + mu) (1 - e^(-tau (1/mu0 + 1/mu)))
+ * with mu = 1 (view along the normal) and mu0 the sun's cosine to the
+ * normal. Gives L / closed form - 1 at draft and at final quality. */
+static void layer_error(int axis, int n, int lo, int thickness, double sigma, double azimuth, double elevation,
+                        double err[2])
+{
+    int dims[3] = {n, n, n};
+    dims[axis] = lo + thickness + 4;
+    snow_grid *g = test_grid_new(dims[0], dims[1], dims[2], 1.0);
+    for (int z = 0; z < dims[2]; ++z)
+        for (int y = 0; y < dims[1]; ++y)
+            for (int x = 0; x < dims[0]; ++x) {
+                const int v[3] = {x, y, z};
+                if (v[axis] >= lo && v[axis] < lo + thickness) g->material[snow_index(g, x, y, z)] = SNOW_SNOW;
+            }
+    snow_render_def d = plain_def();
+    d.optical_depth = sigma;
+    d.albedo = 0.9;
+    d.g = 0.25;
+    d.sun_azimuth = azimuth;
+    d.sun_elevation = elevation;
+    d.sky_directions = 1;
+    snow_render_ctx *c;
+    ck_assert_msg(snow_render_prepare(g, &d, &c) == SNOW_OK, "%s", snow_last_error());
+    /* Look at a point near the face away from the sun: the light reaching
+     * it has come the longest way through the layer, so the finite grid's
+     * side faces (sky beyond) matter least. */
+    for (int k = 0; k < 3; ++k) {
+        double s = k == axis ? 0.0 : c->sun_dir[k];
+        d.camera.position[k] = d.camera.look_at[k] =
+            fabs(s) > 1e-9 ? dims[k] / 2.0 - (s > 0 ? 1 : -1) * (dims[k] / 2.0 - 4) : dims[k] / 2.0;
+    }
+    d.camera.position[axis] = dims[axis] + 40.0;
+    d.camera.look_at[axis] = 0.0;
+    d.camera.fov = 2.0;
+    d.camera.width = d.camera.height = 3;
+    const double mu0 = c->sun_dir[axis], tau = sigma * thickness;
+    double view[3] = {0, 0, 0};
+    view[axis] = -1.0;
+    const double cos_theta = c->sun_dir[0] * view[0] + c->sun_dir[1] * view[1] + c->sun_dir[2] * view[2];
+    const double expected = 2.0 * d.albedo * render_phase_hg(d.g, cos_theta) * mu0 / (mu0 + 1.0) *
+                            (1.0 - exp(-tau * (1.0 / mu0 + 1.0)));
+    /* Step and spp act on the draw only: one prepared context serves both. */
+    for (int q = 0; q < 2; ++q) {
+        ck_assert_int_eq(snow_render_set_quality(&c->def, q ? SNOW_RENDER_FINAL : SNOW_RENDER_DRAFT), SNOW_OK);
+        float rad[3 * 3 * 3];
+        ck_assert_msg(snow_render_draw_radiance(c, &d.camera, rad) == SNOW_OK, "%s", snow_last_error());
+        err[q] = rad[3 * 4] / expected - 1.0;
+    }
     snow_render_free(c);
     snow_grid_free(g);
 }
@@ -203,6 +310,206 @@ START_TEST(slab_matches_single_scattering_closed_form)
     check_slab(3.0, 8, 0.25, 0.5, 1);
     check_slab(3.0, 8, 0.25, 0.25, 8);
     check_slab(1.0, 8, 0.85, 0.5, 1);
+}
+END_TEST
+
+/* Issue 12: the light sweep overestimated the sun's depth whenever its
+ * slice axis was not along the density gradient (-8 % at 30 degrees, -49 %
+ * at 5 on a slab; a wall lit from the east was wrong at 60). Every sun
+ * direction, both presets, a translucent and the default snow. */
+START_TEST(slab_matches_closed_form_for_every_sun)
+{
+    static const double elevations[] = {5, 10, 20, 40, 60, 90};
+    static const double azimuths[] = {0, 45, 120, 250};
+    static const double sigmas[] = {3.0, 1.0};
+    for (int k = 0; k < 2; ++k)
+        for (int e = 0; e < 6; ++e)
+            for (int a = 0; a < 4; ++a) {
+                double err[2];
+                layer_error(2, 32, 2, 6, sigmas[k], azimuths[a], elevations[e], err);
+                for (int q = 0; q < 2; ++q)
+                    ck_assert_msg(fabs(err[q]) < 0.01, "sigma %g, sun %g/%g, %s: %+.2f %% off the closed form",
+                                  sigmas[k], azimuths[a], elevations[e], q ? "final" : "draft", 100 * err[q]);
+            }
+}
+END_TEST
+
+START_TEST(wall_lit_from_the_east_matches_closed_form)
+{
+    static const double suns[][2] = {{90, 5}, {90, 30}, {90, 60}, {90, 80}, {60, 30}, {120, 60}};
+    static const double sigmas[] = {3.0, 1.0};
+    for (int k = 0; k < 2; ++k)
+        for (int s = 0; s < 6; ++s) {
+            double err[2];
+            layer_error(0, 32, 2, 6, sigmas[k], suns[s][0], suns[s][1], err);
+            for (int q = 0; q < 2; ++q)
+                ck_assert_msg(fabs(err[q]) < 0.01, "wall, sigma %g, sun %g/%g, %s: %+.2f %% off the closed form",
+                              sigmas[k], suns[s][0], suns[s][1], q ? "final" : "draft", 100 * err[q]);
+        }
+}
+END_TEST
+
+/* Radiance of the centre pixel of a 3x3 narrow view from `from` to `at`. */
+static double centre_radiance(snow_render_ctx *c, const double from[3], const double at[3])
+{
+    snow_render_camera cam;
+    memcpy(cam.position, from, sizeof cam.position);
+    memcpy(cam.look_at, at, sizeof cam.look_at);
+    cam.fov = 1.0;
+    cam.width = cam.height = 3;
+    float rad[27];
+    ck_assert_msg(snow_render_draw_radiance(c, &cam, rad) == SNOW_OK, "%s", snow_last_error());
+    return rad[12];
+}
+
+/* Issue 14: objects from their triangles. A smooth cylinder lit from the
+ * east and seen from the south: every pixel across it is Lambert with the
+ * true radial normal (analytic ray-cylinder hit); the voxel staircase of
+ * the same cylinder is far off. */
+START_TEST(triangles_shade_a_cylinder_smoothly)
+{
+    double worst[2] = {0, 0};
+    for (int tri = 0; tri < 2; ++tri) {
+        snow_grid *g = test_grid_new(32, 32, 24, 1.0);
+        for (int z = 2; z < 22; ++z)
+            for (int y = 0; y < 32; ++y)
+                for (int x = 0; x < 32; ++x)
+                    if ((x + 0.5 - 16) * (x + 0.5 - 16) + (y + 0.5 - 16) * (y + 0.5 - 16) < 49.0)
+                        g->material[snow_index(g, x, y, z)] = SNOW_OBJECT;
+        if (tri) {
+            surface_mesh *m = test_mesh_new();
+            const double base[3] = {16, 16, 2};
+            surface_frustum(m, base, 7, 7, 20, 96, SNOW_OBJECT);
+            mesh_store(g, m);
+        }
+        snow_render_def d = plain_def();
+        d.sun_azimuth = 90.0;
+        d.sun_elevation = 1.0;
+        d.sky_directions = 1;
+        snow_render_ctx *c;
+        ck_assert_msg(snow_render_prepare(g, &d, &c) == SNOW_OK, "%s", snow_last_error());
+        ck_assert(tri ? c->mesh != NULL : c->mesh == NULL);
+        /* Rays along +y at height 12, x across the lit half. */
+        for (double x = 16.2; x < 22.6; x += 0.4) {
+            const double from[3] = {x, -60.0, 12.0}, at[3] = {x, 16.0, 12.0};
+            double L = centre_radiance(c, from, at);
+            double yh = 16.0 - sqrt(49.0 - (x - 16.0) * (x - 16.0));
+            double n[3] = {(x - 16.0) / 7.0, (yh - 16.0) / 7.0, 0.0};
+            double expected = d.object_albedo[0] * (n[0] * c->sun_dir[0] + n[1] * c->sun_dir[1]);
+            worst[tri] = fmax(worst[tri], fabs(L - expected) / d.object_albedo[0]);
+        }
+        snow_render_free(c);
+        snow_grid_free(g);
+    }
+    /* 96 facets: the interpolated normal is within ~1e-3 of the radial one. */
+    ck_assert_msg(worst[1] < 0.01, "triangles: Lambert off by %g of the albedo", worst[1]);
+    ck_assert_msg(worst[0] > 0.05, "voxels were expected to be off (staircase), got %g", worst[0]);
+}
+END_TEST
+
+/* Snow on a block's flat top, black (albedo 0) so only the stone shows:
+ * the stone under it gets the sun through the snow's depth along the sun
+ * (tau / mu0) and is seen through the snow's depth along the view (tau):
+ * L = rho mu0 e^(-tau/mu0) e^(-tau), tau from the marcher's own density.
+ * Snow sits on the top face: no gap (tau is the whole layer's) and no
+ * voxel face in front of it. */
+START_TEST(triangles_under_snow_get_its_shadow_and_transmittance)
+{
+    snow_grid *g = test_grid_new(40, 40, 24, 1.0);
+    for (int z = 0; z < 24; ++z)
+        for (int y = 0; y < 40; ++y)
+            for (int x = 0; x < 40; ++x)
+                g->material[snow_index(g, x, y, z)] = z < 12 ? SNOW_OBJECT : (z < 16 ? SNOW_SNOW : SNOW_AIR);
+    surface_mesh *m = test_mesh_new();
+    const double lo[3] = {0, 0, 0}, hi[3] = {40, 40, 12};
+    surface_box(m, lo, hi, SNOW_OBJECT);
+    mesh_store(g, m);
+    snow_render_def d = plain_def();
+    d.optical_depth = 0.1;
+    d.albedo = 0.0;
+    d.sky_directions = 1;
+    d.step = 0.05;
+    d.sun_azimuth = 250.0;
+    const double elevations[] = {60.0, 20.0};
+    for (int e = 0; e < 2; ++e) {
+        d.sun_elevation = elevations[e];
+        snow_render_ctx *c;
+        ck_assert_msg(snow_render_prepare(g, &d, &c) == SNOW_OK, "%s", snow_last_error());
+        double tau = 0.0;
+        for (double z = 12.0 + 0.5e-3; z < 24.0; z += 1e-3) tau += render_sigma_smooth(c, (double[3]){26.0, 24.0, z}) * 1e-3;
+        ck_assert_msg(tau > 0.3 && tau < 0.45, "the layer's depth %g", tau);
+        const double mu0 = sin(elevations[e] * PI / 180.0);
+        const double expected = d.object_albedo[0] * mu0 * exp(-tau / mu0) * exp(-tau);
+        const double L = centre_radiance(c, (double[3]){26.0, 24.0, 60.0}, (double[3]){26.0, 24.0, 0.0});
+        ck_assert_msg(fabs(L / expected - 1.0) < 0.01, "sun %g up: L %g, expected %g (%+.2f %%)", elevations[e], L,
+                      expected, 100 * (L / expected - 1.0));
+        snow_render_free(c);
+    }
+    snow_grid_free(g);
+}
+END_TEST
+
+/* A block on the ground under a low western sun: the triangles' shadow
+ * falls on the snow east of it (the sun visibility is 0 there and 1 to the
+ * west), the snow there is darker than in the sun, and the picture is the
+ * same bytes for 1 and 2 threads. */
+START_TEST(triangles_cast_shadows_on_the_snow)
+{
+    surface_mesh *m;
+    snow_grid *g = garden(1, &m);
+    snow_render_def d = plain_def();
+    d.sun_azimuth = 270.0;
+    d.sun_elevation = 30.0;
+    d.sky_directions = 4;
+    snow_render_ctx *c;
+    ck_assert_msg(snow_render_prepare(g, &d, &c) == SNOW_OK, "%s", snow_last_error());
+    /* The block spans x 10..22, y 10..22, z 2..14 (cap to 17): its shadow
+     * reaches ~ 14 / tan 30 = 24 voxels east along the snow at z 3. */
+    ck_assert_float_eq_tol(c->sun_vis[render_index(c, 26, 16, 3)], 0.0, 1e-6);
+    ck_assert_float_eq_tol(c->sun_vis[render_index(c, 6, 16, 3)], 1.0, 1e-6);
+    ck_assert_float_eq_tol(c->sun_vis[render_index(c, 26, 4, 3)], 1.0, 1e-6);
+    const double shade = centre_radiance(c, (double[3]){26.5, 16.5, 60}, (double[3]){26.5, 16.5, 0});
+    const double sun = centre_radiance(c, (double[3]){26.5, 4.5, 60}, (double[3]){26.5, 4.5, 0});
+    ck_assert_msg(shade < 0.2 * sun, "shadow %g vs sun %g", shade, sun);
+    snow_render_free(c);
+    uint8_t *img[2];
+    for (int t = 0; t < 2; ++t) {
+        snow_render_def q = snow_render_def_default();
+        ck_assert_int_eq(snow_render_view(g, SNOW_RENDER_VIEW_ISO, &q), SNOW_OK);
+        q.camera.width = 48;
+        q.camera.height = 32;
+        q.spp = 2;
+        q.threads = t + 1;
+        img[t] = malloc(48 * 32 * 3);
+        ck_assert_msg(snow_render_image(g, &q, img[t]) == SNOW_OK, "%s", snow_last_error());
+    }
+    ck_assert(memcmp(img[0], img[1], 48 * 32 * 3) == 0);
+    free(img[0]);
+    free(img[1]);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(bad_surface_arrays_fail_clearly)
+{
+    surface_mesh *m;
+    snow_grid *g = garden(1, &m);
+    m->t[5][1] = m->nv + 3;
+    mesh_store(g, m);
+    snow_render_def d = plain_def();
+    snow_render_ctx *c = NULL;
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_ERR_FORMAT);
+    ck_assert_ptr_null(c);
+    ck_assert_msg(strstr(snow_last_error(), "surface/triangles[5]") != NULL, "%s", snow_last_error());
+    m->t[5][1] = 0;
+    m->part_material[1] = SNOW_SNOW;
+    mesh_store(g, m);
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_ERR_FORMAT);
+    ck_assert_msg(strstr(snow_last_error(), "part_material[1]") != NULL, "%s", snow_last_error());
+    snow_grid_drop_array(g, "surface/normals");
+    ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_ERR_FORMAT);
+    ck_assert_msg(strstr(snow_last_error(), "surface/normals") != NULL, "%s", snow_last_error());
+    snow_grid_free(g);
 }
 END_TEST
 
@@ -513,6 +820,12 @@ Suite *make_suite(void)
     tcase_set_timeout(t, 120);
     tcase_add_test(t, empty_scene_is_background);
     tcase_add_test(t, slab_matches_single_scattering_closed_form);
+    tcase_add_test(t, slab_matches_closed_form_for_every_sun);
+    tcase_add_test(t, wall_lit_from_the_east_matches_closed_form);
+    tcase_add_test(t, triangles_shade_a_cylinder_smoothly);
+    tcase_add_test(t, triangles_under_snow_get_its_shadow_and_transmittance);
+    tcase_add_test(t, triangles_cast_shadows_on_the_snow);
+    tcase_add_test(t, bad_surface_arrays_fail_clearly);
     tcase_add_test(t, light_volume_transmittance_is_exp_minus_tau);
     tcase_add_test(t, light_sweep_is_mirror_symmetric);
     tcase_add_test(t, view_transmittance_is_exp_minus_tau);
