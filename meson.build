@@ -42,4 +42,6 @@ summary({
   'python bindings': get_option('python'),
   'tests': get_option('tests'),
   'sanitizers': get_option('b_sanitize'),
+  'OpenVDB export': have_openvdb,
+  'meshoptimizer decimation': meshopt_dep.found(),
 }, section: 'libsnow')

@@ -6,4 +6,5 @@ install_headers(
   'snow/melt.h',
   'snow/render.h',
   'snow/flake.h',
+  'snow/snowout.h',
   subdir: 'snow')

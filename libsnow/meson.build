@@ -14,14 +14,41 @@ libsnow_sources = files(
   'fall_def.c', 'fall_field.c', 'fall_flakes.c', 'fall_sim.c',
   'render.c', 'render_camera.c', 'render_field.c', 'render_light.c', 'render_march.c', 'render_png.c',
   'flake_def.c', 'flake_dir.c', 'flake_model.c', 'flake_register.c', 'flake_sample.c', 'flake_impostor.c', 'flake_texel.c', 'flake_render.c', 'flake_depth.c', 'flake_grid.c',
+  'export_def.c', 'export_file.c', 'export_mesh.c', 'export_write.c', 'export_height.c', 'export.c',
 )
 
 libsnow_deps = [openmp_dep, hdf5_dep, m_dep, dependency('libpng')]
+libsnow_args = ['-DSNOW_BUILDING_LIBRARY']
+
+# Optional exporters (docs/export.md): meshoptimizer for --faces, and the
+# one C++ unit, OpenVDB for .vdb (C++17).
+meshopt_dep = cc.find_library('meshoptimizer', required: get_option('meshoptimizer'),
+  has_headers: ['meshoptimizer.h'])
+if meshopt_dep.found()
+  libsnow_deps += meshopt_dep
+  libsnow_args += '-DSNOW_HAVE_MESHOPTIMIZER'
+endif
+have_openvdb = false
+if not get_option('openvdb').disabled() and add_languages('cpp', required: get_option('openvdb'), native: false)
+  cxx = meson.get_compiler('cpp')
+  openvdb_lib = cxx.find_library('openvdb', required: get_option('openvdb'),
+    has_headers: ['openvdb/openvdb.h'], header_args: ['-std=c++17'])
+  tbb_dep = dependency('tbb', required: get_option('openvdb'))
+  imath_dep = dependency('Imath', required: get_option('openvdb'))
+  if openvdb_lib.found() and tbb_dep.found() and imath_dep.found()
+    have_openvdb = true
+    libsnow_sources += files('export_vdb.cpp')
+    libsnow_deps += [openvdb_lib, tbb_dep, imath_dep]
+    libsnow_args += '-DSNOW_HAVE_OPENVDB'
+  endif
+endif
 
 libsnow_lib = shared_library('snow', libsnow_sources,
   include_directories: [public_inc, config_inc, include_directories('../data')],
   dependencies: libsnow_deps,
-  c_args: ['-DSNOW_BUILDING_LIBRARY'],
+  c_args: libsnow_args,
+  cpp_args: libsnow_args + ['-Wno-pedantic'],
+  override_options: ['cpp_std=c++17'],
   gnu_symbol_visibility: 'hidden',
   version: meson.project_version(),
   install: true)
@@ -33,7 +60,9 @@ libsnow_dep = declare_dependency(link_with: libsnow_lib, include_directories: pu
 libsnow_internal_lib = static_library('snow_internal', libsnow_sources,
   include_directories: [public_inc, config_inc, include_directories('../data')],
   dependencies: libsnow_deps,
-  c_args: ['-DSNOW_BUILDING_LIBRARY'],
+  c_args: libsnow_args,
+  cpp_args: libsnow_args + ['-Wno-pedantic'],
+  override_options: ['cpp_std=c++17'],
   install: false)
 libsnow_internal_dep = declare_dependency(link_with: libsnow_internal_lib,
   include_directories: [public_inc, config_inc, include_directories('.')],

@@ -332,23 +332,45 @@ static void build_block_free(snow_render_ctx *c)
     }
 }
 
-snow_status render_build_field(snow_render_ctx *c, const snow_grid *grid, int threads)
+/* The 0/1 indicators before the blur: snow (with the opaque voxels touching
+ * it if `contact`) into occ, opaque voxels into solid; either may be NULL. */
+static void fill_indicators(const snow_render_ctx *c, int contact, float *occ, float *solid, int threads)
 {
-    const size_t n = (size_t)c->count;
-    memcpy(c->material, snow_grid_material_const(grid), n);
-    float *occ = malloc(n * sizeof(float));
-    SNOW_RETURN_IF(occ == NULL, SNOW_ERR_NOMEM, "render: out of memory for the density field");
 #pragma omp parallel for schedule(static) num_threads(threads)
     for (int z = 0; z < c->nz; ++z)
         for (int y = 0; y < c->ny; ++y)
             for (int x = 0; x < c->nx; ++x) {
                 size_t i = render_index(c, x, y, z);
                 uint8_t m = c->material[i];
-                occ[i] = (m == SNOW_SNOW || (is_opaque(m) && touches_snow(c, x, y, z))) ? 1.0f : 0.0f;
-                c->solid[i] = is_opaque(m) ? 1.0f : 0.0f;
+                if (occ) occ[i] = (m == SNOW_SNOW || (contact && is_opaque(m) && touches_snow(c, x, y, z))) ? 1.0f : 0.0f;
+                if (solid) solid[i] = is_opaque(m) ? 1.0f : 0.0f;
             }
-    /* Variance 1/2 per pass: sigma^2 = passes / 2. */
-    snow_status rc = blur(c, occ, (int)lround(2.0 * c->def.smoothing * c->def.smoothing), threads);
+}
+
+/* Variance 1/2 per pass: sigma^2 = passes / 2. */
+static int smoothing_passes(double sigma) { return (int)lround(2.0 * sigma * sigma); }
+
+snow_status render_blurred_indicator(const snow_grid *grid, render_indicator what, double smoothing, int threads,
+                                     float *out)
+{
+    snow_render_ctx c;
+    memset(&c, 0, sizeof c);
+    snow_grid_shape(grid, &c.nx, &c.ny, &c.nz);
+    /* Only read: fill_indicators and blur never write the materials. */
+    c.material = (uint8_t *)snow_grid_material_const(grid);
+    fill_indicators(&c, what == RENDER_SNOW_AND_CONTACT, what == RENDER_SOLID ? NULL : out,
+                    what == RENDER_SOLID ? out : NULL, threads);
+    return blur(&c, out, what == RENDER_SOLID ? 2 : smoothing_passes(smoothing), threads);
+}
+
+snow_status render_build_field(snow_render_ctx *c, const snow_grid *grid, int threads)
+{
+    const size_t n = (size_t)c->count;
+    memcpy(c->material, snow_grid_material_const(grid), n);
+    float *occ = malloc(n * sizeof(float));
+    SNOW_RETURN_IF(occ == NULL, SNOW_ERR_NOMEM, "render: out of memory for the density field");
+    fill_indicators(c, 1, occ, c->solid, threads);
+    snow_status rc = blur(c, occ, smoothing_passes(c->def.smoothing), threads);
     /* Object normals: sigma 1 whatever the snow's band. */
     if (rc == SNOW_OK) rc = blur(c, c->solid, 2, threads);
     if (rc != SNOW_OK) {

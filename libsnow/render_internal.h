@@ -79,6 +79,13 @@ static inline size_t render_index(const snow_render_ctx *c, int x, int y, int z)
 /* render_field.c: density field, noise, empty-space blocks, solid field. */
 snow_status render_build_field(snow_render_ctx *c, const snow_grid *grid, int threads);
 double render_noise(const float *lattice, double x, double y, double z);
+/* The blurred indicators behind the density (and behind the exported snow
+ * mesh and volume): snow only; snow with the opaque voxels touching it (what
+ * the renderer's density uses); or the opaque voxels (2 passes, sigma 1).
+ * `out` holds nx*ny*nz floats [z][y][x]. */
+typedef enum render_indicator { RENDER_SNOW, RENDER_SNOW_AND_CONTACT, RENDER_SOLID } render_indicator;
+snow_status render_blurred_indicator(const snow_grid *grid, render_indicator what, double smoothing, int threads,
+                                     float *out);
 /* Density rho in [0, ~2] at voxel-frame point p (0 outside the grid). */
 double render_density(const snow_render_ctx *c, const double p[3]);
 /* Extinction per voxel length at p without the grain (whose mean is 0):

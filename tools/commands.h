@@ -8,5 +8,6 @@ int cmd_accumulate(int argc, char **argv);
 int cmd_fall(int argc, char **argv);
 int cmd_render(int argc, char **argv);
 int cmd_melt(int argc, char **argv);
+int cmd_export(int argc, char **argv);
 
 #endif

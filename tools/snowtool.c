@@ -17,6 +17,7 @@ static const struct {
     {"fall", cmd_fall, "let snow fall through vortex wind: snowtool fall IN.h5 OUT.h5"},
     {"melt", cmd_melt, "melt the snow under sun, sky and warm objects: snowtool melt IN.h5 OUT.h5"},
     {"render", cmd_render, "render the snow cover to a PNG: snowtool render IN.h5 OUT.png"},
+    {"export", cmd_export, "snow to a mesh, VDB or height map: snowtool export IN.h5 OUT.ply"},
 };
 
 enum { COMMAND_COUNT = sizeof commands / sizeof commands[0] };

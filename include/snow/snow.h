@@ -15,5 +15,6 @@
 #include "snow/melt.h"
 #include "snow/render.h"
 #include "snow/flake.h"
+#include "snow/snowout.h"
 
 #endif
