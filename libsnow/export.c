@@ -44,6 +44,21 @@ static snow_status blurred(const snow_grid *grid, const snow_export_def *def, re
     return SNOW_OK;
 }
 
+/* The renderer's snow field: the blurred occupancy of snow and the opaque
+ * voxels touching it, cut to 0 in the opaque voxels (where the renderer's
+ * extinction is 0 too). The level set then meets an object's or the
+ * ground's voxel faces where the snow lies on them, and runs flat up to a
+ * wall as the rendered surface does. */
+static snow_status snow_field(const snow_grid *grid, const snow_export_def *def, float **out)
+{
+    SNOW_FORWARD(blurred(grid, def, RENDER_SNOW_AND_CONTACT, out));
+    const uint8_t *m = snow_grid_material_const(grid);
+    const size_t n = (size_t)snow_grid_voxel_count(grid);
+    for (size_t i = 0; i < n; ++i)
+        if (m[i] == SNOW_OBJECT || m[i] == SNOW_GROUND) (*out)[i] = 0.0f;
+    return SNOW_OK;
+}
+
 int snow_export_has_decimation(void)
 {
 #ifdef SNOW_HAVE_MESHOPTIMIZER
@@ -124,10 +139,10 @@ snow_status snow_mesh_snow(const snow_grid *grid, const snow_export_def *def, sn
     memset(out, 0, sizeof *out);
     SNOW_FORWARD(check_grid(grid, def));
     float *field;
-    SNOW_FORWARD(blurred(grid, def, RENDER_SNOW, &field));
+    SNOW_FORWARD(snow_field(grid, def, &field));
     const float *temperature = def->attributes ? snow_grid_temperature_const(grid) : NULL;
     const uint32_t *deposit = def->attributes ? snow_grid_deposit_step_const(grid) : NULL;
-    snow_status rc = export_level_set(grid, field, ISO, temperature, deposit, out);
+    snow_status rc = export_level_set(grid, field, ISO, 1, temperature, deposit, out);
     free(field);
     if (rc == SNOW_OK) rc = export_decimate(out, def->faces);
     if (rc != SNOW_OK) snow_mesh_free(out);
@@ -183,7 +198,7 @@ snow_status snow_mesh_objects(const snow_grid *grid, const snow_export_def *def,
     if (surface_arrays(grid, out, &rc)) return rc;
     float *field;
     SNOW_FORWARD(blurred(grid, def, RENDER_SOLID, &field));
-    rc = export_level_set(grid, field, ISO, NULL, NULL, out);
+    rc = export_level_set(grid, field, ISO, 0, NULL, NULL, out);
     free(field);
     return rc;
 }
@@ -212,7 +227,7 @@ static snow_status export_vdb(const snow_grid *grid, const char *path, const sno
     SNOW_RETURN_IF(!snow_export_has_vdb(), SNOW_ERR_ARGUMENT,
                    "export: '%s': this libsnow was built without OpenVDB, so it cannot write .vdb files", path);
     float *field;
-    SNOW_FORWARD(blurred(grid, def, RENDER_SNOW, &field));
+    SNOW_FORWARD(snow_field(grid, def, &field));
     /* The renderer's density at the voxel centres: the band's smoothstep. */
     const size_t n = (size_t)snow_grid_voxel_count(grid);
     for (size_t i = 0; i < n; ++i) {

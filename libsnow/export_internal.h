@@ -16,10 +16,12 @@ snow_export_up export_up(const snow_export_def *def, snow_export_format format);
 /* ---- export_mesh.c ---- */
 /* The iso-level set of a [nz][ny][nx] field sampled at the voxel centres,
  * closed at the grid box (0 beyond it), outward = toward values <= iso.
- * temperature / deposit may be NULL; they fill mesh->temperature / age from
- * the voxel at each vertex's inner end. */
-snow_status export_level_set(const snow_grid *grid, const float *field, double iso, const float *temperature,
-                             const uint32_t *deposit, snow_mesh *mesh);
+ * With `walls`, the field must be 0 in the opaque voxels, and the surface
+ * meets them (and the box) at their faces. temperature / deposit may be
+ * NULL; they fill mesh->temperature / age from the voxel at each vertex's
+ * inner end. */
+snow_status export_level_set(const snow_grid *grid, const float *field, double iso, int walls,
+                             const float *temperature, const uint32_t *deposit, snow_mesh *mesh);
 /* Keeps at most `faces` triangles (meshoptimizer), then drops unused vertices. */
 snow_status export_decimate(snow_mesh *mesh, int64_t faces);
 /* Rotates a mesh in place to y up: (x, y, z) -> (x, z, -y). */

@@ -29,6 +29,7 @@ typedef struct mesher {
     const float *field;
     double iso;
     double d, origin[3];
+    const uint8_t *material;   /* opaque voxels are hard walls, or NULL */
     const float *temperature;
     const uint32_t *deposit;
     int64_t step;
@@ -47,6 +48,15 @@ static double value(const mesher *m, int i, int j, int k)
 {
     if (i < 0 || j < 0 || k < 0 || i >= m->nx || j >= m->ny || k >= m->nz) return 0.0;
     return (double)m->field[((size_t)k * (size_t)m->ny + (size_t)j) * (size_t)m->nx + (size_t)i];
+}
+
+/* A hard lattice point: beyond the grid, or an opaque voxel when walls are on. */
+static int hard(const mesher *m, const int p[3])
+{
+    if (p[0] < 0 || p[1] < 0 || p[2] < 0 || p[0] >= m->nx || p[1] >= m->ny || p[2] >= m->nz) return 1;
+    if (m->material == NULL) return 0;
+    uint8_t c = m->material[((size_t)p[2] * (size_t)m->ny + (size_t)p[1]) * (size_t)m->nx + (size_t)p[0]];
+    return c == SNOW_OBJECT || c == SNOW_GROUND;
 }
 
 /* Central-difference gradient at a lattice point, per voxel. */
@@ -91,6 +101,10 @@ static int32_t make_vertex(mesher *m, const int a[3], const int b[3])
     double va = value(m, a[0], a[1], a[2]), vb = value(m, b[0], b[1], b[2]);
     double t = (m->iso - va) / (vb - va);
     t = t < T_MIN ? T_MIN : (t > 1.0 - T_MIN ? 1.0 - T_MIN : t);
+    /* Against a wall (an object, the ground or the grid's box) the surface
+     * is the wall's face, the edge's midpoint, whatever the blur left in the
+     * last voxel: the snow lies on the wall, and the box cuts it square. */
+    if (hard(m, a) || hard(m, b)) t = 0.5;
     double ga[3], gb[3], g[3], len = 0.0;
     gradient(m, a[0], a[1], a[2], ga);
     gradient(m, b[0], b[1], b[2], gb);
@@ -277,8 +291,8 @@ static void fill_flat_normals(mesher *m)
     free(acc);
 }
 
-snow_status export_level_set(const snow_grid *grid, const float *field, double iso, const float *temperature,
-                             const uint32_t *deposit, snow_mesh *mesh)
+snow_status export_level_set(const snow_grid *grid, const float *field, double iso, int walls,
+                             const float *temperature, const uint32_t *deposit, snow_mesh *mesh)
 {
     memset(mesh, 0, sizeof *mesh);
     mesher m;
@@ -288,6 +302,7 @@ snow_status export_level_set(const snow_grid *grid, const float *field, double i
     m.iso = iso;
     m.d = snow_grid_voxel_size(grid);
     snow_grid_origin(grid, m.origin);
+    m.material = walls ? snow_grid_material_const(grid) : NULL;
     m.temperature = temperature;
     m.deposit = deposit;
     m.step = snow_grid_step(grid);

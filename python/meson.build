@@ -9,7 +9,8 @@ ffi_headers = files(
   '../include/snow/melt.h',
   '../include/snow/accumulate.h',
   '../include/snow/fall.h',
-  '../include/snow/flake.h')
+  '../include/snow/flake.h',
+  '../include/snow/snowout.h')
 
 ffi_c = custom_target('libsnow_ffi_c',
   input: ['build_ffi.py'] + ffi_headers,
@@ -34,4 +35,5 @@ py.install_sources(
   'libsnow/fall_gif.py',
   'libsnow/render.py',
   'libsnow/flake.py',
+  'libsnow/export.py',
   subdir: 'libsnow')

@@ -15,6 +15,7 @@ from .fall import FallResult, Snowfall, fall, fall_animation, fall_preset
 from .melt import melt
 from .render import render, render_image, render_montage
 from .flake import Texel, render_flakes, render_scene_flakes
+from .export import export, height_map, object_mesh, snow_mesh
 
 __version__ = _ffi.string(_lib.snow_version()).decode()
 
@@ -32,6 +33,7 @@ __all__ = [
     "fall", "fall_animation", "fall_preset", "Snowfall", "FallResult",
     "render", "render_image", "render_montage",
     "Texel", "render_flakes", "render_scene_flakes",
+    "export", "snow_mesh", "object_mesh", "height_map",
     "SnowError", "SnowValueError", "SnowFormatError", "SnowLimitError", "SnowUnstableError",
     "SnowIOError", "SnowMemoryError", "SnowStateError", "SnowInternalError",
 ]
