@@ -104,7 +104,8 @@ static int32_t make_vertex(mesher *m, const int a[3], const int b[3])
     /* Against a wall (an object, the ground or the grid's box) the surface
      * is the wall's face, the edge's midpoint, whatever the blur left in the
      * last voxel: the snow lies on the wall, and the box cuts it square. */
-    if (hard(m, a) || hard(m, b)) t = 0.5;
+    int walled = hard(m, a) || hard(m, b);
+    if (walled) t = 0.5;
     double ga[3], gb[3], g[3], len = 0.0;
     gradient(m, a[0], a[1], a[2], ga);
     gradient(m, b[0], b[1], b[2], gb);
@@ -115,9 +116,10 @@ static int32_t make_vertex(mesher *m, const int a[3], const int b[3])
         len += g[c] * g[c];
     }
     len = sqrt(len);
-    /* Outward is down the field; a flat gradient gets its normal from the
-     * faces afterwards (marked by 0). */
-    for (int c = 0; c < 3; ++c) m->n[3 * m->nv + c] = len > 0.0 ? (float)(-g[c] / len) : 0.0f;
+    /* Outward is down the field. A flat gradient, and a vertex on a wall
+     * (where the cut is sharp and the blurred gradient is not), get their
+     * normal from the faces afterwards (marked by 0). */
+    for (int c = 0; c < 3; ++c) m->n[3 * m->nv + c] = len > 0.0 && !walled ? (float)(-g[c] / len) : 0.0f;
     const int *in = va > m->iso ? a : b;
     size_t at = ((size_t)in[2] * (size_t)m->ny + (size_t)in[1]) * (size_t)m->nx + (size_t)in[0];
     if (m->temperature) m->temp[m->nv] = m->temperature[at];
@@ -259,7 +261,7 @@ static const int KUHN[6][4] = {
     {0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7}, {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7},
 };
 
-/* Normals the gradient left at 0: the area-weighted normal of their faces. */
+/* Normals left at 0: the area-weighted normal of their faces. */
 static void fill_flat_normals(mesher *m)
 {
     int any = 0;
