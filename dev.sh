@@ -4,6 +4,7 @@
 #
 #   ./dev.sh main   set up, build, run the main job on a built-in scene -> out/
 #   ./dev.sh test   set up, build, run every test (C, sanitizers, Python)
+#   ./dev.sh blender  the Blender import-and-render check of the exports alone
 set -euo pipefail
 cd "$(dirname "$0")"
 root=$PWD
@@ -11,7 +12,10 @@ venv=$root/.venv
 
 log() { [ -n "${SNOW_QUIET:-}" ] || echo "== $*" >&2; }
 
-debian_packages=(build-essential pkg-config libhdf5-dev libpng-dev check python3-venv)
+debian_packages=(build-essential pkg-config libhdf5-dev libpng-dev check python3-venv
+  # export (docs/export.md): decimation, OpenVDB (C++, needs Boost headers), and Blender
+  # with numpy for its glTF importer, the client the export tests render with.
+  g++ libmeshoptimizer-dev libopenvdb-dev libboost-dev blender python3-numpy)
 
 setup_system() {
   local missing=()
@@ -109,9 +113,16 @@ run_tests() {
   "$venv/bin/python" -m pytest -q tests/python
 }
 
+# Blender importing and rendering the exports alone (also part of `test`).
+blender_check() {
+  setup
+  "$venv/bin/python" -m pytest -q tests/python/test_export_blender.py
+}
+
 case "${1:-}" in
   main) main_job ;;
   test) run_tests ;;
+  blender) blender_check ;;
   setup) setup ;;
-  *) echo "usage: ./dev.sh main|test|setup" >&2; exit 2 ;;
+  *) echo "usage: ./dev.sh main|test|setup|blender" >&2; exit 2 ;;
 esac
