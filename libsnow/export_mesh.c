@@ -318,9 +318,32 @@ snow_status export_level_set(const snow_grid *grid, const float *field, double i
     }
     memset(m.edge[0], 0xff, m.layer_points * 7 * sizeof(int32_t));
     memset(m.edge[1], 0xff, m.layer_points * 7 * sizeof(int32_t));
+    /* Inside samples per x row: a cube row whose four sample rows are all
+     * empty has nothing to cut, and one whose rows are all full is cut only
+     * at its two ends (the padding). Most rows of a scene are air. */
+    int *row = malloc((size_t)m.ny * (size_t)m.nz * sizeof(int));
+    if (row == NULL) {
+        free(m.edge[0]);
+        free(m.edge[1]);
+        return snow_fail(SNOW_ERR_NOMEM, "export: out of memory for the mesher's row counts");
+    }
+    for (size_t r = 0; r < (size_t)m.ny * (size_t)m.nz; ++r) {
+        int c = 0;
+        for (int i = 0; i < m.nx; ++i) c += field[r * (size_t)m.nx + (size_t)i] > iso;
+        row[r] = c;
+    }
     for (int k = -1; k < m.nz && !m.failed; ++k) {
-        for (int j = -1; j < m.ny; ++j)
+        for (int j = -1; j < m.ny; ++j) {
+            int lo = 0, full = 1;
+            for (int c = 0; c < 4; ++c) {
+                int jj = j + (c & 1), kk = k + (c >> 1);
+                int r = jj < 0 || kk < 0 || jj >= m.ny || kk >= m.nz ? 0 : row[(size_t)kk * (size_t)m.ny + (size_t)jj];
+                lo |= r;
+                full &= r == m.nx;
+            }
+            if (lo == 0) continue;
             for (int i = -1; i < m.nx; ++i) {
+                if (full && i == 0) i = m.nx - 1;
                 int in[8], count = 0;
                 for (int c = 0; c < 8; ++c) {
                     in[c] = value(&m, i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1)) > iso;
@@ -332,12 +355,14 @@ snow_status export_level_set(const snow_grid *grid, const float *field, double i
                     tetrahedron(&m, i, j, k, KUHN[t], tin);
                 }
             }
+        }
         /* The high point layer becomes the low one of the next cube layer. */
         int32_t *s = m.edge[0];
         m.edge[0] = m.edge[1];
         m.edge[1] = s;
         memset(m.edge[1], 0xff, m.layer_points * 7 * sizeof(int32_t));
     }
+    free(row);
     free(m.edge[0]);
     free(m.edge[1]);
     if (!m.failed) fill_flat_normals(&m);

@@ -25,10 +25,13 @@ static void put_f32(unsigned char *p, float f)
 
 static int write_f32s(FILE *f, const float *v, size_t n)
 {
-    unsigned char b[4];
-    for (size_t i = 0; i < n; ++i) {
-        put_f32(b, v[i]);
-        if (fwrite(b, 1, 4, f) != 4) return 0;
+    unsigned char b[4 * 64];
+    while (n > 0) {
+        size_t k = n < 64 ? n : 64;
+        for (size_t i = 0; i < k; ++i) put_f32(b + 4 * i, v[i]);
+        if (fwrite(b, 4, k, f) != k) return 0;
+        v += k;
+        n -= k;
     }
     return 1;
 }
@@ -278,8 +281,7 @@ static int write_glb(FILE *f, const snow_mesh *meshes, const char *const *names,
     ok = ok && write_u32(f, (uint32_t)offset) && fwrite("BIN\0", 1, 4, f) == 4;
     for (int v = 0; ok && v < nviews; ++v) {
         /* float and uint32 views: 4-byte words, little-endian on the way out. */
-        const uint32_t *w = views[v].data;
-        for (size_t i = 0; ok && i < views[v].bytes / 4; ++i) ok = write_u32(f, w[i]);
+        ok = write_f32s(f, views[v].data, views[v].bytes / 4);
     }
     return ok;
 }
