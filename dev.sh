@@ -85,6 +85,10 @@ main_job() {
   log "accumulation (SPEC 4): 200k virtual snow particles on the lantern"
   "$tool" accumulate out/lantern_fall.h5 out/lantern_acc.h5 --tc -10 --tg 2 --particles 200000 --seed 1
   "$venv/bin/python" -m libsnow.preview out/lantern_acc.h5 out/lantern_acc.png --elevation 20
+  log "export (docs/export.md): the accumulated snow and the lantern as glTF, the snow as VDB and a height map"
+  "$tool" export out/lantern_acc.h5 out/lantern_snow.glb --objects --faces 20000
+  "$tool" export out/lantern_acc.h5 out/lantern_snow.vdb
+  "$tool" export out/lantern_acc.h5 out/lantern_depth.png
   log "melt (SPEC 5): the sun preset (thesis Table 1) on the accumulated lantern, 81 steps"
   "$tool" melt out/lantern_acc.h5 out/lantern_melt.h5 --preset sun --frames out/melt_frames
   log "render (SPEC 7): the snow cover before and after the melt, and the melt sequence"
