@@ -15,7 +15,7 @@ log() { [ -n "${SNOW_QUIET:-}" ] || echo "== $*" >&2; }
 debian_packages=(build-essential pkg-config libhdf5-dev libpng-dev check python3-venv
   # export (docs/export.md): decimation, OpenVDB (C++, needs Boost headers), and Blender
   # with numpy for its glTF importer, the client the export tests render with.
-  g++ libmeshoptimizer-dev libopenvdb-dev libboost-dev blender python3-numpy)
+  g++ libmeshoptimizer-dev libopenvdb-dev libboost-dev blender python3-numpy ffmpeg)
 
 setup_system() {
   local missing=()

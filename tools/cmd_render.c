@@ -7,6 +7,9 @@
  * PNG's Comment chunk. */
 #include <dirent.h>
 #include <errno.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -44,7 +47,7 @@ static int name_index(const char *value, const char *const *names, int count)
 }
 
 typedef struct options {
-    const char *camera, *look_at, *sun, *quality, *view, *sequence;
+    const char *camera, *look_at, *sun, *quality, *view, *sequence, *movie;
     int spp, no_skip, no_flakes;
     snow_flake_grid_def flakes;
 } options;
@@ -190,6 +193,40 @@ static int render_one(const char *input, const char *output, snow_render_def *de
     return EXIT_OK;
 }
 
+extern char **environ;
+
+/* The sequence's frames as a movie, through ffmpeg into a temporary file
+ * beside `movie` that is renamed over it only when ffmpeg succeeded. */
+static int encode_movie(const char *out_dir, const char *movie, int quiet)
+{
+    size_t n = strlen(movie);
+    char tmp[4096], pattern[4096];
+    const char *ext = n >= 4 ? movie + n - 4 : "";
+    if (n + 16 > sizeof tmp) return EXIT_USAGE;
+    /* ffmpeg picks the container from the name: keep the extension last. */
+    snprintf(tmp, sizeof tmp, "%.*s.tmp-%ld%s", (int)(n - 4), movie, (long)getpid(), ext);
+    snprintf(pattern, sizeof pattern, "%s/frame_%%04d.png", out_dir);
+    int gif = strcmp(ext, ".gif") == 0;
+    /* Even sizes for yuv420p (H.264); GIF gets its own palette. */
+    char *argv_mp4[] = {"ffmpeg", "-y", "-loglevel", "error", "-framerate", "8", "-i", pattern, "-vf",
+                        "scale=trunc(iw/2)*2:trunc(ih/2)*2", "-pix_fmt", "yuv420p", tmp, NULL};
+    char *argv_gif[] = {"ffmpeg", "-y", "-loglevel", "error", "-framerate", "8", "-i", pattern, "-vf",
+                        "split[a][b];[a]palettegen[p];[b][p]paletteuse", tmp, NULL};
+    pid_t pid;
+    int status = 0;
+    if (posix_spawnp(&pid, "ffmpeg", NULL, NULL, gif ? argv_gif : argv_mp4, environ) != 0) {
+        fprintf(stderr, "snowtool render: --movie needs ffmpeg on the PATH\n");
+        return EXIT_RUNTIME;
+    }
+    if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0 || rename(tmp, movie) != 0) {
+        unlink(tmp);
+        fprintf(stderr, "snowtool render: ffmpeg could not encode '%s'\n", movie);
+        return EXIT_RUNTIME;
+    }
+    if (!quiet) printf("%s: the frames of %s at 8 frames/s\n", movie, out_dir);
+    return EXIT_OK;
+}
+
 static int run_sequence(const char *in_dir, const char *out_dir, snow_render_def *def, const options *opt,
                         const cli_common *common)
 {
@@ -208,13 +245,14 @@ static int run_sequence(const char *in_dir, const char *out_dir, snow_render_def
     }
     for (int i = 0; i < count; ++i) free(frames[i]);
     free(frames);
+    if (rc == EXIT_OK && opt->movie) rc = encode_movie(out_dir, opt->movie, common->quiet);
     return rc;
 }
 
 int cmd_render(int argc, char **argv)
 {
     snow_render_def def = snow_render_def_default();
-    options opt = {NULL, NULL, NULL, "draft", "iso", NULL, 0, 0, 0, snow_flake_grid_def_default()};
+    options opt = {NULL, NULL, NULL, "draft", "iso", NULL, NULL, 0, 0, 0, snow_flake_grid_def_default()};
     const cli_flag flags[] = {
         {"--width", CLI_INT, &def.camera.width, 1, SNOW_RENDER_SIZE_MAX, "N", "image width, pixels"},
         {"--height", CLI_INT, &def.camera.height, 1, SNOW_RENDER_SIZE_MAX, "N", "image height, pixels"},
@@ -232,6 +270,8 @@ int cmd_render(int argc, char **argv)
         {"--no-skip", CLI_SWITCH, &opt.no_skip, 0, 0, NULL, "march empty space too (same picture, slower)"},
         {"--sequence", CLI_STRING, &opt.sequence, 0, 0, "IN_DIR",
          "render every .h5 of IN_DIR; the positional argument is then OUT_DIR"},
+        {"--movie", CLI_STRING, &opt.movie, 0, 0, "OUT.mp4|OUT.gif",
+         "with --sequence: also encode the frames (ffmpeg, 8 frames/s)"},
         {"--no-flakes", CLI_SWITCH, &opt.no_flakes, 0, 0, NULL, "do not draw the file's falling /flakes"},
         {"--flake-tc", CLI_DOUBLE, &opt.flakes.tc, -100, 100, "C", "cloud temperature: flake habit (Nakaya diagram)"},
         {"--flake-tg", CLI_DOUBLE, &opt.flakes.tg, -100, 100, "C", "ground air temperature (> 0: wet aggregates)"},
@@ -253,6 +293,14 @@ int cmd_render(int argc, char **argv)
     }
     static const char *const views[] = {"front", "iso", "top"};
     static const char *const qualities[] = {"draft", "final"};
+    if (opt.movie) {
+        size_t n = strlen(opt.movie);
+        if (!opt.sequence || n < 5 || (strcmp(opt.movie + n - 4, ".mp4") != 0 && strcmp(opt.movie + n - 4, ".gif") != 0)) {
+            fprintf(stderr, "snowtool render: --movie '%s' must end in .mp4 or .gif and needs --sequence\n", opt.movie);
+            return EXIT_USAGE;
+        }
+        if ((rc = cli_check_output("render", opt.movie)) != EXIT_OK) return rc;
+    }
     if (name_index(opt.view, views, 3) < 0) {
         fprintf(stderr, "snowtool render: --view '%s' is not one of front, iso, top\n", opt.view);
         return EXIT_USAGE;

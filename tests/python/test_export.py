@@ -208,3 +208,23 @@ def test_snowtool_export_codes_and_atomicity(snowtool, tmp_path):
     # Nothing half-written or left behind by the failures.
     assert not (tmp_path / "d.png").exists()
     assert not any(p.name.startswith(".") for p in tmp_path.iterdir())
+
+
+@pytest.mark.skipif(__import__("shutil").which("ffmpeg") is None, reason="ffmpeg is not installed")
+def test_render_sequence_movie(snowtool, tmp_path):
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    for i in range(3):
+        libsnow.Scene.builtin("post", size=16, snow_depth=i + 1).save(frames / f"f{i}.h5")
+    snowtool("render", "--sequence", frames, tmp_path / "png", "--width", 32, "--height", 24, "--no-flakes",
+             "--movie", tmp_path / "m.gif", "--quiet", check=0)
+    gif = Image.open(tmp_path / "m.gif")
+    assert gif.n_frames == 3 and gif.size == (32, 24)
+    # The movie's frames are the PNGs' (GIF's palette keeps them close).
+    gif.seek(2)
+    last = np.asarray(gif.convert("RGB"), float)
+    png = np.asarray(Image.open(tmp_path / "png" / "frame_0002.png").convert("RGB"), float)
+    assert np.abs(last - png).mean() < 8
+    snowtool("render", frames / "f0.h5", tmp_path / "x.png", "--movie", tmp_path / "m.gif", check=2)
+    snowtool("render", "--sequence", frames, tmp_path / "png", "--movie", tmp_path / "m.avi", check=2)
+    assert not any(p.name.startswith(".") or ".tmp-" in p.name for p in tmp_path.iterdir())
