@@ -342,7 +342,8 @@ static void fill_indicators(const snow_render_ctx *c, int contact, float *occ, f
             for (int x = 0; x < c->nx; ++x) {
                 size_t i = render_index(c, x, y, z);
                 uint8_t m = c->material[i];
-                if (occ) occ[i] = (m == SNOW_SNOW || (contact && is_opaque(m) && touches_snow(c, x, y, z))) ? 1.0f : 0.0f;
+                if (occ)
+                    occ[i] = (m == SNOW_SNOW || (contact && is_opaque(m) && touches_snow(c, x, y, z))) ? 1.0f : 0.0f;
                 if (solid) solid[i] = is_opaque(m) ? 1.0f : 0.0f;
             }
 }
