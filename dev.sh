@@ -12,7 +12,7 @@ venv=$root/.venv
 
 log() { [ -n "${SNOW_QUIET:-}" ] || echo "== $*" >&2; }
 
-debian_packages=(build-essential pkg-config libhdf5-dev libpng-dev check python3-venv
+debian_packages=(build-essential pkg-config libhdf5-dev libpng-dev check python3-venv libassimp-dev clang libclang-rt-dev
   # export (docs/export.md): decimation, OpenVDB (C++, needs Boost headers), and Blender
   # with numpy for its glTF importer, the client the export tests render with.
   g++ libmeshoptimizer-dev libopenvdb-dev libboost-dev blender python3-numpy ffmpeg)
@@ -90,11 +90,11 @@ main_job() {
   "$tool" export out/lantern_acc.h5 out/lantern_snow.vdb
   "$tool" export out/lantern_acc.h5 out/lantern_depth.png
   log "melt (SPEC 5): the sun preset (thesis Table 1) on the accumulated lantern, 81 steps"
-  "$tool" melt out/lantern_acc.h5 out/lantern_melt.h5 --preset sun --frames out/melt_frames
+  "$tool" melt out/lantern_acc.h5 out/lantern_melt.h5 --preset sun --states out/melt_states
   log "render (SPEC 7): the snow cover before and after the melt, and the melt sequence"
   "$tool" render out/lantern_acc.h5 out/lantern_acc_render.png --width 1280 --height 720 --quality final --no-flakes
   "$tool" render out/lantern_melt.h5 out/lantern_melt_render.png --width 1280 --height 720 --quality final --no-flakes --sun 150,35
-  "$tool" render --sequence out/melt_frames out/melt_png --width 480 --height 360 --no-flakes --quiet
+  "$tool" render --sequence out/melt_states out/melt_png --width 480 --height 360 --no-flakes --quiet
   log "thesis Fig. 12 and Fig. 13: the sun and radiation presets on their own scenes"
   "$tool" scene lantern --size 128 --snow-depth 10 -o out/fig12_lantern.h5 --quiet
   "$tool" melt out/fig12_lantern.h5 out/fig12_sun.h5 --preset sun
@@ -102,6 +102,12 @@ main_job() {
   "$tool" melt out/fig13_cylinder.h5 out/fig13_radiation.h5 --preset radiation
   "$tool" render out/fig12_sun.h5 out/fig12_sun.png --width 960 --height 720 --quality final --sun 150,35 --quiet
   "$tool" render out/fig13_radiation.h5 out/fig13_radiation.png --width 960 --height 720 --quality final --quiet
+  log "a scene from a model file (docs/mesh.md): the garden of data/garden.glb through accumulation, melt, render"
+  "$tool" scene --mesh data/garden.glb --size 96 --snow-depth 2 -o out/garden.h5
+  "$tool" accumulate out/garden.h5 out/garden_acc.h5 --tc -10 --tg 2 --particles 100000 --seed 1
+  "$tool" melt out/garden_acc.h5 out/garden_melt.h5 --preset sun
+  "$tool" render out/garden_acc.h5 out/garden_acc_render.png --width 1280 --height 720 --quality final --no-flakes --quiet
+  "$tool" render out/garden_melt.h5 out/garden_melt_render.png --width 1280 --height 720 --quality final --no-flakes --sun 150,35 --quiet
   log "done: pictures in out/"
 }
 
@@ -113,8 +119,25 @@ run_tests() {
   build build-asan -Dbuildtype=debug -Db_sanitize=address,undefined -Dpython=false
   ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     "$venv/bin/meson" test -C build-asan --print-errorlogs
+  fuzz_smoke
   log "Python tests"
   "$venv/bin/python" -m pytest -q tests/python
+}
+
+# ~30 s of libFuzzer on snow_grid_load (fuzz/README.md): every seed and fixed
+# reproducer in fuzz/corpus, then a fixed-seed run of mutations from them.
+fuzz_smoke() {
+  log "fuzz smoke: snow_grid_load under libFuzzer + ASan/UBSan"
+  fuzz/build.sh >/dev/null
+  local work
+  work=$(mktemp -d)
+  cp fuzz/corpus/* "$work/"
+  SNOW_FUZZ_DIR=$work ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 \
+    fuzz/build/fuzz_load -seed=1 -runs=2500 -max_total_time=60 -max_len=20000 -timeout=20 \
+    -rss_limit_mb=1500 -malloc_limit_mb=1500 -artifact_prefix="$work/" "$work" 2>"$work/log" \
+    || { tail -40 "$work/log" >&2; echo "fuzz smoke failed: reproducer in $work" >&2; return 1; }
+  grep -E "^Done|stat::number_of_executed_units" "$work/log" | tail -1 >&2 || true
+  rm -rf "$work"
 }
 
 # Blender importing and rendering the exports alone (also part of `test`).

@@ -106,11 +106,13 @@ snow_status snow_melt_create(snow_grid *grid, const snow_melt_def *def, snow_mel
     m->g[SNOW_SNOW] = def->snow_conductivity * m->d;
     m->g[SNOW_OBJECT] = 0.5 * (def->snow_conductivity + def->object_conductivity) * m->d;
     m->g[SNOW_GROUND] = 0.5 * (def->snow_conductivity + def->ground_conductivity) * m->d;
+    melt_sun_def(def, &m->sun);
     m->first_step = 1;
     m->snow_dirty = 2;
     m->created = omp_get_wtime();
     snow_status rc = init_temperature(m);
     if (rc == SNOW_OK) rc = load_state(m);
+    if (rc == SNOW_OK) rc = melt_heat_init(m);
     if (rc == SNOW_OK) {
         m->changed = calloc((size_t)m->count, sizeof *m->changed);
         m->stamp = calloc((size_t)m->count, sizeof *m->stamp);
@@ -136,18 +138,21 @@ snow_status snow_melt_create(snow_grid *grid, const snow_melt_def *def, snow_mel
     return SNOW_OK;
 }
 
-/* The sun at the middle of the step; the day advances past midnight. */
+/* The sun at the middle of the step (SPA, melt_sun.c). */
 static snow_status sun_now(const snow_melt *m, double sun[3])
 {
-    double hours = m->def.start_hour + (m->elapsed + 0.5 * m->def.dt) / 3600.0;
-    double days = floor(hours / 24.0);
-    int day = (int)fmod(m->def.day - 1 + days, 365.0) + 1;
-    return snow_sun_direction(m->def.latitude, day, hours - 24.0 * days, sun);
+    snow_sun s;
+    SNOW_FORWARD(snow_sun_position(&m->sun, m->elapsed + 0.5 * m->def.dt, &s));
+    memcpy(sun, s.direction, sizeof s.direction);
+    return SNOW_OK;
 }
 
 snow_status snow_melt_step(snow_melt *m)
 {
     SNOW_RETURN_IF(m == NULL, SNOW_ERR_ARGUMENT, "snow_melt_step: melt is NULL");
+    /* Between steps a caller (a callback) may have written any value into
+     * the arrays; a code >= 4 would stall the collapse. One cheap pass. */
+    SNOW_FORWARD(snow_grid_validate(m->grid));
     double t0 = omp_get_wtime();
     double sun[3];
     SNOW_FORWARD(sun_now(m, sun));
@@ -190,6 +195,7 @@ snow_status snow_melt_sync(snow_melt *m)
     const double clock[2] = {m->elapsed, (double)m->melt_step};
     const int64_t two = 2;
     SNOW_FORWARD(snow_grid_set_array(m->grid, CLOCK_PATH, SNOW_DTYPE_F64, 1, &two, clock));
+    SNOW_FORWARD(melt_heat_sync(m));
     if (m->melt_fraction != NULL) {
         const int64_t shape[3] = {m->nz, m->ny, m->nx};
         SNOW_FORWARD(snow_grid_set_array(m->grid, FRACTION_PATH, SNOW_DTYPE_F32, 3, shape, m->melt_fraction));
@@ -202,9 +208,13 @@ snow_status snow_melt_record(snow_melt *m)
     SNOW_FORWARD(snow_melt_sync(m));
     const snow_melt_def *d = &m->def;
     snow_history_entry *e;
+    /* The sun at the melt clock: what a picture of this grid is lit by (render). */
+    snow_sun sun;
+    SNOW_FORWARD(snow_sun_position(&m->sun, m->elapsed, &sun));
     SNOW_FORWARD(snow_grid_history_append(m->grid, "melt", &e));
     const struct { const char *key; double v; } reals[] = {
-        {"dt", d->dt}, {"start_hour", d->start_hour}, {"latitude", d->latitude},
+        {"dt", d->dt}, {"start_hour", d->start_hour}, {"utc_offset", d->utc_offset}, {"latitude", d->latitude},
+        {"longitude", d->longitude}, {"sun_azimuth", sun.azimuth}, {"sun_elevation", sun.elevation},
         {"t_sun", d->t_sun}, {"t_sky", d->t_sky}, {"t_ground", d->t_ground}, {"t_object", d->t_object},
         {"t_air", d->t_air}, {"t_snow_initial", d->t_snow_initial}, {"snow_conductivity", d->snow_conductivity},
         {"snow_density", d->snow_density}, {"snow_heat_capacity", d->snow_heat_capacity},
@@ -216,13 +226,14 @@ snow_status snow_melt_record(snow_melt *m)
         {"wall_time_s", omp_get_wtime() - m->created},
     };
     const struct { const char *key; int64_t v; } ints[] = {
-        {"steps", m->profile.steps}, {"day", d->day}, {"sky_rays", d->sky_rays}, {"object_rays", d->object_rays},
+        {"steps", m->profile.steps}, {"year", d->year}, {"month", d->month}, {"day", d->day},
+        {"refraction", d->refraction}, {"sky_rays", d->sky_rays}, {"object_rays", d->object_rays},
         {"samples", d->samples}, {"sun", d->sun}, {"sky", d->sky}, {"objects", d->objects}, {"air", d->air},
         {"collapse", d->collapse}, {"explicit_update", d->explicit_update}, {"fresh_rays", d->fresh_rays},
         {"full_work", d->full_work}, {"latent_heat", d->latent_heat}, {"max_substeps", d->max_substeps},
         {"seed", (int64_t)d->seed}, {"melt_step", m->melt_step}, {"substeps", m->profile.substeps},
         {"initial_snow", m->profile.initial_snow}, {"melted", m->profile.melted}, {"lost", m->profile.lost},
-        {"remaining", m->profile.remaining},
+        {"remaining", m->profile.remaining}, {"interrupted", m->interrupted},
     };
     for (size_t i = 0; i < sizeof reals / sizeof reals[0]; ++i)
         SNOW_FORWARD(snow_history_set_double(e, reals[i].key, reals[i].v));
@@ -241,6 +252,7 @@ void snow_melt_free(snow_melt *m)
 {
     if (m == NULL) return;
     free(m->runs);
+    free(m->temp);
     free(m->t_alt);
     free(m->is_snow);
     free(m->run_surf);
@@ -256,6 +268,7 @@ void snow_melt_free(snow_melt *m)
     free(m->ray_hit);
     free(m->ray_weight);
     free(m->free_slots);
+    free(m->brick_changed);
     free(m->changed);
     free(m->changed_list);
     free(m->stamp);
@@ -270,13 +283,23 @@ snow_status snow_melt_run(snow_grid *grid, const snow_melt_def *def, snow_melt_p
     snow_melt *m;
     SNOW_FORWARD(snow_melt_create(grid, def, &m));
     snow_status rc = SNOW_OK;
-    for (int s = 0; rc == SNOW_OK && s < def->steps; ++s) {
+    int done = 0;
+    for (; rc == SNOW_OK && done < def->steps && !m->interrupted; ++done) {
         rc = snow_melt_step(m);
-        if (rc == SNOW_OK && def->progress.fn != NULL &&
-            def->progress.fn(def->progress.user, "melt", s + 1, def->steps) != 0)
-            rc = snow_fail(SNOW_ERR_STATE, "melt: interrupted after %d of %d steps", s + 1, def->steps);
+        /* The hook sees a whole step, synced: it may save the grid as a frame. */
+        if (rc == SNOW_OK && def->progress.fn != NULL) {
+            rc = snow_melt_sync(m);
+            if (rc == SNOW_OK && def->progress.fn(def->progress.user, "melt", done + 1, def->steps) != 0)
+                m->interrupted = 1;
+        }
     }
+    /* Interrupted or not, the grid holds whole steps: record them (and the
+     * clock), so that the rest can be run on it (docs/melt.md, "Interrupted runs"). */
     if (rc == SNOW_OK) rc = snow_melt_record(m);
+    if (rc == SNOW_OK && m->interrupted)
+        rc = snow_fail(SNOW_ERR_STATE,
+                       "melt: interrupted after %d of %d steps (the grid holds them and its history says so)", done,
+                       def->steps);
     if (profile != NULL) snow_melt_get_profile(m, profile);
     snow_melt_free(m);
     return rc;

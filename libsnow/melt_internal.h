@@ -28,7 +28,8 @@ typedef struct melt_surface {
     int64_t pos;       /* position in the packed snow order */
     int32_t slot;      /* its ray cache slot */
     uint8_t air_mask;  /* bit k: 6-neighbour k is air (k = -x,+x,-y,+y,-z,+z) */
-    uint8_t n_air;     /* air 6-neighbours, 1..6 */
+    uint8_t n_air;     /* air 6-neighbours, 1..6 (the faces that exchange heat with the air) */
+    double b;          /* exposure B of eq. 8-9, 1..5 (melt_exposure), of this step */
     double t_s, t_b;   /* eq. 8 and eq. 9 of this step, C */
     double k_relax;    /* relaxation rate (nu + xi + n_air h d) / C, 1/s */
     double t_eq;       /* the temperature it relaxes toward, C */
@@ -45,7 +46,9 @@ typedef struct melt_bounds {
 /* Cached hemisphere samples of one surface voxel. */
 typedef struct melt_slot {
     int64_t idx;       /* voxel it belongs to, -1 if free */
-    uint8_t air_mask;  /* neighbourhood the rays were cast for */
+    double normal[3];  /* smoothed outward normal of the voxel (melt_normal) */
+    uint8_t normal_ok; /* normal holds for the current geometry unless its window changed */
+    uint8_t rays_ok;   /* the cached rays were cast around `normal` */
     double sky;        /* mean over samples of cos(theta) for rays reaching the dome */
     double obj_sum;    /* sum over object rays hitting OBJECT/GROUND of weight * U */
     float obj_min;     /* coldest U among those hits (INFINITY: none); all count while T < obj_min */
@@ -59,6 +62,7 @@ struct snow_melt {
     int64_t count, plane;     /* voxels, nx*ny */
     double d, heat_cap;       /* voxel edge m, c_p rho d^3 J/K */
     double g[SNOW_MATERIAL_COUNT]; /* conductance snow <-> material, W/K (0 for air) */
+    snow_sun_def sun;         /* where and when the melt clock starts (melt_sun_def) */
     double elapsed;           /* melt clock, s */
     int64_t melt_step;        /* melt steps taken (also the ray counter) */
     int first_step;           /* the next step relabels everything */
@@ -68,9 +72,11 @@ struct snow_melt {
     melt_run *runs;
     int64_t run_count, run_cap;
     int64_t snow_count;
-    float *t_alt;             /* [count]: the other temperature grid of the sub-step ping-pong; finite everywhere */
+    double *temp;             /* [count]: the solver's float64 temperatures (snow voxels; the grid's float32 are
+                                 these rounded), /melt/temperature64 */
+    double *t_alt;            /* [count]: the other temperature grid of the sub-step ping-pong; finite everywhere */
     float *is_snow;           /* [count]: 1 where snow, 0 elsewhere (what the conduction loads instead of bytes) */
-    float *fix_g, *fix_t;     /* per packed snow voxel: fixed-neighbour conductance and inflow of a sub-step */
+    double *fix_g, *fix_t;    /* per packed snow voxel: fixed-neighbour conductance and inflow of a sub-step */
     int64_t fix_cap;
     int64_t *run_surf;        /* [run_count + 1]: first relax span (index into spans) of each run */
     uint8_t *run_kind;        /* [run_count + 1]: what the run's row kernel needs (melt_heat.c), set per step */
@@ -91,6 +97,8 @@ struct snow_melt {
     int32_t *free_slots;
     int32_t free_count;
     int samples;              /* rays per slot */
+    uint32_t *brick_changed;  /* [bricks]: melt_step of the step that last changed a voxel in the brick */
+    int bx, by, bz;           /* bricks of MELT_BRICK^3 voxels per axis */
 
     /* Change tracking of this step (for the cache and the labelling). */
     uint32_t *changed;        /* [count]: melt_step + 1 of the step that last changed the voxel */
@@ -109,8 +117,27 @@ struct snow_melt {
     float object_max_t;       /* warmest object/ground voxel: object rays only when above the coldest surface snow */
 
     snow_status failed;       /* an allocation failure inside melt_mark_changed */
+    int interrupted;          /* the progress hook asked to stop (recorded in the history) */
     snow_melt_profile profile;
 };
+
+/* melt_normal.c: the surface geometry of a snow voxel (docs/melt.md,
+ * "Surface geometry"). The normal is the gradient of the solid occupancy
+ * blurred by a Gaussian of MELT_NORMAL_SIGMA voxels (cut at a cube of
+ * +-MELT_NORMAL_RADIUS), pointing into the air; straight up where it
+ * vanishes. Depends only on the voxels of that cube (sides and bottom
+ * mirrored, air above the top). */
+enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3 };
+#define MELT_NORMAL_SIGMA 2.0
+void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z, double n[3]);
+/* Exposure B (1..5) of a surface voxel with air 6-neighbours `mask` (bit k:
+ * -x,+x,-y,+y,-z,+z) and smoothed normal `n`: where no axis has air on both
+ * sides (what every plane looks like), the thesis's face count averaged over
+ * the staircase of the plane with normal n, |n|_1 / |n|_inf (1 flat, 2 at
+ * 45 degrees or a box edge, 3 on the diagonal or a box corner); where an
+ * axis is open on both sides (a feature thinner than a voxel), the thesis's
+ * count 2 per such axis + 1 if another face is open, clamped to 5. */
+double melt_exposure(uint8_t mask, const double n[3]);
 
 /* melt_rays.c */
 snow_status melt_rays_init(snow_melt *m);
@@ -126,7 +153,17 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
 void melt_bounds_init(snow_melt *m);
 void melt_free_slot(snow_melt *m, int64_t idx);
 
+/* melt_def.c: the sun's inputs from the melt def's fields. */
+void melt_sun_def(const snow_melt_def *d, snow_sun_def *sun);
+/* melt_sun.c: snow_sun_def_validate with the messages naming `who` (sun,
+ * melt) and the clock time field `hour_name`. */
+snow_status melt_sun_validate(const snow_sun_def *d, const char *who, const char *hour_name);
+
 /* melt_heat.c */
+/* The float64 state from /melt/temperature64 (where it still rounds to the voxels) or the voxels. */
+snow_status melt_heat_init(snow_melt *m);
+/* Writes the float64 state to /melt/temperature64. */
+snow_status melt_heat_sync(snow_melt *m);
 snow_status melt_rebuild_runs(snow_melt *m);
 /* Relaxation and conduction over dt; returns the sub-steps used. */
 snow_status melt_heat(snow_melt *m, int64_t *substeps);

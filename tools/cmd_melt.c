@@ -1,6 +1,7 @@
-/* snowtool melt IN.h5 OUT.h5 [--preset sun|radiation] [flags] (SPEC section 5).
+/* snowtool melt IN.h5 OUT.h5 [--preset sun|radiation] [--states DIR] [flags] (SPEC section 5).
  * A preset is applied first, whatever its place on the line; the other flags
  * then override it. Temperatures in the input file win over the --t-* values. */
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,21 +21,37 @@ static const char *find_preset(int argc, char **argv)
     return found;
 }
 
-/* "HH:MM" -> hours in [0, 24). */
+/* "HH:MM" or "HH:MM:SS" -> hours in [0, 24). */
 static int parse_clock(const char *text, double *hours)
 {
-    int h, m;
+    int h, m, sec = 0, n;
     char tail;
-    if (sscanf(text, "%d:%d%c", &h, &m, &tail) != 2 || h < 0 || h > 23 || m < 0 || m > 59) return 0;
-    *hours = h + m / 60.0;
+    n = sscanf(text, "%d:%d:%d%c", &h, &m, &sec, &tail);
+    if (n != 3 && !(n == 2 && sscanf(text, "%d:%d%c", &h, &m, &tail) == 2)) return 0;
+    if (h < 0 || h > 23 || m < 0 || m > 59 || sec < 0 || sec > 59) return 0;
+    *hours = h + m / 60.0 + sec / 3600.0;
     return 1;
 }
 
+/* "YYYY-MM-DD" (a leading '-' for years before 0) -> year, month, day; the
+ * day's range is checked with the def. */
+static int parse_date(const char *text, int *year, int *month, int *day)
+{
+    int y, mo, d;
+    char tail;
+    const char *t = text[0] == '-' ? text + 1 : text;
+    if (sscanf(t, "%d-%d-%d%c", &y, &mo, &d, &tail) != 3 || y < 0) return 0;
+    *year = text[0] == '-' ? -y : y;
+    *month = mo;
+    *day = d;
+    return 1;
+}
+
+/* The summary, on stdout like every stage's (docs/conventions.md). */
 static void print_breakdown(const snow_melt_profile *p)
 {
     double t = p->total_s > 0 ? p->total_s : 1.0;
-    fprintf(stderr,
-            "melt: %lld steps (%lld conduction sub-steps) in %.2f s: rays %.2f s (%.0f%%), conduction %.2f s (%.0f%%), "
+    printf("melt: %lld steps (%lld conduction sub-steps) in %.2f s: rays %.2f s (%.0f%%), conduction %.2f s (%.0f%%), "
             "melting %.2f s (%.0f%%), collapse %.2f s (%.0f%%); %lld rays\n"
             "melt: snow voxels %lld -> %lld (%lld melted, %lld fell out of the grid, %lld drops)\n",
             (long long)p->steps, (long long)p->substeps, p->total_s, p->rays_s, 100 * p->rays_s / t, p->conduction_s,
@@ -43,34 +60,70 @@ static void print_breakdown(const snow_melt_profile *p)
             (long long)p->lost, (long long)p->drops);
 }
 
-static int save_frame(const char *dir, snow_melt *m, snow_grid *grid)
+/* Ctrl-C: set by the handler, read by the hook after a whole step. A signal
+ * handler can only reach a static of this type (C99 7.14.1.1). */
+static volatile sig_atomic_t interrupt_requested = 0;
+
+static void on_sigint(int sig)
 {
-    char path[4096];
-    snprintf(path, sizeof path, "%s/melt_%05lld.h5", dir, (long long)snow_grid_step(grid));
-    snow_status st = snow_melt_sync(m);
-    if (st == SNOW_OK) st = snow_grid_save(grid, path);
-    if (st != SNOW_OK) fprintf(stderr, "snowtool melt: frame %s: %s\n", path, snow_last_error());
-    return st == SNOW_OK ? EXIT_OK : EXIT_RUNTIME;
+    (void)sig;
+    interrupt_requested = 1;
+}
+
+/* The progress hook of snow_melt_run: frames, the progress line, and the
+ * answer "stop" after Ctrl-C or a failed frame. */
+typedef struct melt_hook {
+    snow_progress print;
+    const char *frames;
+    snow_grid *grid;
+    int rc;
+} melt_hook;
+
+static int melt_progress(void *user, const char *stage, int64_t done, int64_t total)
+{
+    melt_hook *h = user;
+    if (h->frames != NULL) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/melt_%05lld.h5", h->frames, (long long)snow_grid_step(h->grid));
+        if (snow_grid_save(h->grid, path) != SNOW_OK) {
+            fprintf(stderr, "snowtool melt: frame %s: %s\n", path, snow_last_error());
+            h->rc = EXIT_RUNTIME;
+            return 1;
+        }
+    }
+    int stop = h->print.fn(h->print.user, stage, done, total);
+    return stop || interrupt_requested;
 }
 
 int cmd_melt(int argc, char **argv)
 {
+    /* --frames means pictures in every stage (fall writes PNG frames); the
+     * per-step scene files are --states (docs/conventions.md). */
+    for (int i = 0; i < argc && strcmp(argv[i], "--") != 0; ++i)
+        if (strcmp(argv[i], "--frames") == 0 || strncmp(argv[i], "--frames=", 9) == 0) {
+            fprintf(stderr, "snowtool melt: --frames is --states DIR here (the .h5 state after every step); "
+                            "render them with snowtool render --sequence DIR OUT_DIR\n");
+            return EXIT_USAGE;
+        }
     snow_melt_def def = snow_melt_def_default();
     const char *preset = find_preset(argc, argv);
     if (preset != NULL && snow_melt_preset(&def, preset) != SNOW_OK) {
         fprintf(stderr, "snowtool melt: --preset: %s\n", snow_last_error());
         return EXIT_USAGE;
     }
-    const char *preset_flag = NULL, *start = NULL, *frames = NULL;
-    int no_sun = 0, no_sky = 0, no_objects = 0, no_air = 0, no_collapse = 0;
+    const char *preset_flag = NULL, *start = NULL, *date = NULL, *frames = NULL;
+    int no_sun = 0, no_sky = 0, no_objects = 0, no_air = 0, no_collapse = 0, no_refraction = 0;
     uint64_t seed = def.seed;
     const cli_flag flags[] = {
         {"--preset", CLI_STRING, &preset_flag, 0, 0, "NAME", "thesis Table 1 preset: sun (Fig. 12) or radiation (Fig. 13)"},
         {"--steps", CLI_INT, &def.steps, 0, SNOW_MELT_STEPS_MAX, "N", "steps to run"},
         {"--dt", CLI_DOUBLE, &def.dt, 1e-6, 1e7, "S", "step in seconds"},
-        {"--start", CLI_STRING, &start, 0, 0, "HH:MM", "local solar time at melt clock 0 (default 09:00)"},
-        {"--latitude", CLI_DOUBLE, &def.latitude, -90, 90, "DEG", "latitude, degrees north"},
-        {"--day", CLI_INT, &def.day, 1, 366, "N", "day of the year"},
+        {"--date", CLI_STRING, &date, 0, 0, "YYYY-MM-DD", "date at melt clock 0 in the --utc-offset zone (default 2026-01-15)"},
+        {"--start", CLI_STRING, &start, 0, 0, "HH:MM[:SS]", "clock time at melt clock 0 (default 08:44:37: 09:00 solar time)"},
+        {"--utc-offset", CLI_DOUBLE, &def.utc_offset, -14, 14, "H", "time zone, hours east of UTC (default 9, JST)"},
+        {"--latitude", CLI_DOUBLE, &def.latitude, -90, 90, "DEG", "latitude, degrees north (default 39.7)"},
+        {"--longitude", CLI_DOUBLE, &def.longitude, -180, 180, "DEG", "longitude, degrees east (default 141.15)"},
+        {"--no-refraction", CLI_SWITCH, &no_refraction, 0, 0, NULL, "the sun's direction without refraction"},
         {"--sky-rays", CLI_INT, &def.sky_rays, 1, SNOW_MELT_RAYS_MAX, "N", "n of eq. 8: sky weight n/(n+1); rays with --fresh-rays"},
         {"--object-rays", CLI_INT, &def.object_rays, 1, SNOW_MELT_RAYS_MAX, "M", "m of eq. 9: object rays with --fresh-rays"},
         {"--samples", CLI_INT, &def.samples, 1, SNOW_MELT_SAMPLES_MAX, "N", "cached hemisphere rays per surface voxel"},
@@ -102,11 +155,11 @@ int cmd_melt(int argc, char **argv)
         {"--max-substeps", CLI_INT, &def.max_substeps, 1, SNOW_MELT_SUBSTEPS_MAX, "N", "refuse a dt needing more sub-steps"},
         {"--substep", CLI_DOUBLE, &def.substep, 1e-6, 1e7, "S", "longest sub-step of the default scheme (accuracy)"},
         {"--seed", CLI_SEED, &seed, 0, 0, "N", "seed of the random rays (keep it when resuming)"},
-        {"--frames", CLI_STRING, &frames, 0, 0, "DIR", "also write DIR/melt_<step>.h5 after every step"},
+        {"--states", CLI_STRING, &frames, 0, 0, "DIR", "also write the scene file DIR/melt_<step>.h5 after every step"},
     };
     const cli_command cmd = {"melt", "IN.h5 OUT.h5 [--preset sun|radiation] [flags]",
                              "Melts the snow under sun, sky, warm objects and air (SPEC section 5); OUT.h5 can be melted on.",
-                             2, 2, flags, (int)(sizeof flags / sizeof flags[0])};
+                             2, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK) return rc;
@@ -118,9 +171,14 @@ int cmd_melt(int argc, char **argv)
         return EXIT_OK;
     }
     if (start != NULL && !parse_clock(start, &def.start_hour)) {
-        fprintf(stderr, "snowtool melt: --start '%s' is not a time HH:MM (allowed 00:00..23:59)\n", start);
+        fprintf(stderr, "snowtool melt: --start '%s' is not a time HH:MM[:SS] (allowed 00:00..23:59:59)\n", start);
         return EXIT_USAGE;
     }
+    if (date != NULL && !parse_date(date, &def.year, &def.month, &def.day)) {
+        fprintf(stderr, "snowtool melt: --date '%s' is not a date YYYY-MM-DD (years -2000..6000)\n", date);
+        return EXIT_USAGE;
+    }
+    def.refraction = !no_refraction;
     def.sun = !no_sun;
     def.sky = !no_sky;
     def.objects = !no_objects;
@@ -131,7 +189,7 @@ int cmd_melt(int argc, char **argv)
     const char *input = common.positional[0], *output = common.positional[1];
     rc = cli_check_output("melt", output);
     if (rc != EXIT_OK) return rc;
-    if (frames != NULL && (rc = cli_prepare_dir("melt", "--frames", frames)) != EXIT_OK) return rc;
+    if (frames != NULL && (rc = cli_prepare_dir("melt", "--states", frames)) != EXIT_OK) return rc;
     if (frames != NULL) {
         char probe[4096];
         snprintf(probe, sizeof probe, "%s/melt_00000.h5", frames);
@@ -143,31 +201,30 @@ int cmd_melt(int argc, char **argv)
     rc = cli_load("melt", input, &grid);
     if (rc != EXIT_OK) return rc;
 
-    snow_melt *m = NULL;
-    snow_status st = snow_melt_create(grid, &def, &m);
-    if (st != SNOW_OK) {
-        rc = cli_report("melt", st);
-        snow_grid_free(grid);
-        return rc;
-    }
     cli_progress progress;
     cli_progress_init(&progress, &common);
-    snow_progress hook = cli_progress_hook(&progress);
-    for (int s = 0; st == SNOW_OK && rc == EXIT_OK && s < def.steps; ++s) {
-        st = snow_melt_step(m);
-        if (st == SNOW_OK && frames != NULL) rc = save_frame(frames, m, grid);
-        if (st == SNOW_OK) hook.fn(hook.user, "melt", s + 1, def.steps);
-    }
-    cli_progress_done(&progress);
-    if (st == SNOW_OK && rc == EXIT_OK) st = snow_melt_record(m);
+    melt_hook hook = {cli_progress_hook(&progress), frames, grid, EXIT_OK};
+    def.progress.fn = melt_progress;
+    def.progress.user = &hook;
+    /* Ctrl-C stops after the step in progress: OUT.h5 then holds the whole
+     * steps done, with the history entry marked interrupted (docs/melt.md). A
+     * second Ctrl-C kills at once: the atomic save leaves no OUT.h5. */
+    interrupt_requested = 0;
+    void (*previous)(int) = signal(SIGINT, on_sigint);
     snow_melt_profile profile;
-    snow_melt_get_profile(m, &profile);
-    snow_melt_free(m);
-    if (st != SNOW_OK) rc = cli_report("melt", st);
+    snow_status st = snow_melt_run(grid, &def, &profile);
+    signal(SIGINT, previous == SIG_ERR ? SIG_DFL : previous);
+    cli_progress_done(&progress);
+    int interrupted = st == SNOW_ERR_STATE && hook.rc == EXIT_OK && interrupt_requested;
+    if (hook.rc != EXIT_OK) rc = hook.rc;
+    else if (st != SNOW_OK && !interrupted) rc = cli_report("melt", st);
+    if (interrupted) fprintf(stderr, "snowtool melt: %s; writing them to %s\n", snow_last_error(), output);
     if (rc == EXIT_OK) {
         st = snow_grid_save(grid, output);
         if (st != SNOW_OK) {
             fprintf(stderr, "snowtool melt: %s\n", snow_last_error());
+            rc = EXIT_RUNTIME;
+        } else if (interrupted) {
             rc = EXIT_RUNTIME;
         }
     }

@@ -14,30 +14,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "cli.h"
 #include "commands.h"
 
 enum { COMMENT_MAX = 4096 };
-
-/* "a,b[,c]": exactly `count` finite numbers. */
-static int parse_list(const char *text, int count, double *out)
-{
-    const char *p = text;
-    for (int k = 0; k < count; ++k) {
-        char *end;
-        errno = 0;
-        double v = strtod(p, &end);
-        if (end == p || errno == ERANGE || !isfinite(v)) return 0;
-        out[k] = v;
-        p = end;
-        if (k + 1 < count) {
-            if (*p != ',') return 0;
-            ++p;
-        }
-    }
-    return *p == '\0';
-}
 
 static int name_index(const char *value, const char *const *names, int count)
 {
@@ -67,6 +49,7 @@ static snow_status draw_flakes(const snow_grid *grid, const snow_render_def *def
 {
     snow_flake_grid_def f = opt->flakes;
     f.threads = def->threads;
+    f.progress = def->progress;
     snow_status st = snow_flake_render_grid(grid, def, &f, rgb, stats);
     if (st != SNOW_OK) return st;
     snow_flake_render_def used;
@@ -128,8 +111,8 @@ static int render_one(const char *input, const char *output, snow_render_def *de
             snow_grid_free(grid);
             return cli_report("render", st);
         }
-        if (opt->camera) parse_list(opt->camera, 3, def->camera.position);
-        if (opt->look_at) parse_list(opt->look_at, 3, def->camera.look_at);
+        if (opt->camera) cli_parse_list(opt->camera, 3, def->camera.position);
+        if (opt->look_at) cli_parse_list(opt->look_at, 3, def->camera.look_at);
         *camera_fixed = opt->sequence != NULL;
     }
     const char *sun_source = "--sun";
@@ -141,6 +124,12 @@ static int render_one(const char *input, const char *output, snow_render_def *de
                          ? "the melt clock"
                          : "the default morning sun";
     }
+    /* Said, not corrected: the picture is what that sun gives (docs/conventions.md). */
+    if (def->sun_elevation < 0 && !common->quiet)
+        fprintf(stderr,
+                "snowtool render: warning: %s: the sun (%s) is %.1f degrees below the horizon, so only the sky lights "
+                "the scene and the picture looks like night; --sun AZ,EL sets a daylight sun\n",
+                input, sun_source, -def->sun_elevation);
     cli_progress progress;
     cli_progress_init(&progress, common);
     def->progress = cli_progress_hook(&progress);
@@ -280,7 +269,7 @@ int cmd_render(int argc, char **argv)
     };
     const cli_command cmd = {"render", "IN.h5 OUT.png [flags]  |  --sequence IN_DIR OUT_DIR [flags]",
                              "Renders the snow cover of a scene (single-scattering volume rendering) to a PNG.",
-                             1, 2, flags, (int)(sizeof flags / sizeof flags[0])};
+                             1, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK || common.help) return rc;
@@ -311,16 +300,16 @@ int cmd_render(int argc, char **argv)
         return EXIT_USAGE;
     }
     double v[3];
-    if (opt.camera && !parse_list(opt.camera, 3, v)) {
+    if (opt.camera && !cli_parse_list(opt.camera, 3, v)) {
         fprintf(stderr, "snowtool render: --camera '%s' must be three finite numbers x,y,z (m)\n", opt.camera);
         return EXIT_USAGE;
     }
-    if (opt.look_at && !parse_list(opt.look_at, 3, v)) {
+    if (opt.look_at && !cli_parse_list(opt.look_at, 3, v)) {
         fprintf(stderr, "snowtool render: --look-at '%s' must be three finite numbers x,y,z (m)\n", opt.look_at);
         return EXIT_USAGE;
     }
     if (opt.sun) {
-        if (!parse_list(opt.sun, 2, v) || v[0] < -360 || v[0] > 360 || v[1] < -90 || v[1] > 90) {
+        if (!cli_parse_list(opt.sun, 2, v) || v[0] < -360 || v[0] > 360 || v[1] < -90 || v[1] > 90) {
             fprintf(stderr,
                     "snowtool render: --sun '%s' must be azimuth,elevation in degrees (allowed -360..360, -90..90)\n",
                     opt.sun);
@@ -336,10 +325,16 @@ int cmd_render(int argc, char **argv)
     cli_apply_threads(&common);
 
     const char *out = common.positional[opt.sequence ? 0 : 1];
+    size_t out_len = strlen(out);
+    if (!opt.sequence && (out_len < 4 || strcasecmp(out + out_len - 4, ".png") != 0)) {
+        fprintf(stderr, "snowtool render: %s: render writes PNG only; name the output *.png\n", out);
+        return EXIT_USAGE;
+    }
     char first[4096];
     snprintf(first, sizeof first, "%s/frame_0000.png", out);
     if (opt.sequence && (rc = cli_prepare_dir("render", "--sequence OUT_DIR", out)) != EXIT_OK) return rc;
-    rc = cli_check_output("render", opt.sequence ? first : out);
+    rc = opt.sequence ? cli_check_output("render", first)
+                      : cli_check_output_for("render", out, common.positional[0]);
     if (rc != EXIT_OK) return rc;
     if (opt.sequence) return run_sequence(opt.sequence, out, &def, &opt, &common);
     int camera_fixed = 0;

@@ -12,12 +12,14 @@ is applied first, then the keywords given.
 """
 import inspect
 
-from ._errors import SnowValueError, check
+from ._errors import SnowStateError, check, set_field
 from ._ffi import ffi, lib
+from ._progress import Progress
 
 # def fields a caller may set, in header order (progress and cookie are not parameters).
 PARAMETERS = (
-    "steps", "dt", "start_hour", "latitude", "day", "sky_rays", "object_rays", "samples",
+    "steps", "dt", "year", "month", "day", "start_hour", "utc_offset", "latitude", "longitude", "refraction",
+    "sky_rays", "object_rays", "samples",
     "t_sun", "t_sky", "t_ground", "t_object", "t_air", "t_snow_initial",
     "snow_conductivity", "snow_density", "snow_heat_capacity", "object_conductivity",
     "ground_conductivity", "air_transfer", "nu", "xi", "c",
@@ -45,11 +47,37 @@ def explicit_limits(voxel_size=0.02, **params):
     return out[0], out[1]
 
 
-def sun_direction(latitude, day, hour):
-    """Unit (east, north, up) vector toward the sun at local solar time `hour`."""
-    out = ffi.new("double[3]")
-    check(lib.snow_sun_direction(latitude, day, hour, out))
-    return tuple(out)
+SUN_PARAMETERS = ("year", "month", "day", "hour", "utc_offset", "latitude", "longitude", "elevation",
+                  "pressure", "temperature", "delta_t", "refraction")
+SUN_FIELDS = ("zenith", "elevation", "azimuth", "declination", "hour_angle", "julian_day")
+
+
+def sun_position(seconds=0.0, **params):
+    """The sun (NREL SPA, C snow_sun_position) `seconds` after a date and
+    clock time in a zone: keywords are the snow_sun_def fields (year, month,
+    day, hour, utc_offset, latitude, longitude, elevation, pressure,
+    temperature, delta_t (None: estimated), refraction); defaults: the
+    thesis's morning at Morioka. Returns {zenith, elevation, azimuth (east of
+    north), declination, hour_angle (degrees), julian_day, direction
+    (east, north, up)}."""
+    d = ffi.new("snow_sun_def *", lib.snow_sun_def_default())
+    for name, value in params.items():
+        if name not in SUN_PARAMETERS:
+            raise SnowValueError(f"sun: unknown parameter '{name}' (allowed: {', '.join(SUN_PARAMETERS)})")
+        setattr(d, name, float("nan") if name == "delta_t" and value is None else value)
+    out = ffi.new("snow_sun *")
+    check(lib.snow_sun_position(d, seconds, out))
+    return {**{name: getattr(out, name) for name in SUN_FIELDS}, "direction": tuple(out.direction)}
+
+
+def melt_sun(seconds=0.0, preset=None, **params):
+    """The melt's sun at `seconds` on the melt clock for these melt keywords
+    (year, month, day, start_hour, utc_offset, latitude, longitude,
+    refraction, ...): the dict of sun_position()."""
+    d = _make_def(preset, params)
+    out = ffi.new("snow_sun *")
+    check(lib.snow_melt_sun(d, seconds, out))
+    return {**{name: getattr(out, name) for name in SUN_FIELDS}, "direction": tuple(out.direction)}
 
 
 def _make_def(preset, params):
@@ -58,41 +86,74 @@ def _make_def(preset, params):
         check(lib.snow_melt_preset(d, preset.encode()))
     for name, value in params.items():
         if name not in PARAMETERS:
-            raise SnowValueError(f"melt: unknown parameter '{name}' (allowed: {', '.join(PARAMETERS)})")
-        setattr(d, name, value)
+            raise TypeError(f"melt() got an unexpected keyword argument '{name}' (allowed: {', '.join(PARAMETERS)})")
+        set_field(d, name, value, "melt")
     return d
 
 
-def _profile(m):
-    p = ffi.new("snow_melt_profile *")
-    lib.snow_melt_get_profile(m, p)
-    return {name: getattr(p, name) for name in PROFILE_FIELDS}
-
-
-def melt(scene, preset=None, *, on_step=None, **params):
+def melt(scene, preset=None, *, on_step=None, progress=None, **params) -> dict:
     """Melts `scene` in place; returns the profile: per-phase seconds
     (rays_s, conduction_s, melting_s, collapse_s, total_s) and voxel counts
-    (initial_snow, melted, lost, remaining, ...).
+    (initial_snow, melted, lost, remaining, ...), and `interrupted`.
 
-    on_step(step, scene): called after every step (step counts from 1);
-    returning True stops early (the history is still recorded)."""
+    on_step(step, scene): called after every whole step (step counts from 1,
+    the scene synced); returning True (or raising) stops there: the scene
+    keeps the steps done, its history entry says `interrupted` (recorded by
+    the C library, snow_melt_run), and melting it on continues exactly. It may
+    read and write the scene's arrays (the next step checks the material codes
+    and temperatures and names a bad one) but not start another stage on it;
+    closing the scene in it stops the melt with SnowStateError.
+    progress: see libsnow._progress (None: shown on a terminal). Ctrl-C
+    stops after the step under way and raises KeyboardInterrupt; the scene
+    then holds the steps done, synced and recorded in its history (the same
+    interrupted entry)."""
     d = _make_def(preset, params)
-    out = ffi.new("snow_melt **")
-    check(lib.snow_melt_create(scene._ptr, d, out))
-    m = ffi.gc(out[0], lib.snow_melt_free)
-    for step in range(1, d.steps + 1):
-        check(lib.snow_melt_step(m))
-        if on_step is not None:
-            check(lib.snow_melt_sync(m))
-            if on_step(step, scene):
-                break
-    check(lib.snow_melt_record(m))
-    return _profile(m)
+    failure = []
+    handle = scene._live_handle()  # keeps the grid alive, whatever the callback does
+
+    with Progress(progress) as p:
+        # One hook for both: the progress report (and its Ctrl-C point), then on_step.
+        def hook(user, stage, done, total):
+            try:
+                if p.report(ffi.string(stage).decode("utf-8", "replace"), done, total):
+                    return 1
+                if on_step is None:
+                    return 0
+                stop = on_step(int(done), scene)
+                if scene._handle is not handle:
+                    raise SnowStateError(f"melt: the on_step callback closed the scene at step {int(done)}")
+                return 1 if stop else 0
+            except BaseException as e:  # re-raised below, after the C run has recorded the steps done
+                failure.append(e)
+                return 1
+
+        def entry_error(exc_type, exc_value, traceback):  # a signal handled on entering the hook
+            failure.append(exc_value)
+            return 1
+
+        callback = ffi.callback("int(void *, const char *, int64_t, int64_t)", hook, onerror=entry_error)
+        d.progress.fn = callback
+        prof = ffi.new("snow_melt_profile *")
+        with handle.use("melt") as grid:
+            rc = lib.snow_melt_run(grid, d, prof)
+            if rc in (lib.SNOW_OK, lib.SNOW_ERR_STATE) and on_step is not None:
+                valid = lib.snow_grid_validate(grid)  # the last callback's writes meet no next step
+                rc = rc if valid == lib.SNOW_OK else valid
+        p.raise_if_stopped()
+        if failure:
+            raise failure[0]
+    interrupted = rc == lib.SNOW_ERR_STATE and on_step is not None
+    if not interrupted:
+        check(rc)
+    profile = {name: getattr(prof, name) for name in PROFILE_FIELDS}
+    profile["interrupted"] = interrupted
+    return profile
 
 
 melt.__signature__ = inspect.Signature(
     [inspect.Parameter("scene", inspect.Parameter.POSITIONAL_OR_KEYWORD),
      inspect.Parameter("preset", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None),
-     inspect.Parameter("on_step", inspect.Parameter.KEYWORD_ONLY, default=None)]
+     inspect.Parameter("on_step", inspect.Parameter.KEYWORD_ONLY, default=None),
+     inspect.Parameter("progress", inspect.Parameter.KEYWORD_ONLY, default=None)]
     + [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=value)
-       for name, value in defaults().items()])
+       for name, value in defaults().items()], return_annotation=dict)
