@@ -68,7 +68,7 @@ int snow_export_has_decimation(void)
 #endif
 }
 
-snow_status export_decimate(snow_mesh *mesh, int64_t faces)
+snow_status export_decimate(snow_export_mesh *mesh, int64_t faces)
 {
     if (faces <= 0 || mesh->triangle_count <= faces) return SNOW_OK;
 #ifdef SNOW_HAVE_MESHOPTIMIZER
@@ -133,7 +133,7 @@ snow_status export_decimate(snow_mesh *mesh, int64_t faces)
 #endif
 }
 
-snow_status snow_mesh_snow(const snow_grid *grid, const snow_export_def *def, snow_mesh *out)
+snow_status snow_export_snow_mesh(const snow_grid *grid, const snow_export_def *def, snow_export_mesh *out)
 {
     SNOW_RETURN_IF(out == NULL, SNOW_ERR_ARGUMENT, "export: mesh is NULL");
     memset(out, 0, sizeof *out);
@@ -145,12 +145,12 @@ snow_status snow_mesh_snow(const snow_grid *grid, const snow_export_def *def, sn
     snow_status rc = export_level_set(grid, field, ISO, 1, temperature, deposit, out);
     free(field);
     if (rc == SNOW_OK) rc = export_decimate(out, def->faces);
-    if (rc != SNOW_OK) snow_mesh_free(out);
+    if (rc != SNOW_OK) snow_export_mesh_free(out);
     return rc;
 }
 
 /* A copy of the grid's surface/ arrays, if it has them (1), else 0. */
-static int surface_arrays(const snow_grid *grid, snow_mesh *out, snow_status *rc)
+static int surface_arrays(const snow_grid *grid, snow_export_mesh *out, snow_status *rc)
 {
     snow_dtype tv, tn, tt;
     int dv, dn, dt;
@@ -177,7 +177,7 @@ static int surface_arrays(const snow_grid *grid, snow_mesh *out, snow_status *rc
     out->normals = malloc((size_t)sv[0] * 3 * sizeof(float) + 1);
     out->triangles = malloc((size_t)st[0] * 3 * sizeof(int32_t) + 1);
     if (out->vertices == NULL || out->normals == NULL || out->triangles == NULL) {
-        snow_mesh_free(out);
+        snow_export_mesh_free(out);
         *rc = snow_fail(SNOW_ERR_NOMEM, "export: out of memory for the object surfaces");
         return 1;
     }
@@ -189,7 +189,7 @@ static int surface_arrays(const snow_grid *grid, snow_mesh *out, snow_status *rc
     return 1;
 }
 
-snow_status snow_mesh_objects(const snow_grid *grid, const snow_export_def *def, snow_mesh *out)
+snow_status snow_export_object_mesh(const snow_grid *grid, const snow_export_def *def, snow_export_mesh *out)
 {
     SNOW_RETURN_IF(out == NULL, SNOW_ERR_ARGUMENT, "export: mesh is NULL");
     memset(out, 0, sizeof *out);
@@ -266,18 +266,18 @@ snow_status snow_export(const snow_grid *grid, const char *path, const snow_expo
         free(depth);
         return rc;
     }
-    snow_mesh meshes[2];
+    snow_export_mesh meshes[2];
     memset(meshes, 0, sizeof meshes);
-    snow_status rc = snow_mesh_snow(grid, def, &meshes[0]);
-    if (rc == SNOW_OK && def->objects) rc = snow_mesh_objects(grid, def, &meshes[1]);
+    snow_status rc = snow_export_snow_mesh(grid, def, &meshes[0]);
+    if (rc == SNOW_OK && def->objects) rc = snow_export_object_mesh(grid, def, &meshes[1]);
     if (rc == SNOW_OK && export_up(def, format) == SNOW_UP_Y) {
         export_mesh_y_up(&meshes[0]);
         export_mesh_y_up(&meshes[1]);
     }
     static const char *const names[2] = {"snow", "objects"};
     if (rc == SNOW_OK) rc = export_write_mesh(path, format, meshes, names, def->objects ? 2 : 1);
-    snow_mesh_free(&meshes[0]);
-    snow_mesh_free(&meshes[1]);
+    snow_export_mesh_free(&meshes[0]);
+    snow_export_mesh_free(&meshes[1]);
     return rc;
 }
 

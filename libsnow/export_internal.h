@@ -21,11 +21,11 @@ snow_export_up export_up(const snow_export_def *def, snow_export_format format);
  * NULL; they fill mesh->temperature / age from the voxel at each vertex's
  * inner end. */
 snow_status export_level_set(const snow_grid *grid, const float *field, double iso, int walls,
-                             const float *temperature, const uint32_t *deposit, snow_mesh *mesh);
+                             const float *temperature, const uint32_t *deposit, snow_export_mesh *mesh);
 /* Keeps at most `faces` triangles (meshoptimizer), then drops unused vertices. */
-snow_status export_decimate(snow_mesh *mesh, int64_t faces);
+snow_status export_decimate(snow_export_mesh *mesh, int64_t faces);
 /* Rotates a mesh in place to y up: (x, y, z) -> (x, z, -y). */
-void export_mesh_y_up(snow_mesh *mesh);
+void export_mesh_y_up(snow_export_mesh *mesh);
 
 /* ---- export_file.c: atomic output ---- */
 typedef struct export_file {
@@ -45,7 +45,7 @@ snow_status export_publish(const char *tmp, const char *path);
 /* ---- export_write.c: mesh formats ---- */
 /* `meshes` (count 1 or 2: snow, then objects) with names; normals and
  * attributes as the format carries them. */
-snow_status export_write_mesh(const char *path, snow_export_format format, const snow_mesh *meshes,
+snow_status export_write_mesh(const char *path, snow_export_format format, const snow_export_mesh *meshes,
                               const char *const *names, int count);
 
 /* ---- export_height.c ---- */

@@ -294,7 +294,7 @@ static void fill_flat_normals(mesher *m)
 }
 
 snow_status export_level_set(const snow_grid *grid, const float *field, double iso, int walls,
-                             const float *temperature, const uint32_t *deposit, snow_mesh *mesh)
+                             const float *temperature, const uint32_t *deposit, snow_export_mesh *mesh)
 {
     memset(mesh, 0, sizeof *mesh);
     mesher m;
@@ -384,7 +384,7 @@ snow_status export_level_set(const snow_grid *grid, const float *field, double i
     return SNOW_OK;
 }
 
-void export_mesh_y_up(snow_mesh *mesh)
+void export_mesh_y_up(snow_export_mesh *mesh)
 {
     for (int64_t v = 0; v < mesh->vertex_count; ++v) {
         float *arrays[2] = {&mesh->vertices[3 * v], &mesh->normals[3 * v]};
@@ -396,7 +396,7 @@ void export_mesh_y_up(snow_mesh *mesh)
     }
 }
 
-void snow_mesh_free(snow_mesh *mesh)
+void snow_export_mesh_free(snow_export_mesh *mesh)
 {
     if (mesh == NULL) return;
     free(mesh->vertices);
@@ -407,7 +407,7 @@ void snow_mesh_free(snow_mesh *mesh)
     memset(mesh, 0, sizeof *mesh);
 }
 
-double snow_mesh_volume(const snow_mesh *mesh)
+double snow_export_mesh_volume(const snow_export_mesh *mesh)
 {
     if (mesh == NULL || mesh->triangle_count == 0) return 0.0;
     /* About the first vertex, so far-from-origin scenes keep their digits. */

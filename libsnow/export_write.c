@@ -45,13 +45,13 @@ static int write_u32(FILE *f, uint32_t v)
 
 /* Vertex attributes come with the snow mesh (meshes[0]); object vertices
  * get NaN. */
-static int all_have(const snow_mesh *meshes, int count, int age)
+static int all_have(const snow_export_mesh *meshes, int count, int age)
 {
     return count > 0 && (age ? meshes[0].age : meshes[0].temperature) != NULL;
 }
 
 /* ---- PLY ---- */
-static int write_ply(FILE *f, const snow_mesh *meshes, int count)
+static int write_ply(FILE *f, const snow_export_mesh *meshes, int count)
 {
     int64_t nv = 0, nt = 0;
     for (int m = 0; m < count; ++m) {
@@ -69,7 +69,7 @@ static int write_ply(FILE *f, const snow_mesh *meshes, int count)
     fprintf(f, "element face %lld\nproperty list uchar int vertex_indices\nproperty uchar mesh\nend_header\n",
             (long long)nt);
     for (int m = 0; m < count; ++m) {
-        const snow_mesh *s = &meshes[m];
+        const snow_export_mesh *s = &meshes[m];
         for (int64_t v = 0; v < s->vertex_count; ++v) {
             float row[8];
             int n = 6;
@@ -83,7 +83,7 @@ static int write_ply(FILE *f, const snow_mesh *meshes, int count)
     }
     int64_t base = 0;
     for (int m = 0; m < count; ++m) {
-        const snow_mesh *s = &meshes[m];
+        const snow_export_mesh *s = &meshes[m];
         for (int64_t t = 0; t < s->triangle_count; ++t) {
             unsigned char b[14];
             b[0] = 3;
@@ -97,12 +97,12 @@ static int write_ply(FILE *f, const snow_mesh *meshes, int count)
 }
 
 /* ---- OBJ ---- */
-static int write_obj(FILE *f, const snow_mesh *meshes, const char *const *names, int count)
+static int write_obj(FILE *f, const snow_export_mesh *meshes, const char *const *names, int count)
 {
     fprintf(f, "# libsnow %s: snow mesh, metres\n", snow_version());
     int64_t base = 1;
     for (int m = 0; m < count; ++m) {
-        const snow_mesh *s = &meshes[m];
+        const snow_export_mesh *s = &meshes[m];
         fprintf(f, "o %s\n", names[m]);
         for (int64_t v = 0; v < s->vertex_count; ++v)
             fprintf(f, "v %.7g %.7g %.7g\n", s->vertices[3 * v], s->vertices[3 * v + 1], s->vertices[3 * v + 2]);
@@ -119,7 +119,7 @@ static int write_obj(FILE *f, const snow_mesh *meshes, const char *const *names,
 }
 
 /* ---- STL ---- */
-static int write_stl(FILE *f, const snow_mesh *meshes, int count)
+static int write_stl(FILE *f, const snow_export_mesh *meshes, int count)
 {
     unsigned char header[80];
     memset(header, 0, sizeof header);
@@ -129,7 +129,7 @@ static int write_stl(FILE *f, const snow_mesh *meshes, int count)
     if (nt > (int64_t)UINT32_MAX) return 0;
     if (fwrite(header, 1, 80, f) != 80 || !write_u32(f, (uint32_t)nt)) return 0;
     for (int m = 0; m < count; ++m) {
-        const snow_mesh *s = &meshes[m];
+        const snow_export_mesh *s = &meshes[m];
         for (int64_t t = 0; t < s->triangle_count; ++t) {
             const float *p[3];
             for (int q = 0; q < 3; ++q) p[q] = &s->vertices[3 * (size_t)s->triangles[3 * t + q]];
@@ -197,7 +197,7 @@ typedef struct gl_view {
     size_t bytes;
 } gl_view;
 
-static int write_glb(FILE *f, const snow_mesh *meshes, const char *const *names, int count)
+static int write_glb(FILE *f, const snow_export_mesh *meshes, const char *const *names, int count)
 {
     enum { MAX_VIEWS = 2 * 5 };
     gl_view views[MAX_VIEWS];
@@ -207,7 +207,7 @@ static int write_glb(FILE *f, const snow_mesh *meshes, const char *const *names,
     text acc = {NULL, 0, 0, 0}, bv = {NULL, 0, 0, 0}, me = {NULL, 0, 0, 0}, no = {NULL, 0, 0, 0};
     int nmesh = 0;
     for (int m = 0; m < count; ++m) {
-        const snow_mesh *s = &meshes[m];
+        const snow_export_mesh *s = &meshes[m];
         if (s->triangle_count == 0) continue;
         float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
         for (int64_t v = 0; v < s->vertex_count; ++v)
@@ -286,7 +286,7 @@ static int write_glb(FILE *f, const snow_mesh *meshes, const char *const *names,
     return ok;
 }
 
-snow_status export_write_mesh(const char *path, snow_export_format format, const snow_mesh *meshes,
+snow_status export_write_mesh(const char *path, snow_export_format format, const snow_export_mesh *meshes,
                               const char *const *names, int count)
 {
     export_file out;

@@ -28,7 +28,7 @@ int cmd_export(int argc, char **argv)
     };
     const cli_command cmd = {"export", "IN.h5 OUT.{ply,obj,glb,stl,vdb,png,tif} [flags]",
                              "Writes the snow as a mesh, an OpenVDB volume or a height map of snow depth.", 2, 2, flags,
-                             (int)(sizeof flags / sizeof flags[0])};
+                             (int)(sizeof flags / sizeof flags[0]), 0};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK || common.help) return rc;

@@ -61,28 +61,28 @@ SNOW_API snow_export_def snow_export_def_default(void);
  * .png .tif .tiff, any case), or SNOW_EXPORT_AUTO if none. */
 SNOW_API snow_export_format snow_export_format_of(const char *path);
 
-/* A triangle mesh owned by the library (free with snow_mesh_free). */
-typedef struct snow_mesh {
+/* A triangle mesh owned by the library (free with snow_export_mesh_free). */
+typedef struct snow_export_mesh {
     int64_t vertex_count, triangle_count;
     float *vertices;         /* [vertex_count][3], scene metres (z up) */
     float *normals;          /* [vertex_count][3], unit, outward */
     int32_t *triangles;      /* [triangle_count][3], counter-clockwise seen from outside */
     float *temperature;      /* [vertex_count] C, or NULL (no temperatures or attributes off) */
     float *age;              /* [vertex_count] steps since the snow was laid, or NULL */
-} snow_mesh;
+} snow_export_mesh;
 
 /* The snow's level set, decimated to def->faces if set. Empty (counts 0,
  * pointers NULL) if the grid holds no snow. */
-SNOW_API snow_status snow_mesh_snow(const snow_grid *grid, const snow_export_def *def, snow_mesh *out);
+SNOW_API snow_status snow_export_snow_mesh(const snow_grid *grid, const snow_export_def *def, snow_export_mesh *out);
 
 /* The object surfaces: the grid's surface/ arrays if it has them, else the
  * 0.5 level set of the blurred OBJECT/GROUND indicator. */
-SNOW_API snow_status snow_mesh_objects(const snow_grid *grid, const snow_export_def *def, snow_mesh *out);
+SNOW_API snow_status snow_export_object_mesh(const snow_grid *grid, const snow_export_def *def, snow_export_mesh *out);
 
-SNOW_API void snow_mesh_free(snow_mesh *mesh); /* frees the arrays, zeroes the counts; accepts NULL */
+SNOW_API void snow_export_mesh_free(snow_export_mesh *mesh); /* frees the arrays, zeroes the counts; accepts NULL */
 
 /* Enclosed volume, m^3 (divergence theorem; exact for a closed mesh). */
-SNOW_API double snow_mesh_volume(const snow_mesh *mesh);
+SNOW_API double snow_export_mesh_volume(const snow_export_mesh *mesh);
 
 /* Snow depth per column, m, [ny][nx]: the column sum of the blurred snow
  * occupancy times the voxel size (equal to the snow voxels' depth where the

@@ -8,7 +8,7 @@
     unit = libsnow.export(scene, "depth.png")  # 16-bit: depth = value * unit (m)
     depth = libsnow.height_map(scene)          # float32 [ny, nx] m, row 0 = south (y = 0)
 
-Everything calls the C library (snow_mesh_snow, snow_export, ...), the same
+Everything calls the C library (snow_export_snow_mesh, snow_export, ...), the same
 functions snowtool export does. Returned arrays are the library's memory,
 not copies; they stay valid as long as any of them is alive. Keyword
 defaults come from ``snow_export_def_default()``.
@@ -39,8 +39,8 @@ def _make_def(smoothing, faces, objects, attributes, up, metres_per_unit, thread
 
 
 def _arrays(mesh):
-    """numpy views of a snow_mesh's arrays; the C mesh is freed with the last one."""
-    owner = ffi.gc(mesh, lib.snow_mesh_free)
+    """numpy views of a snow_export_mesh's arrays; the C mesh is freed with the last one."""
+    owner = ffi.gc(mesh, lib.snow_export_mesh_free)
     nv, nt = int(mesh.vertex_count), int(mesh.triangle_count)
 
     def view(pointer, shape, typestr, dtype):
@@ -60,8 +60,8 @@ def snow_mesh(scene, *, smoothing=_D.smoothing, faces=_D.faces, attributes=False
     the per-vertex temperature (C) and deposit age (steps), None where the
     scene has none: (vertices, triangles, normals, temperature, age)."""
     d = _make_def(smoothing, faces, False, attributes, None, 0.0, threads)
-    mesh = ffi.new("snow_mesh *")
-    check(lib.snow_mesh_snow(scene._ptr, d, mesh))
+    mesh = ffi.new("snow_export_mesh *")
+    check(lib.snow_export_snow_mesh(scene._ptr, d, mesh))
     v, t, n, temperature, age = _arrays(mesh)
     return (v, t, n, temperature, age) if attributes else (v, t, n)
 
@@ -70,8 +70,8 @@ def object_mesh(scene, *, threads=_D.threads):
     """The object surfaces (the scene's surface/ mesh, else the level set of its
     OBJECT and GROUND voxels): (vertices, triangles, normals)."""
     d = _make_def(_D.smoothing, 0, True, False, None, 0.0, threads)
-    mesh = ffi.new("snow_mesh *")
-    check(lib.snow_mesh_objects(scene._ptr, d, mesh))
+    mesh = ffi.new("snow_export_mesh *")
+    check(lib.snow_export_object_mesh(scene._ptr, d, mesh))
     return _arrays(mesh)[:3]
 
 

@@ -21,7 +21,7 @@ static int cmp_edge(const void *a, const void *b)
 
 /* Every directed edge once and its reverse once: closed and consistently
  * wound (each undirected edge in exactly two triangles, opposite ways). */
-static int closed_and_oriented(const snow_mesh *m)
+static int closed_and_oriented(const snow_export_mesh *m)
 {
     size_t n = (size_t)m->triangle_count * 3;
     int64_t *e = malloc(n * 2 * sizeof(int64_t));
@@ -57,11 +57,11 @@ static double sphere_error(double radius)
                 double dx = x + 0.5 - c, dy = y + 0.5 - c, dz = z + 0.5 - c;
                 f[snow_index(g, x, y, z)] = (float)(0.5 + radius - sqrt(dx * dx + dy * dy + dz * dz));
             }
-    snow_mesh m;
+    snow_export_mesh m;
     ck_assert_int_eq(export_level_set(g, f, 0.5, 0, NULL, NULL, &m), SNOW_OK);
     ck_assert(closed_and_oriented(&m));
-    double err = snow_mesh_volume(&m) / (4.0 / 3.0 * PI * radius * radius * radius) - 1.0;
-    snow_mesh_free(&m);
+    double err = snow_export_mesh_volume(&m) / (4.0 / 3.0 * PI * radius * radius * radius) - 1.0;
+    snow_export_mesh_free(&m);
     free(f);
     snow_grid_free(g);
     return err;
@@ -99,13 +99,13 @@ START_TEST(snow_mesh_is_closed_and_meets_the_walls)
 {
     snow_grid *g = covered_block();
     snow_export_def d = snow_export_def_default();
-    snow_mesh m;
-    ck_assert_int_eq(snow_mesh_snow(g, &d, &m), SNOW_OK);
+    snow_export_mesh m;
+    ck_assert_int_eq(snow_export_snow_mesh(g, &d, &m), SNOW_OK);
     ck_assert(closed_and_oriented(&m));
     int64_t counts[4];
     snow_grid_count_materials(g, counts);
     double voxels = (double)counts[SNOW_SNOW] * 1e-3;
-    double v = snow_mesh_volume(&m);
+    double v = snow_export_mesh_volume(&m);
     /* Inside the snow voxels' volume, short of it only by the rounded free edges. */
     ck_assert_msg(v < voxels && v > 0.96 * voxels, "mesh %g voxels %g", v, voxels);
     /* The snow lies on the ground's face (z = 0.2 m) and is cut square at the box. */
@@ -122,7 +122,7 @@ START_TEST(snow_mesh_is_closed_and_meets_the_walls)
         const float *n = &m.normals[3 * i];
         ck_assert(fabs(sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) - 1.0) < 1e-5);
     }
-    snow_mesh_free(&m);
+    snow_export_mesh_free(&m);
     ck_assert_int_eq(m.triangle_count, 0);
     snow_grid_free(g);
 }
@@ -134,16 +134,16 @@ START_TEST(same_mesh_and_height_map_for_any_thread_count)
     snow_export_def d1 = snow_export_def_default(), d2 = d1;
     d1.threads = 1;
     d2.threads = 2;
-    snow_mesh a, b;
-    ck_assert_int_eq(snow_mesh_snow(g, &d1, &a), SNOW_OK);
-    ck_assert_int_eq(snow_mesh_snow(g, &d2, &b), SNOW_OK);
+    snow_export_mesh a, b;
+    ck_assert_int_eq(snow_export_snow_mesh(g, &d1, &a), SNOW_OK);
+    ck_assert_int_eq(snow_export_snow_mesh(g, &d2, &b), SNOW_OK);
     ck_assert_int_eq(a.vertex_count, b.vertex_count);
     ck_assert_int_eq(a.triangle_count, b.triangle_count);
     ck_assert(memcmp(a.vertices, b.vertices, (size_t)a.vertex_count * 12) == 0);
     ck_assert(memcmp(a.normals, b.normals, (size_t)a.vertex_count * 12) == 0);
     ck_assert(memcmp(a.triangles, b.triangles, (size_t)a.triangle_count * 12) == 0);
-    snow_mesh_free(&a);
-    snow_mesh_free(&b);
+    snow_export_mesh_free(&a);
+    snow_export_mesh_free(&b);
     float h1[24 * 20], h2[24 * 20];
     ck_assert_int_eq(snow_height_map(g, &d1, h1), SNOW_OK);
     ck_assert_int_eq(snow_height_map(g, &d2, h2), SNOW_OK);
@@ -189,14 +189,14 @@ START_TEST(formats_by_extension_and_clear_failures)
     fclose(f);
     d = snow_export_def_default();
     ck_assert_int_eq(snow_export(g, SNOW_TEST_PATH("x.stl"), &d, NULL), SNOW_OK);
-    snow_mesh m;
-    ck_assert_int_eq(snow_mesh_snow(g, &d, &m), SNOW_OK);
+    snow_export_mesh m;
+    ck_assert_int_eq(snow_export_snow_mesh(g, &d, &m), SNOW_OK);
     f = fopen(SNOW_TEST_PATH("x.stl"), "rb");
     ck_assert_ptr_nonnull(f);
     fseek(f, 0, SEEK_END);
     ck_assert_int_eq(ftell(f), 84 + 50 * m.triangle_count);
     fclose(f);
-    snow_mesh_free(&m);
+    snow_export_mesh_free(&m);
     unlink(SNOW_TEST_PATH("x.stl"));
     snow_grid_free(g);
 }
