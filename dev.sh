@@ -4,6 +4,7 @@
 #
 #   ./dev.sh main   set up, build, run the main job on a built-in scene -> out/
 #   ./dev.sh test   set up, build, run every test (C, sanitizers, Python)
+#   ./dev.sh blender  the Blender import-and-render check of the exports alone
 set -euo pipefail
 cd "$(dirname "$0")"
 root=$PWD
@@ -11,7 +12,10 @@ venv=$root/.venv
 
 log() { [ -n "${SNOW_QUIET:-}" ] || echo "== $*" >&2; }
 
-debian_packages=(build-essential pkg-config libhdf5-dev libpng-dev check python3-venv libassimp-dev clang libclang-rt-dev libembree-dev)
+debian_packages=(build-essential pkg-config libhdf5-dev libpng-dev check python3-venv libassimp-dev clang libclang-rt-dev libembree-dev
+  # export (docs/export.md): decimation, OpenVDB (C++, needs Boost headers), and Blender
+  # with numpy for its glTF importer, the client the export tests render with.
+  g++ libmeshoptimizer-dev libopenvdb-dev libboost-dev blender python3-numpy ffmpeg)
 
 setup_system() {
   local missing=()
@@ -81,6 +85,10 @@ main_job() {
   log "accumulation (SPEC 4): 200k virtual snow particles on the lantern"
   "$tool" accumulate out/lantern_fall.h5 out/lantern_acc.h5 --tc -10 --tg 2 --particles 200000 --seed 1
   "$venv/bin/python" -m libsnow.preview out/lantern_acc.h5 out/lantern_acc.png --elevation 20
+  log "export (docs/export.md): the accumulated snow and the lantern as glTF, the snow as VDB and a height map"
+  "$tool" export out/lantern_acc.h5 out/lantern_snow.glb --objects --faces 20000
+  "$tool" export out/lantern_acc.h5 out/lantern_snow.vdb
+  "$tool" export out/lantern_acc.h5 out/lantern_depth.png
   log "melt (SPEC 5): the sun preset (thesis Table 1) on the accumulated lantern, 81 steps"
   "$tool" melt out/lantern_acc.h5 out/lantern_melt.h5 --preset sun --states out/melt_states
   log "render (SPEC 7): the snow cover before and after the melt, and the melt sequence"
@@ -132,9 +140,16 @@ fuzz_smoke() {
   rm -rf "$work"
 }
 
+# Blender importing and rendering the exports alone (also part of `test`).
+blender_check() {
+  setup
+  "$venv/bin/python" -m pytest -q tests/python/test_export_blender.py
+}
+
 case "${1:-}" in
   main) main_job ;;
   test) run_tests ;;
+  blender) blender_check ;;
   setup) setup ;;
-  *) echo "usage: ./dev.sh main|test|setup" >&2; exit 2 ;;
+  *) echo "usage: ./dev.sh main|test|setup|blender" >&2; exit 2 ;;
 esac
