@@ -7,7 +7,12 @@ cd "$(dirname "$0")/.."
 cc=${1:-clang}
 out=fuzz/build
 mkdir -p "$out"
-printf '#define SNOW_VERSION_STRING "fuzz"\n#define SNOW_THREAD_LOCAL __thread\n' > "$out/snow_config.h"
+printf '#define SNOW_THREAD_LOCAL __thread\n' > "$out/snow_config.h"
+# The public headers include snow/version.h, which Meson generates: a stand-in.
+mkdir -p "$out/snow"
+printf '%s\n' '#ifndef SNOW_VERSION_H' '#define SNOW_VERSION_H' '#define SNOW_VERSION_MAJOR 0' \
+  '#define SNOW_VERSION_MINOR 0' '#define SNOW_VERSION_PATCH 0' '#define SNOW_VERSION_STRING "fuzz"' '#endif' \
+  > "$out/snow/version.h"
 hdf5_cflags=$(pkg-config --cflags hdf5 2>/dev/null || echo -I/usr/include/hdf5/serial)
 hdf5_libs=$(pkg-config --libs hdf5 2>/dev/null || echo "-L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5")
 srcs=(status.c grid.c history.c surface.c io_common.c io_heap.c io_atomic.c io_read.c io_write.c)

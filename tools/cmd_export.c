@@ -69,7 +69,7 @@ int cmd_export(int argc, char **argv)
     def.attributes = !no_attributes;
     def.threads = common.threads;
     cli_apply_threads(&common);
-    rc = cli_check_output("export", out);
+    rc = cli_check_output_for("export", out, in);
     if (rc != EXIT_OK) return rc;
     snow_grid *grid = NULL;
     rc = cli_load("export", in, &grid);
