@@ -48,7 +48,8 @@ typedef struct melt_slot {
     int64_t idx;       /* voxel it belongs to, -1 if free */
     double normal[3];  /* smoothed outward normal of the voxel (melt_normal) */
     uint8_t normal_ok; /* normal holds for the current geometry unless its window changed */
-    uint8_t rays_ok;   /* the cached rays were cast around `normal` */
+    uint8_t rays_ok;   /* the cached rays were cast around `ray_normal` */
+    double ray_normal[3]; /* `normal` snapped to the direction lattice (melt_snap_normal): the hemisphere's axis */
     double sky;        /* mean over samples of cos(theta) for rays reaching the dome */
     double obj_sum;    /* sum over object rays hitting OBJECT/GROUND of weight * U */
     float obj_min;     /* coldest U among those hits (INFINITY: none); all count while T < obj_min */
@@ -124,9 +125,15 @@ struct snow_melt {
  * +-MELT_NORMAL_RADIUS), pointing into the air; straight up where it
  * vanishes. Depends only on the voxels of that cube (sides and bottom
  * mirrored, air above the top). */
-enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3 };
+enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3, MELT_SNAP = 16 };
 #define MELT_NORMAL_SIGMA 2.0
 void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z, double n[3]);
+/* The axis of the hemisphere rays: n snapped to the nearest direction of a
+ * cube-map lattice (dominant axis a, the other two components over |n_a| on
+ * a grid of 1 / MELT_SNAP), at most 2.5 degrees off. The cached rays of a
+ * voxel depend only on it, so the small turns of the smoothed normal when
+ * snow melts in its window do not cast them again (docs/melt.md). */
+void melt_snap_normal(const double n[3], double s[3]);
 /* Exposure B (1..5) of a surface voxel with air 6-neighbours `mask` (bit k:
  * -x,+x,-y,+y,-z,+z) and smoothed normal `n`: where no axis has air on both
  * sides (what every plane looks like), the thesis's face count averaged over

@@ -7,7 +7,10 @@
  * so it is cached per surface voxel and a ray is traced again only when its
  * blocker changed, when new snow appeared in its path's reach, or when the
  * voxel's smoothed normal (melt_normal.c: a function of its 9^3 window)
- * changed. With fresh_rays the
+ * changed its snapped direction (melt_snap_normal), the axis and origin of
+ * the hemisphere; the sun ray uses the smoothed normal itself. Everything
+ * stays a function of the current geometry, so a resumed run (empty cache)
+ * gives the same bits. With fresh_rays the
  * thesis's n + m unstratified random rays are drawn anew every step. */
 #include <math.h>
 #include <stdlib.h>
@@ -414,12 +417,13 @@ static void update_normal(snow_melt *m, const melt_surface *sv, melt_slot *slot)
     if (slot->normal_ok && !m->def.full_work && (m->changed_count == 0 || !window_changed(m, x, y, z))) return;
     double n[3];
     melt_normal(m->grid->material, m->nx, m->ny, m->nz, x, y, z, n);
-    if (!slot->normal_ok || n[0] != slot->normal[0] || n[1] != slot->normal[1] || n[2] != slot->normal[2]) {
-        slot->normal[0] = n[0];
-        slot->normal[1] = n[1];
-        slot->normal[2] = n[2];
+    double r[3];
+    melt_snap_normal(n, r);
+    if (!slot->normal_ok || r[0] != slot->ray_normal[0] || r[1] != slot->ray_normal[1] || r[2] != slot->ray_normal[2]) {
+        for (int a = 0; a < 3; ++a) slot->ray_normal[a] = r[a];
         slot->rays_ok = 0;
     }
+    for (int a = 0; a < 3; ++a) slot->normal[a] = n[a];
     slot->normal_ok = 1;
 }
 
@@ -450,7 +454,11 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
         double b = melt_exposure(sv->air_mask, n);
         sv->b = b;
         double t = temp[sv->idx];
-        if (need_hemisphere) rays += refresh_slot(m, sv, n, o);
+        if (need_hemisphere) {
+            double ro[3];
+            ray_origin(sv->idx, m, slot->ray_normal, ro);
+            rays += refresh_slot(m, sv, slot->ray_normal, ro);
+        }
         else slot->rays_ok = 0; /* changes go unseen now: recast when next needed */
         /* Eq. 8 with the sky's weight fixed by n (SPEC section 5). */
         double seen = 0.0;
