@@ -1,6 +1,7 @@
-/* snowtool scene NAME [--size N] [--voxel-size M] [--snow-depth K] -o OUT.h5
+/* snowtool scene NAME [--size N] [--voxel-size M] [--snow-depth K] OUT.h5
  * snowtool scene --mesh FILE [mesh flags] [--mesh FILE ...] [--size N | --voxel-size M]
- *                [--margin M] [--ground auto|none] [--snow-depth K] -o OUT.h5 */
+ *                [--margin M] [--ground auto|none] [--snow-depth K] OUT.h5
+ * (OUT.h5 or -o OUT.h5, docs/conventions.md) */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -56,7 +57,7 @@ static int split_args(int argc, char **argv, mesh_arg *meshes, int *count, char 
             {"--material", CLI_STRING, &m->material, 0, 0, "object|ground", ""},
             {"--temperature", CLI_DOUBLE, &m->temperature, -100, 1000, "C", ""},
         };
-        const cli_command one = {"scene", "", "", 0, 0, flags, 5};
+        const cli_command one = {"scene", "", "", 0, 0, flags, 5, 1};
         char *pair[2] = {argv[i], i + 1 < argc ? argv[i + 1] : NULL};
         int has_value = strchr(argv[i], '=') == NULL;
         cli_common ignored;
@@ -110,7 +111,7 @@ int cmd_scene(int argc, char **argv)
 {
     snow_scene_def def = snow_scene_def_default();
     snow_mesh_scene_def mdef = snow_mesh_scene_def_default();
-    const char *output = NULL, *ground = "auto";
+    const char *ground = "auto";
     mesh_arg meshes[MESH_MAX];
     int mesh_count = 0, rest_count = 0;
     char **rest = malloc((size_t)(argc + 1) * sizeof *rest);
@@ -137,12 +138,10 @@ int cmd_scene(int argc, char **argv)
          "with --mesh: metres of air beside and above the models; -1: 10% of the longest edge, >= 8 voxels"},
         {"--ground", CLI_STRING, &ground, 0, 0, "auto|none",
          "with --mesh: a ground slab under the models unless one is --material ground"},
-        {"-o", CLI_STRING, &output, 0, 0, "OUT.h5", "output file (required)"},
-        {"--output", CLI_STRING, &output, 0, 0, "OUT.h5", "same as -o"},
     };
-    const cli_command cmd = {"scene", "NAME | --mesh FILE [--mesh FILE ...] [flags] -o OUT.h5",
+    const cli_command cmd = {"scene", "NAME | --mesh FILE [--mesh FILE ...] [flags] OUT.h5",
                              "Builds a built-in scene (ground, post, lantern, cylinder) or one from model files.",
-                             0, 1, flags, (int)(sizeof flags / sizeof flags[0])};
+                             0, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0};
     cli_common common;
     if (rc == EXIT_OK) rc = cli_parse(&cmd, rest_count, rest, &common);
     free(rest);
@@ -153,20 +152,26 @@ int cmd_scene(int argc, char **argv)
             printf("  %-10s %s\n", snow_scene_name(i), snow_scene_description(i));
         return EXIT_OK;
     }
-    if ((mesh_count > 0) == (common.positional_count > 0)) {
-        fprintf(stderr, "snowtool scene: give a scene NAME or --mesh FILE (usage: snowtool scene %s)\n", cmd.usage);
+    const int want = mesh_count > 0 ? 1 : 2; /* [NAME] OUT.h5 */
+    if (common.positional_count < want) {
+        fprintf(stderr, "snowtool scene: %s (usage: snowtool scene %s)\n",
+                common.positional_count == 0 && mesh_count == 0 ? "give a scene NAME or --mesh FILE, and OUT.h5"
+                                                                 : "the output OUT.h5 is required",
+                cmd.usage);
         return EXIT_USAGE;
     }
+    if (common.positional_count > want) {
+        fprintf(stderr, "snowtool scene: give a scene NAME or --mesh FILE, not both (usage: snowtool scene %s)\n",
+                cmd.usage);
+        return EXIT_USAGE;
+    }
+    const char *output = common.positional[want - 1];
     if (mesh_count > 0 && voxel_given && size_given) {
         fprintf(stderr, "snowtool scene: give --size or --voxel-size, not both\n");
         return EXIT_USAGE;
     }
     if (strcmp(ground, "auto") != 0 && strcmp(ground, "none") != 0) {
         fprintf(stderr, "snowtool scene: --ground '%s': allowed auto or none\n", ground);
-        return EXIT_USAGE;
-    }
-    if (output == NULL) {
-        fprintf(stderr, "snowtool scene: -o OUT.h5 is required\n");
         return EXIT_USAGE;
     }
     rc = cli_check_output("scene", output);
