@@ -125,12 +125,13 @@ struct snow_melt {
  * +-MELT_NORMAL_RADIUS), pointing into the air; straight up where it
  * vanishes. Depends only on the voxels of that cube (sides and bottom
  * mirrored, air above the top). */
-enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3, MELT_SNAP = 16 };
+enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3, MELT_SNAP = 8 };
 #define MELT_NORMAL_SIGMA 2.0
 void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z, double n[3]);
 /* The axis of the hemisphere rays: n snapped to the nearest direction of a
  * cube-map lattice (dominant axis a, the other two components over |n_a| on
- * a grid of 1 / MELT_SNAP), at most 2.5 degrees off. The cached rays of a
+ * a grid of 1 / MELT_SNAP), at most 5.0 degrees off (the smoothed normal
+ * itself is good to 4.2). The cached rays of a
  * voxel depend only on it, so the small turns of the smoothed normal when
  * snow melts in its window do not cast them again (docs/melt.md). */
 void melt_snap_normal(const double n[3], double s[3]);
