@@ -62,7 +62,7 @@ def test_ctrl_c_writes_the_whole_steps_done(tmp_path):
     frames, out = tmp_path / "frames", tmp_path / "out.h5"
     env = {**os.environ, "OMP_NUM_THREADS": "2"}
     proc = subprocess.Popen([str(BIN / "snowtool"), "melt", str(src), str(out), "--steps", "100000",
-                             "--frames", str(frames)], stderr=subprocess.PIPE, text=True, env=env)
+                             "--states", str(frames)], stderr=subprocess.PIPE, text=True, env=env)
     deadline = time.time() + 120
     while time.time() < deadline and len(list(frames.glob("melt_*.h5"))) < 3:
         time.sleep(0.05)
