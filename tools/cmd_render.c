@@ -326,6 +326,8 @@ int cmd_render(int argc, char **argv)
 
     const char *out = common.positional[opt.sequence ? 0 : 1];
     size_t out_len = strlen(out);
+    /* The input first: `render in.h5 in.h5` says what is wrong with it. */
+    if (!opt.sequence && (rc = cli_check_output_for("render", out, common.positional[0])) != EXIT_OK) return rc;
     if (!opt.sequence && (out_len < 4 || strcasecmp(out + out_len - 4, ".png") != 0)) {
         fprintf(stderr, "snowtool render: %s: render writes PNG only; name the output *.png\n", out);
         return EXIT_USAGE;
@@ -333,9 +335,7 @@ int cmd_render(int argc, char **argv)
     char first[4096];
     snprintf(first, sizeof first, "%s/frame_0000.png", out);
     if (opt.sequence && (rc = cli_prepare_dir("render", "--sequence OUT_DIR", out)) != EXIT_OK) return rc;
-    rc = opt.sequence ? cli_check_output("render", first)
-                      : cli_check_output_for("render", out, common.positional[0]);
-    if (rc != EXIT_OK) return rc;
+    if (opt.sequence && (rc = cli_check_output("render", first)) != EXIT_OK) return rc;
     if (opt.sequence) return run_sequence(opt.sequence, out, &def, &opt, &common);
     int camera_fixed = 0;
     return render_one(common.positional[0], out, &def, &opt, &camera_fixed, &common);

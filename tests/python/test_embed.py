@@ -61,4 +61,13 @@ def test_every_exported_symbol_is_prefixed():
                            check=True).stdout.split("\n")
     symbols = [line.split()[-1] for line in names if line.strip()]
     assert len(symbols) > 100
-    assert [s for s in symbols if not re.match(r"snow_", s)] == []
+    # No C symbol without the prefix. The optional OpenVDB unit (C++) also
+    # exports the weak template instantiations of the library headers it uses
+    # (OpenVDB needs them at default visibility, docs/export.md): those are
+    # mangled names in third-party namespaces only, never one of ours.
+    assert [s for s in symbols if not re.match(r"snow_|_Z", s)] == []
+    mangled = [s for s in symbols if s.startswith("_Z")]
+    if mangled:
+        plain = subprocess.run(["c++filt"], input="\n".join(mangled), capture_output=True, text=True,
+                               check=True).stdout.split("\n")
+        assert [n for n in plain if n and not re.search(r"openvdb::|tbb::|std::|boost::|Imath", n)] == []
