@@ -238,103 +238,113 @@ static double self_transmittance(const snow_flake_texel *t, int i, int j, int k,
     return exp(-tau);
 }
 
-snow_status flake_register(const flake_geom *g, const snow_flake_model_def *model, const snow_flake_texel_def *def,
-                           snow_flake_texel *t)
+/* The texel's header and the direction nodes; the arrays are allocated by
+ * texel_alloc. */
+static void texel_header(const flake_geom *g, const snow_flake_model_def *model, const snow_flake_texel_def *def,
+                         snow_flake_texel *t, double dirs[][3])
 {
-    const int n = def->resolution, b = def->bundle;
-    const size_t nv = (size_t)n * n * n;
+    const int n = def->resolution;
     t->type = model->type;
     t->n = n;
     t->h = 2.0 / n;
     t->symmetric = g->symmetric;
     t->reflectance = def->reflectance;
     t->transmittance = def->transmittance;
-    double dirs[SNOW_FLAKE_DIRECTIONS][3];
     for (int m = 0; m < SNOW_FLAKE_DIRECTIONS; ++m) {
         flake_node_direction(m, dirs[m]);
         t->inv_chord[m] = (fabs(dirs[m][0]) + fabs(dirs[m][1]) + fabs(dirs[m][2])) / t->h;
     }
+}
+
+/* The texel's arrays (the caller frees them with the texel, also on
+ * failure) and the scratch: candidate lists per thread, normal sets per
+ * voxel. */
+static snow_status texel_alloc(const flake_geom *g, int threads, snow_flake_texel *t, int **cand, normal_set **sets)
+{
+    const int n = t->n;
+    const size_t nv = (size_t)n * n * n;
     t->density = calloc(nv * SNOW_FLAKE_DIRECTIONS, sizeof *t->density);
     t->shade = calloc(nv * 2 * SNOW_FLAKE_DIRECTIONS, sizeof *t->shade);
     t->axis = calloc(nv * 3, sizeof *t->axis);
     t->occupied = calloc(nv, 1);
-    const int threads = def->threads > 0 ? def->threads : omp_get_max_threads();
-    int *cand = malloc((size_t)threads * (size_t)(g->count > 0 ? g->count : 1) * sizeof *cand);
-    normal_set *sets = calloc(nv, sizeof *sets);
-    if (!t->density || !t->shade || !t->axis || !t->occupied || !cand || !sets) {
-        free(cand);
-        free(sets);
-        return snow_fail(SNOW_ERR_NOMEM, "flake: out of memory for a %d^3 texel (%.0f MB)", n,
-                         nv * (SNOW_FLAKE_DIRECTIONS * 3 + 3) * 4.0 / 1e6);
-    }
+    *cand = malloc((size_t)threads * (size_t)(g->count > 0 ? g->count : 1) * sizeof **cand);
+    *sets = calloc(nv, sizeof **sets);
+    SNOW_RETURN_IF(!t->density || !t->shade || !t->axis || !t->occupied || !*cand || !*sets, SNOW_ERR_NOMEM,
+                   "flake: out of memory for a %d^3 texel (%.0f MB)", n,
+                   nv * (SNOW_FLAKE_DIRECTIONS * 3 + 3) * 4.0 / 1e6);
+    return SNOW_OK;
+}
 
-    /* Pass 1: density and surface normals, voxel by voxel. */
-#pragma omp parallel for schedule(dynamic, 8) num_threads(threads)
-    for (int64_t v = 0; v < (int64_t)nv; ++v) {
-        int i = (int)(v % n), j = (int)((v / n) % n), k = (int)(v / ((int64_t)n * n));
-        int *cd = cand + (size_t)omp_get_thread_num() * (size_t)(g->count > 0 ? g->count : 1);
-        double lo[3], hi[3];
-        voxel_box(n, i, j, k, lo, hi);
-        int nc = candidates(g, lo, hi, cd);
-        if (nc == 0) {
-            t->axis[3 * v + 2] = 1.0f;
-            continue;
-        }
-        float *dv = &t->density[(size_t)v * SNOW_FLAKE_DIRECTIONS];
-        int any = 0;
-        for (int m = 0; m < SNOW_FLAKE_DIRECTIONS; ++m) {
-            if (m >= SNOW_FLAKE_HEMI_DIRECTIONS && dirs[m][2] == 0.0) continue; /* equator twin: copied below */
-            double a = bundle(g, cd, nc, lo, hi, dirs[m], b, (uint64_t)v << 8 | (uint64_t)canonical_node(m, dirs),
-                              &sets[v]);
-            if (a > 0.0) any = 1;
-            if (a > FLAKE_ALPHA_MAX) a = FLAKE_ALPHA_MAX;
-            dv[m] = (float)(-log(1.0 - a) * t->inv_chord[m]);
-        }
-        for (int m = SNOW_FLAKE_HEMI_DIRECTIONS; m < SNOW_FLAKE_DIRECTIONS; ++m)
-            if (dirs[m][2] == 0.0) dv[m] = dv[m - SNOW_FLAKE_HEMI_DIRECTIONS];
-        t->occupied[v] = (uint8_t)any;
-        side_axis(&sets[v], &t->axis[3 * v]);
+/* Pass 1 for voxel v: D over every node from its bundles, its occupancy,
+ * the surface normals its rays entered through and its side axis. `cd`
+ * is this thread's candidate list. */
+static void register_voxel(const flake_geom *g, snow_flake_texel *t, double dirs[][3], int b, int64_t v, int *cd,
+                           normal_set *set)
+{
+    const int n = t->n;
+    int i = (int)(v % n), j = (int)((v / n) % n), k = (int)(v / ((int64_t)n * n));
+    double lo[3], hi[3];
+    voxel_box(n, i, j, k, lo, hi);
+    int nc = candidates(g, lo, hi, cd);
+    if (nc == 0) {
+        t->axis[3 * v + 2] = 1.0f;
+        return;
     }
-    free(cand);
-    if (def->progress.fn && def->progress.fn(def->progress.user, "flake registration", 1, 3)) {
-        free(sets);
-        return snow_fail(SNOW_ERR_STATE, "flake: registration interrupted");
+    float *dv = &t->density[(size_t)v * SNOW_FLAKE_DIRECTIONS];
+    int any = 0;
+    for (int m = 0; m < SNOW_FLAKE_DIRECTIONS; ++m) {
+        if (m >= SNOW_FLAKE_HEMI_DIRECTIONS && dirs[m][2] == 0.0) continue; /* equator twin: copied below */
+        double a = bundle(g, cd, nc, lo, hi, dirs[m], b, (uint64_t)v << 8 | (uint64_t)canonical_node(m, dirs), set);
+        if (a > 0.0) any = 1;
+        if (a > FLAKE_ALPHA_MAX) a = FLAKE_ALPHA_MAX;
+        dv[m] = (float)(-log(1.0 - a) * t->inv_chord[m]);
     }
+    for (int m = SNOW_FLAKE_HEMI_DIRECTIONS; m < SNOW_FLAKE_DIRECTIONS; ++m)
+        if (dirs[m][2] == 0.0) dv[m] = dv[m - SNOW_FLAKE_HEMI_DIRECTIONS];
+    t->occupied[v] = (uint8_t)any;
+    side_axis(set, &t->axis[3 * v]);
+}
 
-    /* Pass 2: shade spheres, two-sided Lambert times self-transmittance. */
-    const double rr = def->reflectance, rt = def->transmittance;
-#pragma omp parallel for schedule(dynamic, 8) num_threads(threads)
-    for (int64_t v = 0; v < (int64_t)nv; ++v) {
-        if (!t->occupied[v]) continue;
-        int i = (int)(v % n), j = (int)((v / n) % n), k = (int)(v / ((int64_t)n * n));
-        const normal_set *s = &sets[v];
-        const float *ax = &t->axis[3 * v];
-        double wsum[2] = {0.0, 0.0};
+/* Pass 2 for occupied voxel v: its shade spheres, the two-sided Lambert
+ * of its normals on each side of its axis times the self-transmittance
+ * toward each light node. */
+static void shade_voxel(snow_flake_texel *t, double dirs[][3], int64_t v, const normal_set *s)
+{
+    const int n = t->n;
+    const double rr = t->reflectance, rt = t->transmittance;
+    int i = (int)(v % n), j = (int)((v / n) % n), k = (int)(v / ((int64_t)n * n));
+    const float *ax = &t->axis[3 * v];
+    double wsum[2] = {0.0, 0.0};
+    for (int q = 0; q < s->count; ++q) {
+        int side = s->n[q][0] * ax[0] + s->n[q][1] * ax[1] + s->n[q][2] * ax[2] >= 0.0 ? 0 : 1;
+        wsum[side] += s->w[q];
+    }
+    for (int m = 0; m < SNOW_FLAKE_DIRECTIONS; ++m) {
+        double T = self_transmittance(t, i, j, k, m, dirs[m]);
+        double acc[2] = {0.0, 0.0};
         for (int q = 0; q < s->count; ++q) {
+            double c = s->n[q][0] * dirs[m][0] + s->n[q][1] * dirs[m][1] + s->n[q][2] * dirs[m][2];
+            double f = c > 0.0 ? rr * c : -rt * c;
             int side = s->n[q][0] * ax[0] + s->n[q][1] * ax[1] + s->n[q][2] * ax[2] >= 0.0 ? 0 : 1;
-            wsum[side] += s->w[q];
+            acc[side] += s->w[q] * f;
         }
-        for (int m = 0; m < SNOW_FLAKE_DIRECTIONS; ++m) {
-            double T = self_transmittance(t, i, j, k, m, dirs[m]);
-            double acc[2] = {0.0, 0.0};
-            for (int q = 0; q < s->count; ++q) {
-                double c = s->n[q][0] * dirs[m][0] + s->n[q][1] * dirs[m][1] + s->n[q][2] * dirs[m][2];
-                double f = c > 0.0 ? rr * c : -rt * c;
-                int side = s->n[q][0] * ax[0] + s->n[q][1] * ax[1] + s->n[q][2] * ax[2] >= 0.0 ? 0 : 1;
-                acc[side] += s->w[q] * f;
-            }
-            /* A side without samples of its own shows the other side's. */
-            double all = wsum[0] + wsum[1];
-            for (int side = 0; side < 2; ++side) {
-                double hval = 0.0;
-                if (wsum[side] > 0.0) hval = acc[side] / wsum[side];
-                else if (all > 0.0) hval = (acc[0] + acc[1]) / all;
-                t->shade[((size_t)v * 2 + side) * SNOW_FLAKE_DIRECTIONS + m] = (float)(T * hval);
-            }
+        /* A side without samples of its own shows the other side's. */
+        double all = wsum[0] + wsum[1];
+        for (int side = 0; side < 2; ++side) {
+            double hval = 0.0;
+            if (wsum[side] > 0.0) hval = acc[side] / wsum[side];
+            else if (all > 0.0) hval = (acc[0] + acc[1]) / all;
+            t->shade[((size_t)v * 2 + side) * SNOW_FLAKE_DIRECTIONS + m] = (float)(T * hval);
         }
     }
-    free(sets);
-    /* Bounding radius of the material: the farthest occupied voxel corner. */
+}
+
+/* Bounding radius of the material: the farthest occupied voxel corner
+ * (one voxel if none is occupied). */
+static double material_bound(const snow_flake_texel *t)
+{
+    const int n = t->n;
+    const size_t nv = (size_t)n * n * n;
     double bound = 0.0;
     for (size_t v = 0; v < nv; ++v) {
         if (!t->occupied[v]) continue;
@@ -348,8 +358,44 @@ snow_status flake_register(const flake_geom *g, const snow_flake_model_def *mode
         }
         if (r2 > bound * bound) bound = sqrt(r2);
     }
-    t->bound = bound > 0.0 ? bound : t->h;
-    if (def->progress.fn && def->progress.fn(def->progress.user, "flake registration", 2, 3))
-        return snow_fail(SNOW_ERR_STATE, "flake: registration interrupted");
+    return bound > 0.0 ? bound : t->h;
+}
+
+static snow_status report(const snow_flake_texel_def *def, int done)
+{
+    SNOW_RETURN_IF(def->progress.fn && def->progress.fn(def->progress.user, "flake registration", done, 3),
+                   SNOW_ERR_STATE, "flake: registration interrupted");
     return SNOW_OK;
+}
+
+snow_status flake_register(const flake_geom *g, const snow_flake_model_def *model, const snow_flake_texel_def *def,
+                           snow_flake_texel *t)
+{
+    double dirs[SNOW_FLAKE_DIRECTIONS][3];
+    texel_header(g, model, def, t, dirs);
+    const int threads = def->threads > 0 ? def->threads : omp_get_max_threads();
+    const int64_t nv = (int64_t)t->n * t->n * t->n;
+    const int b = def->bundle;
+    int *cand = NULL;
+    normal_set *sets = NULL;
+    snow_status rc = texel_alloc(g, threads, t, &cand, &sets);
+    if (rc == SNOW_OK) {
+        /* Pass 1: density and surface normals, voxel by voxel. */
+#pragma omp parallel for schedule(dynamic, 8) num_threads(threads)
+        for (int64_t v = 0; v < nv; ++v)
+            register_voxel(g, t, dirs, b, v, cand + (size_t)omp_get_thread_num() * (size_t)(g->count > 0 ? g->count : 1),
+                           &sets[v]);
+        rc = report(def, 1);
+    }
+    if (rc == SNOW_OK) {
+        /* Pass 2: shade spheres, two-sided Lambert times self-transmittance. */
+#pragma omp parallel for schedule(dynamic, 8) num_threads(threads)
+        for (int64_t v = 0; v < nv; ++v)
+            if (t->occupied[v]) shade_voxel(t, dirs, v, &sets[v]);
+        t->bound = material_bound(t);
+        rc = report(def, 2);
+    }
+    free(cand);
+    free(sets);
+    return rc;
 }

@@ -177,6 +177,50 @@ static double seeded_radius(const snow_flake_render_def *d, int64_t id)
     return d->radius * (1.0 + d->radius_spread * (2.0 * u[0] - 1.0));
 }
 
+/* Makes `in` (at p from the camera, depth z along the view, distance
+ * dist) a splat of its impostor's opacity area seen along the centre ray,
+ * and its pixel box the tight box of the splat square at the ends and the
+ * middle of the shutter. Returns 0 if it crosses the camera plane during
+ * the shutter: too close for an impostor anyway, and not drawn. */
+static int impostor_splat(const snow_flake_render_def *d, const view *v, const double p[3], double z, double dist,
+                          instance *in, double *fx0, double *fx1, double *fy0, double *fy1)
+{
+    double wf[3], dir[3] = {p[0] / dist, p[1] / dist, p[2] / dist};
+    for (int k = 0; k < 3; ++k) wf[k] = in->r[0][k] * dir[0] + in->r[1][k] * dir[1] + in->r[2][k] * dir[2];
+    int vi[4], li[4];
+    double vw[4], lw[4], area = 0.0, sh = 0.0;
+    flake_dir_weights(wf, vi, vw);
+    flake_dir_weights(in->light, li, lw);
+    for (int i = 0; i < 4; ++i) {
+        area += vw[i] * in->tex->imp_area[vi[i]];
+        for (int j = 0; j < 4; ++j)
+            sh += vw[i] * lw[j] * in->tex->imp_shade[(size_t)vi[i] * SNOW_FLAKE_DIRECTIONS + li[j]];
+    }
+    double px_per_m = v->focal / z;
+    double apx = area * in->radius * in->radius * px_per_m * px_per_m;
+    in->impostor = 1;
+    in->imp_side = apx > 1.0 ? sqrt(apx) : 1.0;
+    in->imp_alpha = apx / (in->imp_side * in->imp_side);
+    in->imp_shade = sh;
+    double hs = 0.5 * in->imp_side, half = 0.5 * d->shutter, half_w = v->tan_half * v->aspect;
+    in->imp_moving = half > 0.0 && dot(in->v, in->v) > 0.0;
+    *fx0 = *fy0 = INFINITY, *fx1 = *fy1 = -INFINITY;
+    for (int e = -1; e <= 1; ++e) {
+        double q[3];
+        for (int k = 0; k < 3; ++k) q[k] = p[k] + e * half * in->v[k];
+        double qz = dot(q, v->forward);
+        if (!(qz > 0.0)) return 0;
+        double cx = (dot(q, v->right) / qz / half_w + 1.0) * 0.5 * v->width;
+        double cy = (1.0 - dot(q, v->up) / qz / v->tan_half) * 0.5 * v->height;
+        if (e == 0) in->imp_cx = cx, in->imp_cy = cy;
+        if (cx - hs - 0.5 < *fx0) *fx0 = cx - hs - 0.5;
+        if (cx + hs + 0.5 > *fx1) *fx1 = cx + hs + 0.5;
+        if (cy - hs - 0.5 < *fy0) *fy0 = cy - hs - 0.5;
+        if (cy + hs + 0.5 > *fy1) *fy1 = cy + hs + 0.5;
+    }
+    return 1;
+}
+
 /* Sets up instance `id`; returns a status code (no message: may run in a
  * parallel region) and *visible. */
 static snow_status setup_instance(const snow_flake_render_def *d, const snow_flake_scene *s, const view *v,
@@ -222,43 +266,7 @@ static snow_status setup_instance(const snow_flake_render_def *d, const snow_fla
     in->near = dist - grown > 0.0 ? dist - grown : 0.0;
     in->impostor = 0;
     double rpx = z > grown ? in->radius * v->focal / z : INFINITY;
-    if (rpx < d->impostor_pixels) {
-        /* Splat of the impostor's opacity area seen along the centre ray. */
-        double wf[3], dir[3] = {p[0] / dist, p[1] / dist, p[2] / dist};
-        for (int k = 0; k < 3; ++k) wf[k] = in->r[0][k] * dir[0] + in->r[1][k] * dir[1] + in->r[2][k] * dir[2];
-        int vi[4], li[4];
-        double vw[4], lw[4], area = 0.0, sh = 0.0;
-        flake_dir_weights(wf, vi, vw);
-        flake_dir_weights(in->light, li, lw);
-        for (int i = 0; i < 4; ++i) {
-            area += vw[i] * in->tex->imp_area[vi[i]];
-            for (int j = 0; j < 4; ++j)
-                sh += vw[i] * lw[j] * in->tex->imp_shade[(size_t)vi[i] * SNOW_FLAKE_DIRECTIONS + li[j]];
-        }
-        double px_per_m = v->focal / z;
-        double apx = area * in->radius * in->radius * px_per_m * px_per_m;
-        in->impostor = 1;
-        in->imp_side = apx > 1.0 ? sqrt(apx) : 1.0;
-        in->imp_alpha = apx / (in->imp_side * in->imp_side);
-        in->imp_shade = sh;
-        /* Tight box: the splat square at the ends and middle of the shutter. */
-        double hs = 0.5 * in->imp_side, half = 0.5 * d->shutter;
-        in->imp_moving = half > 0.0 && dot(in->v, in->v) > 0.0;
-        fx0 = fy0 = INFINITY, fx1 = fy1 = -INFINITY;
-        for (int e = -1; e <= 1; ++e) {
-            double q[3];
-            for (int k = 0; k < 3; ++k) q[k] = p[k] + e * half * in->v[k];
-            double qz = dot(q, v->forward);
-            if (!(qz > 0.0)) return SNOW_OK; /* crosses the camera plane: too close for an impostor anyway */
-            double cx = (dot(q, v->right) / qz / half_w + 1.0) * 0.5 * v->width;
-            double cy = (1.0 - dot(q, v->up) / qz / v->tan_half) * 0.5 * v->height;
-            if (e == 0) in->imp_cx = cx, in->imp_cy = cy;
-            if (cx - hs - 0.5 < fx0) fx0 = cx - hs - 0.5;
-            if (cx + hs + 0.5 > fx1) fx1 = cx + hs + 0.5;
-            if (cy - hs - 0.5 < fy0) fy0 = cy - hs - 0.5;
-            if (cy + hs + 0.5 > fy1) fy1 = cy + hs + 0.5;
-        }
-    }
+    if (rpx < d->impostor_pixels && !impostor_splat(d, v, p, z, dist, in, &fx0, &fx1, &fy0, &fy1)) return SNOW_OK;
     if (!(fx1 >= 0.0) || !(fy1 >= 0.0) || !(fx0 < v->width) || !(fy0 < v->height)) return SNOW_OK;
     in->x0 = fx0 < 0.0 ? 0 : (int)fx0;
     in->x1 = fx1 >= v->width ? v->width - 1 : (int)fx1;
@@ -358,64 +366,102 @@ static snow_status report_instance(const snow_flake_render_def *d, const snow_fl
                      (long long)id);
 }
 
-snow_status snow_flake_render(const snow_flake_render_def *def, const snow_flake_scene *scene,
-                              const snow_render_camera *camera, float *rgb, const float *depth,
-                              snow_flake_stats *stats)
+/* One frame from set-up to the last tile; frame_free releases it all. */
+typedef struct frame {
+    const snow_flake_render_def *def;
+    const snow_flake_scene *scene;
+    view v;
+    int threads;
+    double sun[3];         /* toward the sun, scene frame */
+    int64_t n;             /* flakes */
+    instance *inst;        /* [n] */
+    uint8_t *vis;          /* [n] 1: in front of the camera and inside the picture */
+    int tx, ty;            /* tiles across and down */
+    int64_t ntiles;
+    int64_t *start;        /* [ntiles + 1]: tile t's entries are list[start[t] .. start[t + 1]) */
+    entry *list;           /* the tiles' flakes, each tile's sorted by near distance */
+    int64_t visible, impostors;
+} frame;
+
+static void frame_free(frame *f)
+{
+    free(f->inst);
+    free(f->vis);
+    free(f->start);
+    free(f->list);
+}
+
+/* Checks the inputs and sets up the view and the sun; allocates nothing. */
+static snow_status frame_begin(frame *f, const snow_flake_render_def *def, const snow_flake_scene *scene,
+                               const snow_render_camera *camera, const float *rgb)
 {
     SNOW_FORWARD(check_inputs(def, scene, rgb));
-    view v;
-    SNOW_FORWARD(view_setup(camera, &v));
-    if (stats) memset(stats, 0, sizeof *stats);
-    const int threads = def->threads > 0 ? def->threads : omp_get_max_threads();
-    double sun[3] = {sin(def->sun_azimuth * DEG) * cos(def->sun_elevation * DEG),
-                     cos(def->sun_azimuth * DEG) * cos(def->sun_elevation * DEG), sin(def->sun_elevation * DEG)};
-    const int64_t n = scene->count;
-    instance *inst = malloc((size_t)(n > 0 ? n : 1) * sizeof *inst);
-    uint8_t *vis = malloc((size_t)(n > 0 ? n : 1));
-    if (inst == NULL || vis == NULL) {
-        free(inst), free(vis);
-        return snow_fail(SNOW_ERR_NOMEM, "flake: out of memory for %lld flake instances", (long long)n);
-    }
+    SNOW_FORWARD(view_setup(camera, &f->v));
+    f->def = def;
+    f->scene = scene;
+    f->threads = def->threads > 0 ? def->threads : omp_get_max_threads();
+    f->sun[0] = sin(def->sun_azimuth * DEG) * cos(def->sun_elevation * DEG);
+    f->sun[1] = cos(def->sun_azimuth * DEG) * cos(def->sun_elevation * DEG);
+    f->sun[2] = sin(def->sun_elevation * DEG);
+    f->n = scene->count;
+    return SNOW_OK;
+}
+
+/* Every flake's instance, in parallel; the first bad flake is named. */
+static snow_status setup_instances(frame *f)
+{
+    const int64_t n = f->n;
+    f->inst = malloc((size_t)(n > 0 ? n : 1) * sizeof *f->inst);
+    f->vis = malloc((size_t)(n > 0 ? n : 1));
+    SNOW_RETURN_IF(f->inst == NULL || f->vis == NULL, SNOW_ERR_NOMEM,
+                   "flake: out of memory for %lld flake instances", (long long)n);
     /* The first bad flake by a min reduction: a named critical section
      * would export an unprefixed lock symbol (.gomp_critical_user_NAME). */
     int64_t bad = INT64_MAX;
-#pragma omp parallel for schedule(static) num_threads(threads) reduction(min : bad)
+    const snow_flake_render_def *def = f->def;
+    const snow_flake_scene *scene = f->scene;
+    const view *v = &f->v;
+    const double *sun = f->sun;
+    instance *inst = f->inst;
+    uint8_t *vis = f->vis;
+#pragma omp parallel for schedule(static) num_threads(f->threads) reduction(min : bad)
     for (int64_t i = 0; i < n; ++i) {
         int visible = 0;
-        snow_status rc = setup_instance(def, scene, &v, sun, i, &inst[i], &visible);
+        snow_status rc = setup_instance(def, scene, v, sun, i, &inst[i], &visible);
         vis[i] = (uint8_t)visible;
         if (rc != SNOW_OK && i < bad) bad = i;
     }
-    if (bad != INT64_MAX) {
-        free(inst), free(vis);
-        return report_instance(def, scene, bad);
-    }
-    /* Bin into tiles (serial: the lists come out in flake order). */
-    const int tx = (v.width + TILE - 1) / TILE, ty = (v.height + TILE - 1) / TILE;
+    return bad != INT64_MAX ? report_instance(def, scene, bad) : SNOW_OK;
+}
+
+/* Bins the visible flakes into 16x16-pixel tiles (serial: each list comes
+ * out in flake order), then sorts each tile's list by near distance. */
+static snow_status bin_tiles(frame *f)
+{
+    const view *v = &f->v;
+    const instance *inst = f->inst;
+    const int tx = (v->width + TILE - 1) / TILE, ty = (v->height + TILE - 1) / TILE;
     const int64_t ntiles = (int64_t)tx * ty;
-    int64_t *start = calloc((size_t)ntiles + 1, sizeof *start);
-    if (start == NULL) {
-        free(inst), free(vis);
-        return snow_fail(SNOW_ERR_NOMEM, "flake: out of memory for %lld tiles", (long long)ntiles);
-    }
-    int64_t visible = 0, impostors = 0;
-    for (int64_t i = 0; i < n; ++i) {
-        if (!vis[i]) continue;
-        ++visible;
-        impostors += inst[i].impostor;
+    f->tx = tx, f->ty = ty, f->ntiles = ntiles;
+    int64_t *start = f->start = calloc((size_t)ntiles + 1, sizeof *start);
+    SNOW_RETURN_IF(start == NULL, SNOW_ERR_NOMEM, "flake: out of memory for %lld tiles", (long long)ntiles);
+    for (int64_t i = 0; i < f->n; ++i) {
+        if (!f->vis[i]) continue;
+        ++f->visible;
+        f->impostors += inst[i].impostor;
         for (int y = inst[i].y0 / TILE; y <= inst[i].y1 / TILE; ++y)
             for (int x = inst[i].x0 / TILE; x <= inst[i].x1 / TILE; ++x) ++start[(int64_t)y * tx + x + 1];
     }
     for (int64_t t = 0; t < ntiles; ++t) start[t + 1] += start[t];
-    entry *list = malloc((size_t)(start[ntiles] > 0 ? start[ntiles] : 1) * sizeof *list);
+    entry *list = f->list = malloc((size_t)(start[ntiles] > 0 ? start[ntiles] : 1) * sizeof *list);
     int64_t *fill = malloc((size_t)ntiles * sizeof *fill);
     if (list == NULL || fill == NULL) {
-        free(inst), free(vis), free(start), free(list), free(fill);
+        free(fill);
         return snow_fail(SNOW_ERR_NOMEM, "flake: out of memory for the tile lists");
     }
     memcpy(fill, start, (size_t)ntiles * sizeof *fill);
-    for (int64_t i = 0; i < n; ++i) {
-        if (!vis[i]) continue;
+    for (int64_t i = 0; i < f->n; ++i) {
+        if (!f->vis[i]) continue;
         for (int y = inst[i].y0 / TILE; y <= inst[i].y1 / TILE; ++y)
             for (int x = inst[i].x0 / TILE; x <= inst[i].x1 / TILE; ++x) {
                 entry *e = &list[fill[(int64_t)y * tx + x]++];
@@ -424,60 +470,94 @@ snow_status snow_flake_render(const snow_flake_render_def *def, const snow_flake
             }
     }
     free(fill);
-#pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
+#pragma omp parallel for schedule(dynamic, 4) num_threads(f->threads)
     for (int64_t t = 0; t < ntiles; ++t)
         qsort(list + start[t], (size_t)(start[t + 1] - start[t]), sizeof *list, entry_cmp);
+    return SNOW_OK;
+}
 
-    snow_status status = SNOW_OK;
-    for (int row = 0; row < ty && status == SNOW_OK; ++row) {
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-        for (int col = 0; col < tx; ++col) {
-            const int64_t t = (int64_t)row * tx + col;
-            const entry *el = list + start[t];
-            const int64_t ne = start[t + 1] - start[t];
-            for (int py = row * TILE; py < (row + 1) * TILE && py < v.height; ++py)
-                for (int px = col * TILE; px < (col + 1) * TILE && px < v.width; ++px) {
-                    const size_t pix = (size_t)py * v.width + px;
-                    if (ne == 0) continue;
-                    double dz = depth ? depth[pix] : INFINITY;
-                    if (!(dz > 0.0)) continue;
-                    double sum[3] = {0.0, 0.0, 0.0}, tsum = 0.0;
-                    for (int s = 0; s < def->spp; ++s) {
-                        double fx = px + 0.5, fy = py + 0.5, tau = 0.0, offset = 0.5;
-                        if (def->spp > 1 || def->shutter > 0.0) {
-                            double u[2], w[2];
-                            snow_rng_uniform2(def->seed, FLAKE_TAG_PIXEL | (uint64_t)pix, 2 * (uint64_t)s, u);
-                            snow_rng_uniform2(def->seed, FLAKE_TAG_PIXEL | (uint64_t)pix, 2 * (uint64_t)s + 1, w);
-                            if (def->spp > 1) fx = px + u[0], fy = py + u[1], offset = w[1];
-                            tau = def->shutter * (w[0] - 0.5);
-                        }
-                        double dir[3], T = 1.0, col3[3] = {0.0, 0.0, 0.0};
-                        view_ray(&v, fx, fy, dir);
-                        for (int64_t e = 0; e < ne; ++e) {
-                            if (el[e].near > dz) break;
-                            const instance *in = &inst[el[e].id];
-                            if (px < in->x0 || px > in->x1 || py < in->y0 || py > in->y1) continue;
-                            if (draw_instance(def, &v, in, v.origin, dir, fx, fy, tau, offset, dz, &T, col3)) break;
-                        }
-                        for (int k = 0; k < 3; ++k) sum[k] += col3[k];
-                        tsum += T;
-                    }
-                    const double inv = 1.0 / def->spp;
-                    for (int k = 0; k < 3; ++k)
-                        rgb[3 * pix + k] = (float)(sum[k] * inv + tsum * inv * rgb[3 * pix + k]);
-                }
+/* Pixel (px, py) over its `spp` samples: the tile's flakes `el[0..ne)`
+ * composited front to back over the background `rgb`, stopping at the
+ * background depth dz. */
+static void draw_pixel(const frame *f, const entry *el, int64_t ne, int px, int py, double dz, float *rgb)
+{
+    const snow_flake_render_def *def = f->def;
+    const view *v = &f->v;
+    const size_t pix = (size_t)py * v->width + px;
+    double sum[3] = {0.0, 0.0, 0.0}, tsum = 0.0;
+    for (int s = 0; s < def->spp; ++s) {
+        double fx = px + 0.5, fy = py + 0.5, tau = 0.0, offset = 0.5;
+        if (def->spp > 1 || def->shutter > 0.0) {
+            double u[2], w[2];
+            snow_rng_uniform2(def->seed, FLAKE_TAG_PIXEL | (uint64_t)pix, 2 * (uint64_t)s, u);
+            snow_rng_uniform2(def->seed, FLAKE_TAG_PIXEL | (uint64_t)pix, 2 * (uint64_t)s + 1, w);
+            if (def->spp > 1) fx = px + u[0], fy = py + u[1], offset = w[1];
+            tau = def->shutter * (w[0] - 0.5);
         }
-        if (def->progress.fn && def->progress.fn(def->progress.user, "flake render", row + 1, ty))
-            status = snow_fail(SNOW_ERR_STATE, "flake: render interrupted");
+        double dir[3], T = 1.0, col3[3] = {0.0, 0.0, 0.0};
+        view_ray(v, fx, fy, dir);
+        for (int64_t e = 0; e < ne; ++e) {
+            if (el[e].near > dz) break;
+            const instance *in = &f->inst[el[e].id];
+            if (px < in->x0 || px > in->x1 || py < in->y0 || py > in->y1) continue;
+            if (draw_instance(def, v, in, v->origin, dir, fx, fy, tau, offset, dz, &T, col3)) break;
+        }
+        for (int k = 0; k < 3; ++k) sum[k] += col3[k];
+        tsum += T;
     }
-    if (stats) {
-        stats->visible = visible;
-        stats->impostors = impostors;
-        stats->marched = visible - impostors;
-        stats->tile_entries = start[ntiles];
+    const double inv = 1.0 / def->spp;
+    for (int k = 0; k < 3; ++k) rgb[3 * pix + k] = (float)(sum[k] * inv + tsum * inv * rgb[3 * pix + k]);
+}
+
+static void draw_tile(const frame *f, int row, int col, float *rgb, const float *depth)
+{
+    const int64_t t = (int64_t)row * f->tx + col;
+    const entry *el = f->list + f->start[t];
+    const int64_t ne = f->start[t + 1] - f->start[t];
+    if (ne == 0) return;
+    for (int py = row * TILE; py < (row + 1) * TILE && py < f->v.height; ++py)
+        for (int px = col * TILE; px < (col + 1) * TILE && px < f->v.width; ++px) {
+            double dz = depth ? depth[(size_t)py * f->v.width + px] : INFINITY;
+            if (dz > 0.0) draw_pixel(f, el, ne, px, py, dz, rgb);
+        }
+}
+
+/* The tiles row by row, each row's in parallel, with a progress report
+ * (the caller's chance to stop) after each row. */
+static snow_status draw_tiles(const frame *f, float *rgb, const float *depth)
+{
+    const snow_progress *pr = &f->def->progress;
+    for (int row = 0; row < f->ty; ++row) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(f->threads)
+        for (int col = 0; col < f->tx; ++col) draw_tile(f, row, col, rgb, depth);
+        SNOW_RETURN_IF(pr->fn && pr->fn(pr->user, "flake render", row + 1, f->ty), SNOW_ERR_STATE,
+                       "flake: render interrupted");
     }
-    free(inst), free(vis), free(start), free(list);
-    return status;
+    return SNOW_OK;
+}
+
+static void frame_stats(const frame *f, snow_flake_stats *stats)
+{
+    stats->visible = f->visible;
+    stats->impostors = f->impostors;
+    stats->marched = f->visible - f->impostors;
+    stats->tile_entries = f->start[f->ntiles];
+}
+
+snow_status snow_flake_render(const snow_flake_render_def *def, const snow_flake_scene *scene,
+                              const snow_render_camera *camera, float *rgb, const float *depth,
+                              snow_flake_stats *stats)
+{
+    frame f = {0};
+    snow_status rc = frame_begin(&f, def, scene, camera, rgb);
+    if (rc == SNOW_OK && stats) memset(stats, 0, sizeof *stats);
+    if (rc == SNOW_OK) rc = setup_instances(&f);
+    if (rc == SNOW_OK) rc = bin_tiles(&f);
+    /* The counts of what was binned, whether or not the drawing completes. */
+    if (rc == SNOW_OK && stats) frame_stats(&f, stats);
+    if (rc == SNOW_OK) rc = draw_tiles(&f, rgb, depth);
+    frame_free(&f);
+    return rc;
 }
 
 static double srgb_to_linear(double c)

@@ -222,7 +222,222 @@ static void shade_triangle(const snow_render_ctx *c, const double p[3], const re
     for (int k = 0; k < 3; ++k) out[k] = albedo[k] * (sun * c->def.sun_color[k] + sky * c->def.sky_color[k]);
 }
 
-/* Radiance along one ray; `jitter` in [0, 1) places the march samples. */
+/* What a ray meets behind the snow: a triangle, an opaque voxel, or
+ * nothing inside the grid. */
+typedef struct surface_hit {
+    int hit;
+    double t;        /* ray parameter of the hit; the far end of the grid if none */
+    int axis;        /* voxels: axis of the face entered */
+    int cell[3];     /* voxels: the opaque voxel */
+    render_hit tri;  /* triangles: the hit */
+} surface_hit;
+
+static void first_surface(const snow_render_ctx *c, const double o[3], const double dir[3], double t0, double t1,
+                          int entry_axis, surface_hit *h)
+{
+    h->t = t1;
+    h->axis = 0;
+    h->cell[0] = h->cell[1] = h->cell[2] = 0;
+    if (c->mesh) {
+        /* From the pinhole: a face on the grid's boundary lies at t0. */
+        h->hit = render_mesh_hit(c->mesh, o, dir, 0.0, t1 * (1.0 + 1e-6) + 1e-4, &h->tri);
+        if (h->hit) h->t = h->tri.t;
+    } else {
+        h->hit = find_opaque(c, o, dir, t0, t1, entry_axis, &h->t, &h->axis, h->cell);
+    }
+}
+
+/* The march along one ray: its lattice, the per-octave phase and
+ * extinction, and what has been gathered so far. */
+typedef struct march {
+    const snow_render_ctx *c;
+    const double *o, *dir;
+    double t0, jitter, delta, sigma_scale;
+    double phase[SNOW_RENDER_OCTAVES_MAX], ext[SNOW_RENDER_OCTAVES_MAX];
+    double T, acc_sun, acc_sky;
+    /* The far end of the previous sample's segment, reused by the next. */
+    double prev_sigma, prev_tau;
+    long long prev_i;
+} march;
+
+static void march_begin(march *m, const snow_render_ctx *c, const double o[3], const double dir[3], double t0,
+                        double jitter)
+{
+    const snow_render_def *d = &c->def;
+    m->c = c;
+    m->o = o;
+    m->dir = dir;
+    m->t0 = t0;
+    m->jitter = jitter;
+    m->delta = d->step;
+    m->sigma_scale = d->optical_depth;
+    const double cos_theta = c->sun_dir[0] * dir[0] + c->sun_dir[1] * dir[1] + c->sun_dir[2] * dir[2];
+    double g = d->g, weight = 1.0, a = 1.0;
+    for (int k = 0; k < d->octaves; ++k) {
+        m->phase[k] = weight * render_phase_hg(g, cos_theta);
+        m->ext[k] = a;
+        g *= d->octave_g;
+        weight *= d->octave_contribution;
+        a *= d->octave_extinction;
+    }
+    m->T = 1.0, m->acc_sun = 0.0, m->acc_sky = 0.0;
+    m->prev_sigma = 0.0, m->prev_tau = 0.0;
+    m->prev_i = -2;
+}
+
+/* The part [*t_first, *t_last) of [t0, t_end) worth marching: with
+ * empty-space skipping, the part inside the snow's bounding box (empty if
+ * the ray misses it). */
+static void march_range(const snow_render_ctx *c, const double o[3], const double dir[3], double t0, double t_end,
+                        double *t_first, double *t_last)
+{
+    *t_first = t0, *t_last = t_end;
+    if (!c->def.empty_space_skipping) return;
+    double s0 = 0, s1 = 0;
+    const double lo[3] = {c->snow_lo[0], c->snow_lo[1], c->snow_lo[2]};
+    const double hi[3] = {c->snow_hi[0], c->snow_hi[1], c->snow_hi[2]};
+    int any_snow = c->snow_lo[0] < c->snow_hi[0];
+    if (!any_snow || !clip_box(o, dir, lo, hi, &s0, &s1, NULL)) {
+        *t_last = *t_first; /* nothing to march */
+    } else {
+        if (s0 > *t_first) *t_first = s0;
+        if (s1 < *t_last) *t_last = s1;
+    }
+}
+
+/* Empty-space skipping at p: 1 and the lattice index of the first sample
+ * past the cube of (2r-1)^3 unmarked blocks around p's block if that block
+ * is unmarked (r > 0); the ray stays in the convex cube up to there, so no
+ * skipped sample can see density. 0 if p's block may hold snow. */
+static int skip_empty(const march *m, const double p[3], long long *next)
+{
+    const snow_render_ctx *c = m->c;
+    int b[3];
+    const int nb[3] = {c->bx, c->by, c->bz};
+    for (int a = 0; a < 3; ++a) {
+        int v = (int)floor(p[a] / RENDER_BLOCK);
+        b[a] = v < 0 ? 0 : (v >= nb[a] ? nb[a] - 1 : v);
+    }
+    const int r = c->block_free[((size_t)b[2] * c->by + b[1]) * c->bx + b[0]];
+    if (r <= 0) return 0;
+    double t_exit = INFINITY;
+    for (int a = 0; a < 3; ++a) {
+        if (m->dir[a] == 0.0) continue;
+        double face = (m->dir[a] > 0.0 ? b[a] + r : b[a] - (r - 1)) * (double)RENDER_BLOCK;
+        double ta = (face - m->o[a]) / m->dir[a];
+        if (ta < t_exit) t_exit = ta;
+    }
+    *next = (long long)ceil((t_exit - m->t0) / m->delta - m->jitter);
+    return 1;
+}
+
+/* Sample i at p, density rho > 0: the sample stands for its segment
+ * [t - delta/2, t + delta/2]: the view's optical depth over it by Simpson
+ * (ends and middle), the sun's depth linear between the values at its
+ * ends, and the source weighted by the segment's mean extinction,
+ * integrated exactly. Where the sun's depth is a multiple of the view's (a
+ * flat face) the segments then telescope to the closed form whatever the
+ * density profile; the depth at the sample with a slope from the previous
+ * sample instead was +5 % on a slab with the sun 5 degrees up and plain
+ * alpha * S(sample) -15 % lit head-on at 1.5 optical depths per step. The
+ * far end is the next segment's near end. */
+static void march_sample(march *m, long long i, const double p[3], double rho)
+{
+    const snow_render_ctx *c = m->c;
+    const snow_render_def *d = &c->def;
+    const double delta = m->delta, sigma_scale = m->sigma_scale, *dir = m->dir;
+    double ends[2][3];
+    for (int r = 0; r < 3; ++r) {
+        ends[0][r] = p[r] - 0.5 * delta * dir[r];
+        ends[1][r] = p[r] + 0.5 * delta * dir[r];
+    }
+    double sigma_near, tau_near;
+    if (m->prev_i == i - 1) {
+        sigma_near = m->prev_sigma;
+        tau_near = m->prev_tau;
+    } else {
+        sigma_near = sigma_scale * render_density(c, ends[0]);
+        tau_near = c->sun_up ? render_sun_depth(c, ends[0], sigma_near) : 0.0;
+    }
+    const double sigma_far = sigma_scale * render_density(c, ends[1]);
+    const double tau_far = c->sun_up ? render_sun_depth(c, ends[1], sigma_far) : 0.0;
+    m->prev_sigma = sigma_far;
+    m->prev_tau = tau_far;
+    m->prev_i = i;
+    const double depth = (sigma_near + 4.0 * sigma_scale * rho + sigma_far) * delta / 6.0;
+    const double sigma = depth / delta;
+    const double alpha = -expm1(-depth);
+    double sun = 0.0;
+    if (c->sun_up) {
+        const double slope = (tau_far - tau_near) / delta;
+        for (int k = 0; k < d->octaves; ++k) {
+            /* Past e^-40 the light is nil; skipping it also keeps exp
+             * out of the slow subnormal range deep in shadow. */
+            if (m->ext[k] * tau_near >= 40.0) continue;
+            double x = sigma + m->ext[k] * slope;
+            double seg = fabs(x * delta) < 1e-9 ? delta : -expm1(-x * delta) / x;
+            sun += m->phase[k] * exp(-m->ext[k] * tau_near) * sigma * seg;
+        }
+        /* Object shadows from the triangles (one-voxel penumbra). */
+        if (c->sun_vis && sun > 0.0) sun *= render_sample(c, c->sun_vis, p);
+    }
+    double sky = render_sample(c, c->sky, p);
+    m->acc_sun += m->T * sun;
+    m->acc_sky += m->T * alpha * sky;
+    m->T *= 1.0 - alpha;
+}
+
+/* The snow along [t_first, t_last), on the lattice t0 + (i + jitter) delta
+ * whatever is skipped, so empty-space skipping changes the run time, not
+ * the picture; stops once the snow is opaque. */
+static void march_snow(march *m, double t_first, double t_last)
+{
+    const snow_render_ctx *c = m->c;
+    const int skipping = c->def.empty_space_skipping;
+    long long i = (long long)ceil((t_first - m->t0) / m->delta - m->jitter);
+    if (i < 0) i = 0;
+    for (;;) {
+        double t = m->t0 + ((double)i + m->jitter) * m->delta;
+        if (t >= t_last) break;
+        double p[3] = {m->o[0] + t * m->dir[0], m->o[1] + t * m->dir[1], m->o[2] + t * m->dir[2]};
+        long long next;
+        if (skipping && skip_empty(m, p, &next)) {
+            i = next > i ? next : i + 1;
+            continue;
+        }
+        double rho = render_density(c, p);
+        if (rho > 0.0) {
+            march_sample(m, i, p, rho);
+            if (m->T < RENDER_MIN_TRANSMITTANCE) break;
+        }
+        ++i;
+    }
+}
+
+/* Radiance of what lies behind the snow: the surface hit, else the sky;
+ * nothing (and T = 0) where the snow is opaque. */
+static void shade_behind(const snow_render_ctx *c, const double o[3], const double dir[3], const surface_hit *h,
+                         double *T, double out[3])
+{
+    out[0] = out[1] = out[2] = 0.0;
+    if (!(*T >= RENDER_MIN_TRANSMITTANCE)) {
+        *T = 0.0;
+        return;
+    }
+    if (!h->hit) {
+        render_background(c, dir, out);
+        return;
+    }
+    double p[3] = {o[0] + h->t * dir[0], o[1] + h->t * dir[1], o[2] + h->t * dir[2]};
+    if (c->mesh)
+        shade_triangle(c, p, &h->tri, out);
+    else
+        shade_opaque(c, p, dir, h->axis, h->cell, out);
+}
+
+/* Radiance along one ray; `jitter` in [0, 1) places the march samples:
+ * clip to the grid, find the surface, march the snow in front of it, shade
+ * what lies behind, and add the snow's light. */
 static void trace(const snow_render_ctx *c, const double o[3], const double dir[3], double jitter, double out[3])
 {
     const double box_lo[3] = {0, 0, 0}, box_hi[3] = {c->nx, c->ny, c->nz};
@@ -232,163 +447,24 @@ static void trace(const snow_render_ctx *c, const double o[3], const double dir[
         render_background(c, dir, out);
         return;
     }
-    double t_hit = t1;
-    int hit_axis = 0, cell[3] = {0, 0, 0};
-    render_hit tri;
-    int hit;
-    if (c->mesh) {
-        /* From the pinhole: a face on the grid's boundary lies at t0. */
-        hit = render_mesh_hit(c->mesh, o, dir, 0.0, t1 * (1.0 + 1e-6) + 1e-4, &tri);
-        if (hit) t_hit = tri.t;
-    } else {
-        hit = find_opaque(c, o, dir, t0, t1, entry_axis, &t_hit, &hit_axis, cell);
-    }
-    double t_end = hit ? t_hit : t1;
-
-    const snow_render_def *d = &c->def;
-    const double delta = d->step;
-    /* Samples sit on the lattice t0 + (i + jitter) delta whatever is skipped,
-     * so empty-space skipping changes the run time, not the picture. */
-    double t_first = t0, t_last = t_end;
-    const int skipping = d->empty_space_skipping;
-    int any_snow = c->snow_lo[0] < c->snow_hi[0];
-    if (skipping) {
-        double s0 = 0, s1 = 0;
-        const double lo[3] = {c->snow_lo[0], c->snow_lo[1], c->snow_lo[2]};
-        const double hi[3] = {c->snow_hi[0], c->snow_hi[1], c->snow_hi[2]};
-        if (!any_snow || !clip_box(o, dir, lo, hi, &s0, &s1, NULL)) {
-            t_last = t_first; /* nothing to march */
-        } else {
-            if (s0 > t_first) t_first = s0;
-            if (s1 < t_last) t_last = s1;
-        }
-    }
-    double phase[SNOW_RENDER_OCTAVES_MAX], ext[SNOW_RENDER_OCTAVES_MAX];
-    const double cos_theta = c->sun_dir[0] * dir[0] + c->sun_dir[1] * dir[1] + c->sun_dir[2] * dir[2];
-    {
-        double g = d->g, weight = 1.0, a = 1.0;
-        for (int k = 0; k < d->octaves; ++k) {
-            phase[k] = weight * render_phase_hg(g, cos_theta);
-            ext[k] = a;
-            g *= d->octave_g;
-            weight *= d->octave_contribution;
-            a *= d->octave_extinction;
-        }
-    }
-    double T = 1.0, acc_sun = 0.0, acc_sky = 0.0;
-    /* The far end of the previous sample's segment, reused by the next. */
-    double prev_sigma = 0.0, prev_tau = 0.0;
-    long long prev_i = -2;
-    long long i = (long long)ceil((t_first - t0) / delta - jitter);
-    if (i < 0) i = 0;
-    const double sigma_scale = d->optical_depth;
-    for (;;) {
-        double t = t0 + ((double)i + jitter) * delta;
-        if (t >= t_last) break;
-        double p[3] = {o[0] + t * dir[0], o[1] + t * dir[1], o[2] + t * dir[2]};
-        if (skipping) {
-            int b[3];
-            const int nb[3] = {c->bx, c->by, c->bz};
-            for (int a = 0; a < 3; ++a) {
-                int v = (int)floor(p[a] / RENDER_BLOCK);
-                b[a] = v < 0 ? 0 : (v >= nb[a] ? nb[a] - 1 : v);
-            }
-            const int r = c->block_free[((size_t)b[2] * c->by + b[1]) * c->bx + b[0]];
-            if (r > 0) {
-                /* Jump to the first lattice sample past the cube of
-                 * (2r-1)^3 unmarked blocks around this one: the ray stays
-                 * in the convex cube up to there, so no skipped sample can
-                 * see density. */
-                double t_exit = INFINITY;
-                for (int a = 0; a < 3; ++a) {
-                    if (dir[a] == 0.0) continue;
-                    double face = (dir[a] > 0.0 ? b[a] + r : b[a] - (r - 1)) * (double)RENDER_BLOCK;
-                    double ta = (face - o[a]) / dir[a];
-                    if (ta < t_exit) t_exit = ta;
-                }
-                long long next = (long long)ceil((t_exit - t0) / delta - jitter);
-                i = next > i ? next : i + 1;
-                continue;
-            }
-        }
-        double rho = render_density(c, p);
-        if (rho > 0.0) {
-            /* The sample stands for its segment [t - delta/2, t + delta/2]:
-             * the view's optical depth over it by Simpson (ends and
-             * middle), the sun's depth linear between the values at its
-             * ends, and the source weighted by the segment's mean
-             * extinction, integrated exactly. Where the sun's depth is a
-             * multiple of the view's (a flat face) the segments then
-             * telescope to the closed form whatever the density profile;
-             * the depth at the sample with a slope from the previous sample
-             * instead was +5 % on a slab with the sun 5 degrees up and
-             * plain alpha * S(sample) -15 % lit head-on at 1.5 optical
-             * depths per step. The far end is the next segment's near end. */
-            double ends[2][3];
-            for (int r = 0; r < 3; ++r) {
-                ends[0][r] = p[r] - 0.5 * delta * dir[r];
-                ends[1][r] = p[r] + 0.5 * delta * dir[r];
-            }
-            double sigma_near, tau_near;
-            if (prev_i == i - 1) {
-                sigma_near = prev_sigma;
-                tau_near = prev_tau;
-            } else {
-                sigma_near = sigma_scale * render_density(c, ends[0]);
-                tau_near = c->sun_up ? render_sun_depth(c, ends[0], sigma_near) : 0.0;
-            }
-            const double sigma_far = sigma_scale * render_density(c, ends[1]);
-            const double tau_far = c->sun_up ? render_sun_depth(c, ends[1], sigma_far) : 0.0;
-            prev_sigma = sigma_far;
-            prev_tau = tau_far;
-            prev_i = i;
-            const double depth = (sigma_near + 4.0 * sigma_scale * rho + sigma_far) * delta / 6.0;
-            const double sigma = depth / delta;
-            const double alpha = -expm1(-depth);
-            double sun = 0.0;
-            if (c->sun_up) {
-                const double slope = (tau_far - tau_near) / delta;
-                for (int k = 0; k < d->octaves; ++k) {
-                    /* Past e^-40 the light is nil; skipping it also keeps exp
-                     * out of the slow subnormal range deep in shadow. */
-                    if (ext[k] * tau_near >= 40.0) continue;
-                    double x = sigma + ext[k] * slope;
-                    double seg = fabs(x * delta) < 1e-9 ? delta : -expm1(-x * delta) / x;
-                    sun += phase[k] * exp(-ext[k] * tau_near) * sigma * seg;
-                }
-                /* Object shadows from the triangles (one-voxel penumbra). */
-                if (c->sun_vis && sun > 0.0) sun *= render_sample(c, c->sun_vis, p);
-            }
-            double sky = render_sample(c, c->sky, p);
-            acc_sun += T * sun;
-            acc_sky += T * alpha * sky;
-            T *= 1.0 - alpha;
-            if (T < RENDER_MIN_TRANSMITTANCE) break;
-        }
-        ++i;
-    }
-    double behind[3] = {0, 0, 0};
-    if (T >= RENDER_MIN_TRANSMITTANCE) {
-        if (hit) {
-            double p[3] = {o[0] + t_hit * dir[0], o[1] + t_hit * dir[1], o[2] + t_hit * dir[2]};
-            if (c->mesh)
-                shade_triangle(c, p, &tri, behind);
-            else
-                shade_opaque(c, p, dir, hit_axis, cell, behind);
-        } else {
-            render_background(c, dir, behind);
-        }
-    } else {
-        T = 0.0;
-    }
+    surface_hit h;
+    first_surface(c, o, dir, t0, t1, entry_axis, &h);
+    double t_first, t_last;
+    march_range(c, o, dir, t0, h.hit ? h.t : t1, &t_first, &t_last);
+    march m;
+    march_begin(&m, c, o, dir, t0, jitter);
+    march_snow(&m, t_first, t_last);
+    double behind[3];
+    shade_behind(c, o, dir, &h, &m.T, behind);
     /* Source normalised so a flat semi-infinite field lit and seen head-on
      * with the isotropic phase has the radiance of a Lambert surface of
      * albedo `albedo`: the factor 2 stands in for the light that multiple
      * scattering would return (docs/render.md). */
+    const snow_render_def *d = &c->def;
     const double w = 2.0 * d->albedo;
-    if (!c->sun_up) acc_sun = 0.0;
+    const double acc_sun = c->sun_up ? m.acc_sun : 0.0;
     for (int k = 0; k < 3; ++k)
-        out[k] = w * (acc_sun * d->sun_color[k] + acc_sky * d->sky_color[k]) + T * behind[k];
+        out[k] = w * (acc_sun * d->sun_color[k] + m.acc_sky * d->sky_color[k]) + m.T * behind[k];
 }
 
 static void pixel(const snow_render_ctx *c, const render_view *v, int px, int py, double out[3])
