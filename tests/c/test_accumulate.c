@@ -40,7 +40,7 @@ static void run(snow_grid *g, const snow_accumulate_def *def, snow_accumulate_re
 
 /* ---- eqs. 4 and 6 against values worked by hand ---- */
 
-START_TEST(migration_limit_and_adhesion_time_by_hand)
+START_TEST(migration_limit_by_hand)
 {
     snow_accumulate_def d = snow_accumulate_def_default();
     /* Ka = 30: 0.133 * 30 = 3.99; exponent 0.1 (-5 - Tc). */
@@ -52,6 +52,13 @@ START_TEST(migration_limit_and_adhesion_time_by_hand)
     ck_assert_double_eq_tol(snow_accumulate_migration_limit(&d), 1.997498435543818, 1e-13); /* sqrt(3.99) */
     d.tc = -20;
     ck_assert_double_eq_tol(snow_accumulate_migration_limit(&d), 3.99 * 1.997498435543818, 1e-12);
+}
+END_TEST
+
+START_TEST(adhesion_time_by_hand)
+{
+    snow_accumulate_def d = snow_accumulate_def_default();
+    d.tc = -20;
     /* Kb = nx = 100: 1e4 * 3^(0.2 (5 - Tg)). */
     d.tg = 5;
     ck_assert_double_eq_tol(snow_accumulate_adhesion_time(&d, 100), 10000.0, 1e-9);
@@ -59,7 +66,14 @@ START_TEST(migration_limit_and_adhesion_time_by_hand)
     ck_assert_double_eq_tol(snow_accumulate_adhesion_time(&d, 100), 30000.0, 1e-8);
     d.tg = -5;
     ck_assert_double_eq_tol(snow_accumulate_adhesion_time(&d, 100), 90000.0, 1e-7);
-    d.kb = 20; /* an explicit Kb wins over nx */
+}
+END_TEST
+
+START_TEST(an_explicit_kb_wins_over_nx)
+{
+    snow_accumulate_def d = snow_accumulate_def_default();
+    d.tg = -5;
+    d.kb = 20;
     ck_assert_double_eq_tol(snow_accumulate_adhesion_time(&d, 100), 3600.0, 1e-9);
 }
 END_TEST
@@ -132,23 +146,35 @@ START_TEST(sobel_normal_of_a_45_degree_slope_is_at_45_degrees)
 }
 END_TEST
 
-START_TEST(edge_of_a_flat_top_slides_and_its_inside_does_not)
+/* The migration force on top of a 6-wide block at column x (y = 8, z = 4). */
+static void flat_top_force(int x, double f[3])
 {
-    /* A 6-wide block: the edge column's force is sqrt(0.1) > 0.3, inside 0. */
     snow_grid *g = empty(16, 16, 10);
     for (int z = 0; z < 4; ++z)
         for (int y = 5; y < 11; ++y)
-            for (int x = 5; x < 11; ++x) set(g, x, y, z, SNOW_OBJECT, 0);
+            for (int xx = 5; xx < 11; ++xx) set(g, xx, y, z, SNOW_OBJECT, 0);
     acc_world w;
     world_for(&w, g, 1);
-    double f[3];
-    acc_migration_force(&w, 10, 8, 4, f, NULL);
-    ck_assert_double_eq_tol(sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]), sqrt(0.1), 1e-12);
-    ck_assert(f[0] > 0.0);
-    acc_migration_force(&w, 8, 8, 4, f, NULL);
-    ck_assert_double_eq_tol(sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]), 0.0, 1e-15);
+    acc_migration_force(&w, x, 8, 4, f, NULL);
     acc_world_release(&w);
     snow_grid_free(g);
+}
+
+START_TEST(edge_of_a_flat_top_slides)
+{
+    /* The edge column's force is sqrt(0.1) > 0.3, outward. */
+    double f[3];
+    flat_top_force(10, f);
+    ck_assert_double_eq_tol(sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]), sqrt(0.1), 1e-12);
+    ck_assert(f[0] > 0.0);
+}
+END_TEST
+
+START_TEST(inside_of_a_flat_top_does_not_slide)
+{
+    double f[3];
+    flat_top_force(8, f);
+    ck_assert_double_eq_tol(sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]), 0.0, 1e-15);
 }
 END_TEST
 
@@ -192,7 +218,9 @@ static snow_grid *sticky_wall(void)
     return g;
 }
 
-START_TEST(snow_laid_A_steps_ago_is_not_sticky_and_A_plus_1_is)
+/* A particle dropped beside the sticky wall, whose snow was laid A + extra
+ * steps before (extra 0: not yet sticky; 1: sticky), for both paths. */
+static void sticky_case(int extra)
 {
     for (int reference = 0; reference <= 1; ++reference) {
         snow_accumulate_def d = snow_accumulate_def_default();
@@ -201,7 +229,7 @@ START_TEST(snow_laid_A_steps_ago_is_not_sticky_and_A_plus_1_is)
         d.catch_factor = 1.0; /* one age for moving and resting particles: the thesis's rule */
         const double A = snow_accumulate_adhesion_time(&d, 5);
         ck_assert_double_eq_tol(A, 12.0, 1e-12);
-        for (int extra = 0; extra <= 1; ++extra) {
+        {
             snow_grid *g = sticky_wall();
             acc_world w;
             acc_world_init(&w, g, &d);
@@ -226,6 +254,17 @@ START_TEST(snow_laid_A_steps_ago_is_not_sticky_and_A_plus_1_is)
             snow_grid_free(g);
         }
     }
+}
+
+START_TEST(snow_laid_A_steps_ago_is_not_sticky)
+{
+    sticky_case(0);
+}
+END_TEST
+
+START_TEST(snow_laid_A_plus_1_steps_ago_is_sticky)
+{
+    sticky_case(1);
 }
 END_TEST
 
@@ -263,38 +302,87 @@ END_TEST
 
 /* ---- whole runs ---- */
 
-START_TEST(mass_accounting_and_no_overlap)
-{
-    snow_grid *g = test_scene_new("lantern", 40, 1);
-    snow_grid *before;
-    ck_assert_int_eq(snow_grid_clone(g, &before), SNOW_OK);
-    snow_accumulate_def d = snow_accumulate_def_default();
-    d.particles = 6000;
-    d.tg = 5;
+/* Whole runs shared by the tests of their properties: each is made by the
+ * first test that needs it and freed by the test case's teardown. */
+static struct {
+    snow_grid *g, *before;          /* 6000 particles on the 40^3 lantern, and the grid before */
+    snow_accumulate_def d;
     snow_accumulate_result r;
-    run(g, &d, &r);
-    ck_assert_int_eq(r.deposited + r.lost, d.particles);
-    ck_assert_int_eq(count(g, SNOW_SNOW) - count(before, SNOW_SNOW), r.deposited);
-    ck_assert_int_gt(r.deposited, d.particles / 2);
+    snow_grid *threads[3];          /* post 32^3: 1 thread, 2 threads, 2 threads with another seed */
+    snow_grid *once, *twice;        /* post 32^3: one run of 6000, two of 3000 */
+    snow_accumulate_result r1, r2;  /* the two runs of 3000 */
+    int64_t snow1;                  /* snow voxels after the first of them */
+} runs;
+
+static void free_runs(void)
+{
+    snow_grid_free(runs.g);
+    snow_grid_free(runs.before);
+    for (int k = 0; k < 3; ++k) snow_grid_free(runs.threads[k]);
+    snow_grid_free(runs.once);
+    snow_grid_free(runs.twice);
+    memset(&runs, 0, sizeof runs);
+}
+
+static void lantern_run(void)
+{
+    if (runs.g != NULL) return;
+    runs.g = test_scene_new("lantern", 40, 1);
+    ck_assert_int_eq(snow_grid_clone(runs.g, &runs.before), SNOW_OK);
+    runs.d = snow_accumulate_def_default();
+    runs.d.particles = 6000;
+    runs.d.tg = 5;
+    run(runs.g, &runs.d, &runs.r);
+}
+
+START_TEST(every_particle_is_deposited_or_lost)
+{
+    lantern_run();
+    ck_assert_int_eq(runs.r.deposited + runs.r.lost, runs.d.particles);
+    ck_assert_int_gt(runs.r.deposited, runs.d.particles / 2);
+}
+END_TEST
+
+START_TEST(each_deposited_particle_is_one_new_snow_voxel)
+{
+    lantern_run();
+    const snow_grid *g = runs.g, *before = runs.before;
+    ck_assert_int_eq(count(g, SNOW_SNOW) - count(before, SNOW_SNOW), runs.r.deposited);
     int64_t fresh = 0;
-    for (int64_t i = 0; i < g->count; ++i) {
-        /* Solid voxels never change; snow only lands in air. */
-        if (before->material[i] != SNOW_AIR) ck_assert_uint_eq(g->material[i], before->material[i]);
+    for (int64_t i = 0; i < g->count; ++i)
         if (before->material[i] == SNOW_AIR && g->material[i] == SNOW_SNOW) {
             ++fresh;
-            ck_assert(g->deposit_step[i] >= 1 && g->deposit_step[i] <= (uint32_t)d.particles);
+            ck_assert(g->deposit_step[i] >= 1 && g->deposit_step[i] <= (uint32_t)runs.d.particles);
         }
-    }
-    ck_assert_int_eq(fresh, r.deposited);
-    ck_assert_int_eq(snow_grid_step(g), d.particles);
-    const snow_history_entry *e = snow_grid_history_entry(g, snow_grid_history_count(g) - 1);
+    ck_assert_int_eq(fresh, runs.r.deposited);
+}
+END_TEST
+
+START_TEST(snow_lands_only_in_air)
+{
+    lantern_run();
+    /* Solid voxels never change; snow only lands in air. */
+    for (int64_t i = 0; i < runs.g->count; ++i)
+        if (runs.before->material[i] != SNOW_AIR) ck_assert_uint_eq(runs.g->material[i], runs.before->material[i]);
+}
+END_TEST
+
+START_TEST(the_grid_step_advances_by_the_particles)
+{
+    lantern_run();
+    ck_assert_int_eq(snow_grid_step(runs.g), runs.d.particles);
+}
+END_TEST
+
+START_TEST(the_history_entry_records_the_counts)
+{
+    lantern_run();
+    const snow_history_entry *e = snow_grid_history_entry(runs.g, snow_grid_history_count(runs.g) - 1);
     ck_assert_str_eq(snow_history_attr_string(e, snow_history_find(e, "stage")), "accumulate");
-    ck_assert_int_eq(snow_history_attr_int(e, snow_history_find(e, "particles_deposited")), r.deposited);
-    ck_assert_int_eq(snow_history_attr_int(e, snow_history_find(e, "particles_lost")), r.lost);
+    ck_assert_int_eq(snow_history_attr_int(e, snow_history_find(e, "particles_deposited")), runs.r.deposited);
+    ck_assert_int_eq(snow_history_attr_int(e, snow_history_find(e, "particles_lost")), runs.r.lost);
     ck_assert_int_ge(snow_history_find(e, "wall_time_s"), 0);
     ck_assert_int_ge(snow_history_find(e, "seed"), 0);
-    snow_grid_free(before);
-    snow_grid_free(g);
 }
 END_TEST
 
@@ -345,47 +433,79 @@ START_TEST(fast_path_equals_reference_on_several_scenes)
 }
 END_TEST
 
-START_TEST(same_grid_for_one_and_two_threads_and_any_rerun)
+static void thread_runs(void)
 {
-    snow_grid *runs[3];
+    if (runs.threads[0] != NULL) return;
     const int threads[3] = {1, 2, 2};
     for (int k = 0; k < 3; ++k) {
         omp_set_num_threads(threads[k]);
-        runs[k] = test_scene_new("post", 32, 0);
+        runs.threads[k] = test_scene_new("post", 32, 0);
         snow_accumulate_def d = snow_accumulate_def_default();
         d.particles = 4000;
         d.tg = 5;
         d.kb = 10;
         d.seed = k < 2 ? 42 : 43;
-        run(runs[k], &d, NULL);
+        run(runs.threads[k], &d, NULL);
     }
     omp_set_num_threads(2);
-    assert_same_grid(runs[0], runs[1], "1 vs 2 threads");
-    ck_assert_msg(memcmp(runs[0]->material, runs[2]->material, (size_t)runs[0]->count) != 0,
-                  "another seed should give another grid");
-    for (int k = 0; k < 3; ++k) snow_grid_free(runs[k]);
+}
+
+START_TEST(same_grid_for_any_thread_count)
+{
+    thread_runs();
+    assert_same_grid(runs.threads[0], runs.threads[1], "1 vs 2 threads");
 }
 END_TEST
 
-START_TEST(a_second_run_appends_and_continues_the_steps)
+START_TEST(another_seed_gives_another_grid)
 {
-    snow_grid *once = test_scene_new("post", 32, 0), *twice = test_scene_new("post", 32, 0);
+    thread_runs();
+    ck_assert_msg(memcmp(runs.threads[0]->material, runs.threads[2]->material, (size_t)runs.threads[0]->count) != 0,
+                  "another seed should give another grid");
+}
+END_TEST
+
+static void appended_runs(void)
+{
+    if (runs.once != NULL) return;
+    runs.once = test_scene_new("post", 32, 0);
+    runs.twice = test_scene_new("post", 32, 0);
     snow_accumulate_def d = snow_accumulate_def_default();
     d.particles = 3000;
-    snow_accumulate_result r1, r2;
-    run(twice, &d, &r1);
-    int64_t snow1 = count(twice, SNOW_SNOW);
-    run(twice, &d, &r2);
-    ck_assert_int_eq(r2.first_step, r1.last_step + 1);
-    ck_assert_int_eq(snow_grid_step(twice), 6000);
-    ck_assert_int_eq(count(twice, SNOW_SNOW), snow1 + r2.deposited);
-    ck_assert_int_eq(snow_grid_history_count(twice), 3); /* scene + two runs */
-    /* Two runs of 3000 are one run of 6000: the steps key the random numbers. */
+    run(runs.twice, &d, &runs.r1);
+    runs.snow1 = count(runs.twice, SNOW_SNOW);
+    run(runs.twice, &d, &runs.r2);
     d.particles = 6000;
-    run(once, &d, NULL);
-    assert_same_grid(once, twice, "3000 + 3000 vs 6000");
-    snow_grid_free(once);
-    snow_grid_free(twice);
+    run(runs.once, &d, NULL);
+}
+
+START_TEST(a_second_run_continues_the_steps)
+{
+    appended_runs();
+    ck_assert_int_eq(runs.r2.first_step, runs.r1.last_step + 1);
+    ck_assert_int_eq(snow_grid_step(runs.twice), 6000);
+}
+END_TEST
+
+START_TEST(a_second_run_adds_its_snow_to_the_first)
+{
+    appended_runs();
+    ck_assert_int_eq(count(runs.twice, SNOW_SNOW), runs.snow1 + runs.r2.deposited);
+}
+END_TEST
+
+START_TEST(a_second_run_appends_a_history_entry)
+{
+    appended_runs();
+    ck_assert_int_eq(snow_grid_history_count(runs.twice), 3); /* scene + two runs */
+}
+END_TEST
+
+START_TEST(two_runs_give_the_grid_of_one_run_of_their_sum)
+{
+    /* Two runs of 3000 are one run of 6000: the steps key the random numbers. */
+    appended_runs();
+    assert_same_grid(runs.once, runs.twice, "3000 + 3000 vs 6000");
 }
 END_TEST
 
@@ -396,18 +516,49 @@ static int stop_at_half(void *user, const char *stage, int64_t done, int64_t tot
     return done * 2 >= total;
 }
 
-START_TEST(progress_is_reported_and_can_interrupt)
+/* 1000 particles on a 24^3 post with a progress callback that stops the
+ * run at half: the status, the callback's calls and the result. */
+static snow_status interrupted_run(int *calls, snow_accumulate_result *r, snow_grid **out)
 {
     snow_grid *g = test_scene_new("post", 24, 0);
     snow_accumulate_def d = snow_accumulate_def_default();
     d.particles = 1000;
-    int calls = 0;
+    *calls = 0;
     d.progress.fn = stop_at_half;
-    d.progress.user = &calls;
+    d.progress.user = calls;
+    snow_status rc = snow_accumulate(g, &d, r);
+    *out = g;
+    return rc;
+}
+
+START_TEST(progress_is_reported)
+{
+    int calls;
     snow_accumulate_result r;
-    ck_assert_int_eq(snow_accumulate(g, &d, &r), SNOW_ERR_STATE);
-    ck_assert_ptr_nonnull(strstr(snow_last_error(), "interrupted"));
+    snow_grid *g;
+    interrupted_run(&calls, &r, &g);
     ck_assert_int_gt(calls, 1);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(progress_can_interrupt_the_run)
+{
+    int calls;
+    snow_accumulate_result r;
+    snow_grid *g;
+    ck_assert_int_eq(interrupted_run(&calls, &r, &g), SNOW_ERR_STATE);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "interrupted"));
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(an_interrupted_run_keeps_the_particles_it_ran)
+{
+    int calls;
+    snow_accumulate_result r;
+    snow_grid *g;
+    interrupted_run(&calls, &r, &g);
     ck_assert_int_eq(r.deposited + r.lost, 500);
     ck_assert_int_eq(snow_grid_step(g), 500);
     snow_grid_free(g);
@@ -513,19 +664,34 @@ Suite *make_suite(void)
     Suite *s = suite_create("accumulate");
     TCase *c = tcase_create("accumulate");
     tcase_set_timeout(c, 120);
-    tcase_add_test(c, migration_limit_and_adhesion_time_by_hand);
+    tcase_add_unchecked_fixture(c, NULL, free_runs);
+    tcase_add_test(c, migration_limit_by_hand);
+    tcase_add_test(c, adhesion_time_by_hand);
+    tcase_add_test(c, an_explicit_kb_wins_over_nx);
     tcase_add_test(c, defaults_are_the_thesis_constants);
     tcase_add_test(c, sobel_normal_of_a_flat_floor_is_vertical);
     tcase_add_test(c, sobel_normal_of_a_45_degree_slope_is_at_45_degrees);
-    tcase_add_test(c, edge_of_a_flat_top_slides_and_its_inside_does_not);
+    tcase_add_test(c, edge_of_a_flat_top_slides);
+    tcase_add_test(c, inside_of_a_flat_top_does_not_slide);
     tcase_add_test(c, a_particle_at_the_foot_of_a_wall_stays_there);
-    tcase_add_test(c, snow_laid_A_steps_ago_is_not_sticky_and_A_plus_1_is);
+    tcase_add_test(c, snow_laid_A_steps_ago_is_not_sticky);
+    tcase_add_test(c, snow_laid_A_plus_1_steps_ago_is_sticky);
     tcase_add_test(c, a_moving_particle_is_caught_only_by_snow_older_than_catch_factor_A);
-    tcase_add_test(c, mass_accounting_and_no_overlap);
+    tcase_add_test(c, every_particle_is_deposited_or_lost);
+    tcase_add_test(c, each_deposited_particle_is_one_new_snow_voxel);
+    tcase_add_test(c, snow_lands_only_in_air);
+    tcase_add_test(c, the_grid_step_advances_by_the_particles);
+    tcase_add_test(c, the_history_entry_records_the_counts);
     tcase_add_test(c, fast_path_equals_reference_on_several_scenes);
-    tcase_add_test(c, same_grid_for_one_and_two_threads_and_any_rerun);
-    tcase_add_test(c, a_second_run_appends_and_continues_the_steps);
-    tcase_add_test(c, progress_is_reported_and_can_interrupt);
+    tcase_add_test(c, same_grid_for_any_thread_count);
+    tcase_add_test(c, another_seed_gives_another_grid);
+    tcase_add_test(c, a_second_run_continues_the_steps);
+    tcase_add_test(c, a_second_run_adds_its_snow_to_the_first);
+    tcase_add_test(c, a_second_run_appends_a_history_entry);
+    tcase_add_test(c, two_runs_give_the_grid_of_one_run_of_their_sum);
+    tcase_add_test(c, progress_is_reported);
+    tcase_add_test(c, progress_can_interrupt_the_run);
+    tcase_add_test(c, an_interrupted_run_keeps_the_particles_it_ran);
     tcase_add_test(c, bad_parameters_are_refused_with_their_name);
     tcase_add_test(c, a_full_grid_loses_particles_instead_of_overlapping);
     tcase_add_test(c, filling_a_grid_to_its_last_voxel_matches_the_reference);
