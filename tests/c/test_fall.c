@@ -94,10 +94,11 @@ START_TEST(rankine_profile)
 }
 END_TEST
 
-/* The hash may list extra vortices but never miss one: compare with the
- * sum over every vortex; and the block kernel equals the scalar path
- * bitwise for blocks of any composition. */
-START_TEST(hash_and_block_match_brute_force)
+/* 200 blocks of points of any composition in a 256-vortex field: with
+ * `block`, the block kernel must equal the scalar path bitwise; without,
+ * the scalar path through the hash must equal the sum over every vortex
+ * (the hash may list extra vortices but never miss one). */
+static void field_trials(int block)
 {
     snow_grid *g = test_scene_new("post", 32, 0);
     snow_fall_def d = snow_fall_def_default();
@@ -128,9 +129,12 @@ START_TEST(hash_and_block_match_brute_force)
         for (int i = 0; i < count; ++i) {
             double u[3], brute[3];
             fall_field_eval(f, bx[i], by[i], bz[i], -1, u);
-            ck_assert(memcmp(&u[0], &ux[i], sizeof(double)) == 0);
-            ck_assert(memcmp(&u[1], &uy[i], sizeof(double)) == 0);
-            ck_assert(memcmp(&u[2], &uz[i], sizeof(double)) == 0);
+            if (block) {
+                ck_assert(memcmp(&u[0], &ux[i], sizeof(double)) == 0);
+                ck_assert(memcmp(&u[1], &uy[i], sizeof(double)) == 0);
+                ck_assert(memcmp(&u[2], &uz[i], sizeof(double)) == 0);
+                continue;
+            }
             fall_field_laminar(f, bz[i], brute);
             for (int v = 0; v < f->count; ++v) {
                 snow_vortex vx = {{f->cx[v], f->cy[v], f->cz[v]}, {f->ax[v], f->ay[v], f->az[v]}, f->radius[v],
@@ -143,9 +147,20 @@ START_TEST(hash_and_block_match_brute_force)
             nonzero += fabs(u[1]) > 1e-3;
         }
     }
-    ck_assert_int_gt(nonzero, 500); /* the vortices really act */
+    if (!block) ck_assert_int_gt(nonzero, 500); /* the vortices really act */
     snow_fall_free(sim);
     snow_grid_free(g);
+}
+
+START_TEST(block_kernel_equals_the_scalar_path_bitwise)
+{
+    field_trials(1);
+}
+END_TEST
+
+START_TEST(hashed_wind_equals_the_sum_over_every_vortex)
+{
+    field_trials(0);
 }
 END_TEST
 
@@ -275,7 +290,9 @@ START_TEST(stability_rule)
 }
 END_TEST
 
-static void assert_never_in_solid(const snow_grid *g, const snow_fall *sim)
+/* The first flake that is not finite, not in the grid while not lost, in a
+ * solid, or landed out of contact; -1 if none. */
+static int64_t misplaced_flake(const snow_grid *g, const snow_fall *sim)
 {
     const uint8_t *m = snow_grid_material_const(g);
     int nx, ny, nz;
@@ -285,17 +302,38 @@ static void assert_never_in_solid(const snow_grid *g, const snow_fall *sim)
     const uint8_t *st = snow_fall_states(sim);
     for (int64_t i = 0; i < snow_fall_flake_count(sim); ++i) {
         const double *p = &x[3 * i];
-        ck_assert(isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]));
+        if (!(isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]))) return i;
         int vx = (int)floor(p[0] / d), vy = (int)floor(p[1] / d), vz = (int)floor(p[2] / d);
         int in = vx >= 0 && vy >= 0 && vz >= 0 && vx < nx && vy < ny && vz < nz;
-        if (st[i] != SNOW_FLAKE_LOST) ck_assert(in);
-        if (in) ck_assert_msg(m[snow_index(g, vx, vy, vz)] == SNOW_AIR, "flake %lld inside a solid", (long long)i);
-        if (st[i] == SNOW_FLAKE_LANDED) ck_assert(sim->contact[snow_index(g, vx, vy, vz)]);
+        if (st[i] != SNOW_FLAKE_LOST && !in) return i;
+        if (in && m[snow_index(g, vx, vy, vz)] != SNOW_AIR) return i;
+        if (st[i] == SNOW_FLAKE_LANDED && !sim->contact[snow_index(g, vx, vy, vz)]) return i;
     }
+    return -1;
 }
 
-START_TEST(long_storm_stays_finite_and_out_of_solids)
+static void assert_never_in_solid(const snow_grid *g, const snow_fall *sim)
 {
+    int64_t bad = misplaced_flake(g, sim);
+    ck_assert_msg(bad < 0, "flake %lld is not finite, outside the grid, inside a solid or landed out of contact",
+                  (long long)bad);
+}
+
+/* 12 s of storm over a 32^3 lantern, observed every second; shared by the
+ * tests of its properties (made once, freed by the test case's teardown). */
+static struct {
+    int done;
+    int64_t misplaced;       /* the first misplaced flake of any observation, -1 if none */
+    int vortex_in_solid;     /* a vortex centre was ever outside the air */
+    int fewest_vortices;     /* the smallest population observed */
+    int target;              /* the population the field keeps */
+    double vmax;             /* largest velocity component, m/s */
+    int64_t landings;
+} storm;
+
+static void long_storm(void)
+{
+    if (storm.done) return;
     snow_grid *g = test_scene_new("lantern", 32, 0);
     snow_fall_def d = snow_fall_def_default();
     ck_assert_int_eq(snow_fall_def_preset(&d, "storm"), SNOW_OK);
@@ -303,28 +341,66 @@ START_TEST(long_storm_stays_finite_and_out_of_solids)
     d.radius_min = 0.03;
     d.radius_max = 0.12;
     snow_fall *sim = make(g, &d);
-    double vmax = 0;
+    storm.misplaced = -1;
+    storm.fewest_vortices = INT32_MAX;
+    storm.target = d.vortices;
     for (int chunk = 0; chunk < 12; ++chunk) { /* 12 s of storm */
         ck_assert_int_eq(snow_fall_advance(sim, 100), SNOW_OK);
-        assert_never_in_solid(g, sim);
+        int64_t bad = misplaced_flake(g, sim);
+        if (storm.misplaced < 0) storm.misplaced = bad;
         const double *v = snow_fall_velocities(sim);
-        for (int64_t i = 0; i < 3 * sim->n; ++i) vmax = fmax(vmax, fabs(v[i]));
-        /* Vortex centres stay in the air too. */
+        for (int64_t i = 0; i < 3 * sim->n; ++i) storm.vmax = fmax(storm.vmax, fabs(v[i]));
         const fall_field *f = &sim->field;
         for (int i = 0; i < f->count; ++i) {
             int vx = (int)floor(f->cx[i] / sim->d), vy = (int)floor(f->cy[i] / sim->d), vz = (int)floor(f->cz[i] / sim->d);
-            ck_assert(snow_grid_material_const(g)[snow_index(g, vx, vy, vz)] == SNOW_AIR);
+            if (snow_grid_material_const(g)[snow_index(g, vx, vy, vz)] != SNOW_AIR) storm.vortex_in_solid = 1;
         }
-        ck_assert_int_ge(f->count, d.vortices - 2);
+        if (f->count < storm.fewest_vortices) storm.fewest_vortices = f->count;
     }
-    ck_assert(isfinite(vmax) && vmax < 30.0);
-    ck_assert_int_gt(snow_fall_landing_count(sim), 200);
+    storm.landings = snow_fall_landing_count(sim);
+    storm.done = 1;
     snow_fall_free(sim);
     snow_grid_free(g);
 }
+
+START_TEST(a_long_storm_keeps_every_flake_out_of_solids)
+{
+    long_storm();
+    ck_assert_msg(storm.misplaced < 0, "flake %lld is not finite, outside the grid, inside a solid or landed out of contact",
+                  (long long)storm.misplaced);
+}
 END_TEST
 
-START_TEST(contact_stops_and_records)
+START_TEST(a_long_storm_keeps_its_vortex_centres_in_the_air)
+{
+    long_storm();
+    ck_assert(!storm.vortex_in_solid);
+}
+END_TEST
+
+START_TEST(a_long_storm_keeps_its_vortex_population)
+{
+    long_storm();
+    ck_assert_int_ge(storm.fewest_vortices, storm.target - 2);
+}
+END_TEST
+
+START_TEST(a_long_storm_keeps_velocities_bounded)
+{
+    long_storm();
+    ck_assert(isfinite(storm.vmax) && storm.vmax < 30.0);
+}
+END_TEST
+
+START_TEST(a_long_storm_lands_its_flakes)
+{
+    long_storm();
+    ck_assert_int_gt(storm.landings, 200);
+}
+END_TEST
+
+/* One flake dropped from (0.15, 0.15, 0.3) on a 16^3 ground scene, 200 steps. */
+static snow_fall *one_landing(snow_grid **grid, snow_fall_def *def)
 {
     snow_grid *g = test_scene_new("ground", 16, 0); /* ground layer at the bottom */
     snow_fall_def d = one_flake(0.15, 0.15, 0.3);
@@ -332,8 +408,16 @@ START_TEST(contact_stops_and_records)
     d.dt = 0.005;
     snow_fall *sim = make(g, &d);
     ck_assert_int_eq(snow_fall_advance(sim, 200), SNOW_OK);
+    *grid = g;
+    if (def) *def = d;
+    return sim;
+}
+
+START_TEST(contact_stops_a_flake_on_the_ground)
+{
+    snow_grid *g;
+    snow_fall *sim = one_landing(&g, NULL);
     ck_assert_int_eq(snow_fall_states(sim)[0], SNOW_FLAKE_LANDED);
-    ck_assert_int_eq(snow_fall_landing_count(sim), 1);
     const double *p = snow_fall_positions(sim);
     /* The top ground voxel layer: first z with air above. */
     int top = 0;
@@ -342,14 +426,33 @@ START_TEST(contact_stops_and_records)
     ck_assert_msg(p[2] >= floor_z && p[2] < floor_z + 0.02, "landed at z %g, ground top %g", p[2], floor_z);
     ck_assert_double_eq_tol(p[0], 0.15, 1e-12);
     ck_assert(snow_fall_velocities(sim)[2] == 0.0);
-    ck_assert_double_eq(snow_fall_landing_positions(sim)[2], p[2]);
-    ck_assert_double_eq(snow_fall_landing_spawns(sim)[2], 0.3);
     assert_never_in_solid(g, sim);
     snow_fall_free(sim);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(a_landing_is_recorded_with_its_spawn_point)
+{
+    snow_grid *g;
+    snow_fall *sim = one_landing(&g, NULL);
+    ck_assert_int_eq(snow_fall_landing_count(sim), 1);
+    ck_assert_double_eq(snow_fall_landing_positions(sim)[2], snow_fall_positions(sim)[2]);
+    ck_assert_double_eq(snow_fall_landing_spawns(sim)[2], 0.3);
+    snow_fall_free(sim);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(with_respawn_a_flake_keeps_landing)
+{
+    snow_grid *g;
+    snow_fall_def d;
+    snow_fall_free(one_landing(&g, &d));
     /* With respawn the flake starts over and lands again and again. */
     d.respawn = 1;
     d.use_start = 0;
-    sim = make(g, &d);
+    snow_fall *sim = make(g, &d);
     ck_assert_int_eq(snow_fall_advance(sim, 400), SNOW_OK);
     ck_assert_int_ge(snow_fall_landing_count(sim), 3);
     snow_fall_free(sim);
@@ -447,39 +550,69 @@ START_TEST(log_profile)
 }
 END_TEST
 
-START_TEST(fixed_vortices_stay_and_free_ones_live)
+/* One fixed vortex and 8 free ones over a 32^3 ground, 300 steps: the
+ * vortices at the start and at the end. */
+typedef struct vortex_run {
+    snow_fall_def d;
+    snow_vortex first[16], later[16];
+    int first_count, later_count;
+    int64_t births;
+} vortex_run;
+
+static void run_vortices(vortex_run *r)
 {
     snow_grid *g = test_scene_new("ground", 32, 0);
-    snow_vortex v = {{0.3, 0.3, 0.4}, {0, 0, 2}, 0.1, -4.0, 1};
-    snow_fall_def d = snow_fall_def_default();
-    d.flakes = 50;
-    d.fixed = &v;
-    d.fixed_count = 1;
-    d.vortices = 8;
-    snow_fall *sim = make(g, &d);
-    snow_vortex first[16], later[16];
-    ck_assert_int_eq(snow_fall_vortices(sim, first, 16), 9);
-    ck_assert_double_eq(first[0].axis[2], 1.0); /* normalised */
+    static const snow_vortex v = {{0.3, 0.3, 0.4}, {0, 0, 2}, 0.1, -4.0, 1};
+    r->d = snow_fall_def_default();
+    r->d.flakes = 50;
+    r->d.fixed = &v;
+    r->d.fixed_count = 1;
+    r->d.vortices = 8;
+    snow_fall *sim = make(g, &r->d);
+    r->first_count = snow_fall_vortices(sim, r->first, 16);
     ck_assert_int_eq(snow_fall_advance(sim, 300), SNOW_OK);
-    int n = snow_fall_vortices(sim, later, 16);
-    ck_assert_int_eq(n, 9);
-    for (int k = 0; k < 3; ++k) {
-        ck_assert_double_eq(first[0].centre[k], later[0].centre[k]);
-        ck_assert_double_eq(first[0].axis[k], later[0].axis[k]);
-    }
-    ck_assert_double_eq(first[0].radius, later[0].radius);
-    ck_assert_double_eq(first[0].omega, later[0].omega);
-    ck_assert_int_eq(later[0].fixed, 1);
-    ck_assert_int_eq(later[1].fixed, 0);
-    /* Births replaced the dead: more vortices were born than live now. */
-    ck_assert_int_gt(sim->field.births, 8);
-    for (int i = 1; i < n; ++i) {
-        double peak = fabs(later[i].omega) * later[i].radius;
-        ck_assert_double_ge(peak, d.death_speed);
-        ck_assert_double_le(peak, d.speed_max);
-    }
+    r->later_count = snow_fall_vortices(sim, r->later, 16);
+    r->births = sim->field.births;
     snow_fall_free(sim);
     snow_grid_free(g);
+}
+
+START_TEST(a_fixed_vortex_never_changes)
+{
+    vortex_run r;
+    run_vortices(&r);
+    ck_assert_double_eq(r.first[0].axis[2], 1.0); /* normalised */
+    for (int k = 0; k < 3; ++k) {
+        ck_assert_double_eq(r.first[0].centre[k], r.later[0].centre[k]);
+        ck_assert_double_eq(r.first[0].axis[k], r.later[0].axis[k]);
+    }
+    ck_assert_double_eq(r.first[0].radius, r.later[0].radius);
+    ck_assert_double_eq(r.first[0].omega, r.later[0].omega);
+    ck_assert_int_eq(r.later[0].fixed, 1);
+}
+END_TEST
+
+START_TEST(births_keep_the_free_vortex_population)
+{
+    vortex_run r;
+    run_vortices(&r);
+    ck_assert_int_eq(r.first_count, 9);
+    ck_assert_int_eq(r.later_count, 9);
+    ck_assert_int_eq(r.later[1].fixed, 0);
+    /* Births replaced the dead: more vortices were born than live now. */
+    ck_assert_int_gt(r.births, 8);
+}
+END_TEST
+
+START_TEST(free_vortices_keep_their_peak_speed_in_range)
+{
+    vortex_run r;
+    run_vortices(&r);
+    for (int i = 1; i < r.later_count; ++i) {
+        double peak = fabs(r.later[i].omega) * r.later[i].radius;
+        ck_assert_double_ge(peak, r.d.death_speed);
+        ck_assert_double_le(peak, r.d.speed_max);
+    }
 }
 END_TEST
 
@@ -515,7 +648,8 @@ START_TEST(bad_parameters_are_named)
 }
 END_TEST
 
-START_TEST(store_writes_arrays_history_and_clock)
+/* snow_fall_run of 100 flakes, 50 steps, 3 vortices on a 16^3 post. */
+static snow_grid *stored_run(void)
 {
     snow_grid *g = test_scene_new("post", 16, 0);
     snow_fall_def d = snow_fall_def_default();
@@ -523,6 +657,12 @@ START_TEST(store_writes_arrays_history_and_clock)
     d.steps = 50;
     d.vortices = 3;
     ck_assert_int_eq(snow_fall_run(g, &d), SNOW_OK);
+    return g;
+}
+
+START_TEST(store_writes_the_state_arrays)
+{
+    snow_grid *g = stored_run();
     snow_dtype t;
     int nd;
     int64_t shape[4];
@@ -536,8 +676,22 @@ START_TEST(store_writes_arrays_history_and_clock)
     ck_assert_ptr_nonnull(snow_grid_array(g, "vortices/centre", &t, &nd, shape));
     ck_assert(shape[0] == 3 && shape[1] == 3);
     ck_assert_ptr_nonnull(snow_grid_array(g, "landings/step", &t, &nd, shape));
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(store_advances_the_clock)
+{
+    snow_grid *g = stored_run();
     ck_assert_double_eq_tol(snow_grid_time(g), 0.5, 1e-12);
     ck_assert_int_eq(snow_grid_step(g), 50);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(store_appends_the_history_entry)
+{
+    snow_grid *g = stored_run();
     const snow_history_entry *e = snow_grid_history_entry(g, snow_grid_history_count(g) - 1);
     ck_assert_str_eq(snow_history_attr_string(e, snow_history_find(e, "integrator")), "exponential");
     ck_assert_int_ge(snow_history_find(e, "wall_time_s"), 0);
@@ -553,19 +707,30 @@ Suite *make_suite(void)
     TCase *tc = tcase_create("fall");
     tcase_set_timeout(tc, 300);
     tcase_add_test(tc, rankine_profile);
-    tcase_add_test(tc, hash_and_block_match_brute_force);
+    tcase_add_test(tc, block_kernel_equals_the_scalar_path_bitwise);
+    tcase_add_test(tc, hashed_wind_equals_the_sum_over_every_vortex);
     tcase_add_test(tc, closed_form_exponential_to_rounding);
     tcase_add_test(tc, closed_form_orders);
     tcase_add_test(tc, terminal_velocity);
     tcase_add_test(tc, stability_rule);
-    tcase_add_test(tc, long_storm_stays_finite_and_out_of_solids);
-    tcase_add_test(tc, contact_stops_and_records);
+    tcase_add_test(tc, a_long_storm_keeps_every_flake_out_of_solids);
+    tcase_add_test(tc, a_long_storm_keeps_its_vortex_centres_in_the_air);
+    tcase_add_test(tc, a_long_storm_keeps_its_vortex_population);
+    tcase_add_test(tc, a_long_storm_keeps_velocities_bounded);
+    tcase_add_test(tc, a_long_storm_lands_its_flakes);
+    tcase_add_test(tc, contact_stops_a_flake_on_the_ground);
+    tcase_add_test(tc, a_landing_is_recorded_with_its_spawn_point);
+    tcase_add_test(tc, with_respawn_a_flake_keeps_landing);
     tcase_add_test(tc, deterministic_across_threads);
     tcase_add_test(tc, random_force_variance);
     tcase_add_test(tc, log_profile);
-    tcase_add_test(tc, fixed_vortices_stay_and_free_ones_live);
+    tcase_add_test(tc, a_fixed_vortex_never_changes);
+    tcase_add_test(tc, births_keep_the_free_vortex_population);
+    tcase_add_test(tc, free_vortices_keep_their_peak_speed_in_range);
     tcase_add_test(tc, bad_parameters_are_named);
-    tcase_add_test(tc, store_writes_arrays_history_and_clock);
+    tcase_add_test(tc, store_writes_the_state_arrays);
+    tcase_add_test(tc, store_advances_the_clock);
+    tcase_add_test(tc, store_appends_the_history_entry);
     suite_add_tcase(s, tc);
     return s;
 }
