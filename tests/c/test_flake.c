@@ -173,27 +173,41 @@ START_TEST(density_is_even)
 }
 END_TEST
 
-START_TEST(nodes_and_opposites)
+START_TEST(nodes_are_unit_directions)
+{
+    for (int m = 0; m < SNOW_FLAKE_DIRECTIONS; ++m) {
+        double w[3];
+        flake_node_direction(m, w);
+        ck_assert(fabs(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] - 1.0) < 1e-12);
+    }
+}
+END_TEST
+
+START_TEST(opposite_nodes_are_opposite_directions)
 {
     for (int m = 0; m < SNOW_FLAKE_DIRECTIONS; ++m) {
         double w[3], o[3];
         flake_node_direction(m, w);
         flake_node_direction(flake_node_opposite(m), o);
-        ck_assert(fabs(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] - 1.0) < 1e-12);
         for (int k = 0; k < 3; ++k) ck_assert(fabs(w[k] + o[k]) < 1e-12);
         ck_assert_int_eq(flake_node_opposite(flake_node_opposite(m)), m);
+    }
+}
+END_TEST
+
+START_TEST(a_node_direction_weighs_only_its_node)
+{
+    for (int m = 0; m < SNOW_FLAKE_DIRECTIONS; ++m) {
+        double w[3];
+        flake_node_direction(m, w);
         int idx[4];
         double wt[4];
         flake_dir_weights(w, idx, wt);
-        double at = 0.0, sum = 0.0;
-        for (int k = 0; k < 4; ++k) {
-            sum += wt[k];
-            if (idx[k] == m) at += wt[k];
-        }
+        double sum = 0.0;
+        for (int k = 0; k < 4; ++k) sum += wt[k];
         ck_assert(fabs(sum - 1.0) < 1e-12);
         /* Equator nodes exist in both hemispheres; the weight may sit on the twin. */
-        double twin[3];
-        at = 0.0;
+        double twin[3], at = 0.0;
         for (int k = 0; k < 4; ++k) {
             flake_node_direction(idx[k], twin);
             if (fabs(twin[0] - w[0]) + fabs(twin[1] - w[1]) + fabs(twin[2] - w[2]) < 1e-12) at += wt[k];
@@ -782,7 +796,9 @@ Suite *make_suite(void)
     tcase_add_test(tc, plate_closed_form);
     tcase_add_test(tc, stored_density_closed_form);
     tcase_add_test(tc, density_is_even);
-    tcase_add_test(tc, nodes_and_opposites);
+    tcase_add_test(tc, nodes_are_unit_directions);
+    tcase_add_test(tc, opposite_nodes_are_opposite_directions);
+    tcase_add_test(tc, a_node_direction_weighs_only_its_node);
     tcase_add_test(tc, interpolation_at_nodes);
     tcase_add_test(tc, compressed_within_quantisation);
     tcase_add_test(tc, folds);

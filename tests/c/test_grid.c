@@ -22,24 +22,45 @@ START_TEST(def_must_come_from_default)
 }
 END_TEST
 
-START_TEST(bad_dims_and_sizes)
+START_TEST(a_zero_dimension_is_refused)
 {
     snow_grid_def def = snow_grid_def_default();
     snow_grid *g = NULL;
     def.nx = 0;
     ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_ERR_LIMIT);
     ck_assert_ptr_nonnull(strstr(snow_last_error(), "nx = 0"));
-    def = snow_grid_def_default();
+    ck_assert_ptr_null(g);
+}
+END_TEST
+
+START_TEST(a_grid_over_the_memory_limit_is_refused)
+{
+    snow_grid_def def = snow_grid_def_default();
+    snow_grid *g = NULL;
     def.nx = def.ny = def.nz = 2048; /* 8.6e9 voxels > 1024^3 */
     ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_ERR_LIMIT);
     ck_assert_ptr_nonnull(strstr(snow_last_error(), "memory limit"));
-    def = snow_grid_def_default();
+    ck_assert_ptr_null(g);
+}
+END_TEST
+
+START_TEST(a_bad_voxel_size_is_refused)
+{
+    snow_grid_def def = snow_grid_def_default();
+    snow_grid *g = NULL;
     def.voxel_size = -1;
     ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_ERR_ARGUMENT);
     ck_assert_ptr_nonnull(strstr(snow_last_error(), "voxel_size"));
     def.voxel_size = NAN;
     ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_ERR_ARGUMENT);
-    def = snow_grid_def_default();
+    ck_assert_ptr_null(g);
+}
+END_TEST
+
+START_TEST(a_non_finite_origin_is_refused)
+{
+    snow_grid_def def = snow_grid_def_default();
+    snow_grid *g = NULL;
     def.origin[1] = INFINITY;
     ck_assert_int_eq(snow_grid_create(&def, &g), SNOW_ERR_ARGUMENT);
     ck_assert_ptr_null(g);
@@ -225,7 +246,10 @@ Suite *make_suite(void)
     Suite *s = suite_create("grid");
     TCase *tc = tcase_create("grid");
     tcase_add_test(tc, def_must_come_from_default);
-    tcase_add_test(tc, bad_dims_and_sizes);
+    tcase_add_test(tc, a_zero_dimension_is_refused);
+    tcase_add_test(tc, a_grid_over_the_memory_limit_is_refused);
+    tcase_add_test(tc, a_bad_voxel_size_is_refused);
+    tcase_add_test(tc, a_non_finite_origin_is_refused);
     tcase_add_test(tc, layout_is_z_y_x);
     tcase_add_test(tc, optional_arrays);
     tcase_add_test(tc, validate_names_the_voxel);

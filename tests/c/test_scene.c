@@ -41,32 +41,38 @@ START_TEST(box_is_exact)
 END_TEST
 
 /* Voxelised volumes converge to the exact ones as the grid is refined. */
-START_TEST(sphere_and_cone_volumes_converge)
+START_TEST(sphere_volume_converges)
 {
-    double prev_sphere = 1e9, prev_cone = 1e9;
+    double prev = 1e9;
     for (int n = 16; n <= 128; n *= 2) {
         snow_grid *g = test_grid_new(n, n, n, 1.0);
         const double c[3] = {n / 2.0 + 0.3, n / 2.0 - 0.2, n / 2.0 + 0.1};
         double r = 0.35 * n;
         snow_grid_fill_sphere(g, c, r, SNOW_OBJECT);
-        double err_sphere = fabs(count(g, SNOW_OBJECT) / (4.0 / 3.0 * PI * r * r * r) - 1.0);
+        double err = fabs(count(g, SNOW_OBJECT) / (4.0 / 3.0 * PI * r * r * r) - 1.0);
         snow_grid_free(g);
+        ck_assert_double_lt(err, prev * 1.2);
+        prev = err;
+    }
+    ck_assert_double_lt(prev, 0.005);
+}
+END_TEST
 
-        g = test_grid_new(n, n, n, 1.0);
+START_TEST(cone_frustum_volume_converges)
+{
+    double prev = 1e9;
+    for (int n = 16; n <= 128; n *= 2) {
+        snow_grid *g = test_grid_new(n, n, n, 1.0);
         const double base[3] = {n / 2.0, n / 2.0, 0.1 * n};
         double h = 0.7 * n, rb = 0.4 * n, rt = 0.1 * n;
         snow_grid_fill_frustum(g, base, rb, rt, h, SNOW_OBJECT);
         double exact = PI * h / 3.0 * (rb * rb + rb * rt + rt * rt);
-        double err_cone = fabs(count(g, SNOW_OBJECT) / exact - 1.0);
+        double err = fabs(count(g, SNOW_OBJECT) / exact - 1.0);
         snow_grid_free(g);
-
-        ck_assert_double_lt(err_sphere, prev_sphere * 1.2);
-        ck_assert_double_lt(err_cone, prev_cone * 1.2);
-        prev_sphere = err_sphere;
-        prev_cone = err_cone;
+        ck_assert_double_lt(err, prev * 1.2);
+        prev = err;
     }
-    ck_assert_double_lt(prev_sphere, 0.005);
-    ck_assert_double_lt(prev_cone, 0.01);
+    ck_assert_double_lt(prev, 0.01);
 }
 END_TEST
 
@@ -218,7 +224,8 @@ Suite *make_suite(void)
     Suite *s = suite_create("scene");
     TCase *tc = tcase_create("scene");
     tcase_add_test(tc, box_is_exact);
-    tcase_add_test(tc, sphere_and_cone_volumes_converge);
+    tcase_add_test(tc, sphere_volume_converges);
+    tcase_add_test(tc, cone_frustum_volume_converges);
     tcase_add_test(tc, every_scene_at_every_size);
     tcase_add_test(tc, post_matches_the_thesis_grid);
     tcase_add_test(tc, lantern_has_its_parts);
