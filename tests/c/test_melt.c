@@ -597,7 +597,7 @@ START_TEST(resume_equals_one_run)
 }
 END_TEST
 
-START_TEST(same_result_on_one_and_two_threads)
+START_TEST(same_result_for_any_thread_count)
 {
     snow_grid *one = test_scene_new("lantern", 40, 3), *two = NULL;
     ck_assert_int_eq(snow_grid_clone(one, &two), SNOW_OK);
@@ -615,19 +615,53 @@ START_TEST(same_result_on_one_and_two_threads)
 }
 END_TEST
 
-START_TEST(mass_and_latent_heat)
-{
-    snow_grid *plain = test_scene_new("lantern", 32, 3), *latent = NULL;
-    ck_assert_int_eq(snow_grid_clone(plain, &latent), SNOW_OK);
-    snow_melt_def d = snow_melt_def_default();
+/* The default run of a 32^3 lantern without and with latent heat, shared
+ * by the tests of its properties (made once, freed by the teardown). */
+static struct {
+    snow_grid *plain, *latent;
     snow_melt_profile pp, pl;
-    ck_assert_int_eq(snow_melt_run(plain, &d, &pp), SNOW_OK);
+} latent_runs;
+
+static void free_latent_runs(void)
+{
+    snow_grid_free(latent_runs.plain);
+    snow_grid_free(latent_runs.latent);
+    memset(&latent_runs, 0, sizeof latent_runs);
+}
+
+static void run_latent(void)
+{
+    if (latent_runs.plain != NULL) return;
+    latent_runs.plain = test_scene_new("lantern", 32, 3);
+    ck_assert_int_eq(snow_grid_clone(latent_runs.plain, &latent_runs.latent), SNOW_OK);
+    snow_melt_def d = snow_melt_def_default();
+    ck_assert_int_eq(snow_melt_run(latent_runs.plain, &d, &latent_runs.pp), SNOW_OK);
     d.latent_heat = 1;
-    ck_assert_int_eq(snow_melt_run(latent, &d, &pl), SNOW_OK);
-    ck_assert_int_eq(pp.initial_snow, pp.melted + pp.lost + pp.remaining);
-    ck_assert_int_eq(pl.initial_snow, pl.melted + pl.lost + pl.remaining);
+    ck_assert_int_eq(snow_melt_run(latent_runs.latent, &d, &latent_runs.pl), SNOW_OK);
+}
+
+START_TEST(snow_is_conserved_with_or_without_latent_heat)
+{
+    run_latent();
+    const snow_melt_profile *pp = &latent_runs.pp, *pl = &latent_runs.pl;
+    ck_assert_int_eq(pp->initial_snow, pp->melted + pp->lost + pp->remaining);
+    ck_assert_int_eq(pl->initial_snow, pl->melted + pl->lost + pl->remaining);
+}
+END_TEST
+
+START_TEST(latent_heat_holds_the_snow_back)
+{
     /* Latent heat (334 kJ/kg, 160 K of sensible heat) holds the snow back. */
-    ck_assert_msg(pl.melted < pp.melted / 2, "latent %lld plain %lld", (long long)pl.melted, (long long)pp.melted);
+    run_latent();
+    ck_assert_msg(latent_runs.pl.melted < latent_runs.pp.melted / 2, "latent %lld plain %lld",
+                  (long long)latent_runs.pl.melted, (long long)latent_runs.pp.melted);
+}
+END_TEST
+
+START_TEST(the_melt_fraction_is_stored_for_the_snow)
+{
+    run_latent();
+    const snow_grid *latent = latent_runs.latent;
     snow_dtype t;
     int ndim;
     int64_t shape[4];
@@ -640,8 +674,6 @@ START_TEST(mass_and_latent_heat)
         if (frac[i] > most) most = frac[i];
     }
     ck_assert(most > 0.05);
-    snow_grid_free(plain);
-    snow_grid_free(latent);
 }
 END_TEST
 
@@ -1029,8 +1061,10 @@ Suite *make_suite(void)
     tcase_add_test(tc, nothing_ends_inside_an_object);
     tcase_add_test(tc, shortcuts_equal_the_full_work);
     tcase_add_test(tc, resume_equals_one_run);
-    tcase_add_test(tc, same_result_on_one_and_two_threads);
-    tcase_add_test(tc, mass_and_latent_heat);
+    tcase_add_test(tc, same_result_for_any_thread_count);
+    tcase_add_test(tc, snow_is_conserved_with_or_without_latent_heat);
+    tcase_add_test(tc, latent_heat_holds_the_snow_back);
+    tcase_add_test(tc, the_melt_fraction_is_stored_for_the_snow);
     tcase_add_test(tc, temperatures_from_the_grid_are_used);
     tcase_add_test(tc, parameters_are_checked);
     tcase_add_test(tc, steady_profile_between_plates_is_exact);
@@ -1040,6 +1074,7 @@ Suite *make_suite(void)
     tcase_add_test(tc, sun_matches_the_spa_papers_example);
     tcase_add_test(tc, melt_sun_keeps_the_thesis_morning);
     tcase_set_timeout(tc, 600);
+    tcase_add_unchecked_fixture(tc, NULL, free_latent_runs);
     suite_add_tcase(s, tc);
     return s;
 }

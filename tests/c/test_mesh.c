@@ -166,22 +166,33 @@ START_TEST(closed_meshes_match_the_winding_number)
 }
 END_TEST
 
-START_TEST(flipped_and_inconsistent_winding_change_nothing)
+static void turn_over(soup *s, int every)
+{
+    for (int i = 0; i < s->nt; i += every) {
+        int32_t t = s->t[3 * i + 1];
+        s->t[3 * i + 1] = s->t[3 * i + 2];
+        s->t[3 * i + 2] = t;
+    }
+}
+
+START_TEST(flipped_winding_changes_nothing)
 {
     soup *s = two_tori();
     snow_grid *g = voxels(s, 24, 2.0 / 24);
-    for (int i = 0; i < s->nt; ++i) { /* every triangle turned over */
-        int32_t t = s->t[3 * i + 1];
-        s->t[3 * i + 1] = s->t[3 * i + 2];
-        s->t[3 * i + 2] = t;
-    }
+    turn_over(s, 1); /* every triangle turned over */
     snow_grid *f = voxels(s, 24, 2.0 / 24);
     ck_assert_mem_eq(g->material, f->material, (size_t)g->count);
-    for (int i = 0; i < s->nt; i += 3) { /* a third turned back: inconsistent */
-        int32_t t = s->t[3 * i + 1];
-        s->t[3 * i + 1] = s->t[3 * i + 2];
-        s->t[3 * i + 2] = t;
-    }
+    snow_grid_free(g), snow_grid_free(f);
+    free(s);
+}
+END_TEST
+
+START_TEST(inconsistent_winding_changes_only_where_parts_overlap)
+{
+    soup *s = two_tori();
+    snow_grid *g = voxels(s, 24, 2.0 / 24);
+    turn_over(s, 1);
+    turn_over(s, 3); /* a third turned back: inconsistent */
     snow_mesh *m = mesh_of(s);
     ck_assert_int_eq(m->consistent[0], 0);
     snow_mesh_free(m);
@@ -201,7 +212,7 @@ START_TEST(flipped_and_inconsistent_winding_change_nothing)
     ck_assert_int_gt(in_both, 0);
     ck_assert_int_le(diff, in_both);
     free(small), free(large);
-    snow_grid_free(g), snow_grid_free(f), snow_grid_free(h);
+    snow_grid_free(g), snow_grid_free(h);
     free(s);
 }
 END_TEST
@@ -376,7 +387,7 @@ START_TEST(obj_files_load_with_either_up_axis)
 }
 END_TEST
 
-START_TEST(surfaces_are_checked_kept_and_match_the_voxels)
+START_TEST(built_in_surfaces_voxelize_back_to_the_scene)
 {
     snow_grid *g = test_scene_new("lantern", 64, 0);
     snow_surface_view v;
@@ -417,11 +428,26 @@ START_TEST(surfaces_are_checked_kept_and_match_the_voxels)
     for (int i = 0; i < np; ++i) snow_mesh_free(parts[i]);
     snow_grid_free(again);
     free(s);
-    /* Carried by clone and by save/load. */
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(clone_keeps_the_surfaces)
+{
+    snow_grid *g = test_scene_new("lantern", 64, 0);
     snow_grid *c;
     ck_assert_int_eq(snow_grid_clone(g, &c), SNOW_OK);
     ck_assert_int_eq(snow_surface_present(c), 1);
     snow_grid_free(c);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(a_saved_file_keeps_the_surfaces)
+{
+    snow_grid *g = test_scene_new("lantern", 64, 0), *c;
+    snow_surface_view v;
+    ck_assert_int_eq(snow_surface_get(g, &v), SNOW_OK);
     const char *path = SNOW_TEST_PATH("surface.h5");
     ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
     ck_assert_int_eq(snow_grid_load(path, NULL, &c), SNOW_OK);
@@ -430,7 +456,17 @@ START_TEST(surfaces_are_checked_kept_and_match_the_voxels)
     ck_assert_int_eq(w.triangle_count, v.triangle_count);
     ck_assert_mem_eq(w.vertices, v.vertices, (size_t)v.vertex_count * 3 * sizeof(float));
     snow_grid_free(c);
-    /* Broken surfaces are refused, by name. */
+    remove(path);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(broken_surfaces_are_refused_by_name)
+{
+    snow_grid *g = test_scene_new("lantern", 64, 0), *c;
+    snow_surface_view v;
+    ck_assert_int_eq(snow_surface_get(g, &v), SNOW_OK);
+    const char *path = SNOW_TEST_PATH("surface_broken.h5");
     int32_t *bad = malloc((size_t)v.triangle_count * 3 * sizeof *bad);
     memcpy(bad, v.triangles, (size_t)v.triangle_count * 3 * sizeof *bad);
     bad[7] = (int32_t)v.vertex_count;
@@ -457,14 +493,18 @@ Suite *make_suite(void)
     TCase *tc = tcase_create("mesh");
     tcase_set_timeout(tc, 300);
     tcase_add_test(tc, closed_meshes_match_the_winding_number);
-    tcase_add_test(tc, flipped_and_inconsistent_winding_change_nothing);
+    tcase_add_test(tc, flipped_winding_changes_nothing);
+    tcase_add_test(tc, inconsistent_winding_changes_only_where_parts_overlap);
     tcase_add_test(tc, a_hole_is_outvoted);
     tcase_add_test(tc, a_thin_plate_keeps_one_layer);
     tcase_add_test(tc, a_non_manifold_pair_is_their_union);
     tcase_add_test(tc, bad_meshes_are_refused_or_cleaned);
     tcase_add_test(tc, same_voxels_for_any_thread_count);
     tcase_add_test(tc, obj_files_load_with_either_up_axis);
-    tcase_add_test(tc, surfaces_are_checked_kept_and_match_the_voxels);
+    tcase_add_test(tc, built_in_surfaces_voxelize_back_to_the_scene);
+    tcase_add_test(tc, clone_keeps_the_surfaces);
+    tcase_add_test(tc, a_saved_file_keeps_the_surfaces);
+    tcase_add_test(tc, broken_surfaces_are_refused_by_name);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -46,25 +46,60 @@ static snow_grid *broken_scene(void)
     return g;
 }
 
-START_TEST(stages_clone_and_save_refuse_a_broken_grid)
+START_TEST(clone_refuses_a_broken_grid)
 {
     snow_grid *g = broken_scene(), *copy = NULL;
     expect_bad_code(snow_grid_clone(g, &copy));
     ck_assert_ptr_null(copy);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(save_refuses_a_broken_grid)
+{
+    snow_grid *g = broken_scene();
     const char *path = SNOW_TEST_PATH("misuse_broken.h5");
     unlink(path);
     expect_bad_code(snow_grid_save(g, path));
     ck_assert_int_ne(access(path, F_OK), 0);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(accumulate_refuses_a_broken_grid)
+{
+    snow_grid *g = broken_scene();
     snow_accumulate_def ad = snow_accumulate_def_default();
     ad.particles = 10;
     snow_accumulate_result ar;
     expect_bad_code(snow_accumulate(g, &ad, &ar));
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(fall_refuses_a_broken_grid)
+{
+    snow_grid *g = broken_scene();
     snow_fall_def fd = snow_fall_def_default();
     snow_fall *sim = NULL;
     expect_bad_code(snow_fall_create(g, &fd, &sim));
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(render_refuses_a_broken_grid)
+{
+    snow_grid *g = broken_scene();
     snow_render_def rd = snow_render_def_default();
     snow_render_ctx *ctx = NULL;
     expect_bad_code(snow_render_prepare(g, &rd, &ctx));
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(melt_refuses_a_broken_grid)
+{
+    snow_grid *g = broken_scene();
     snow_melt_def md = snow_melt_def_default();
     snow_melt *m = NULL;
     expect_bad_code(snow_melt_create(g, &md, &m));
@@ -175,7 +210,12 @@ Suite *make_suite(void)
     TCase *tc = tcase_create("misuse");
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, validate_names_the_first_bad_voxel);
-    tcase_add_test(tc, stages_clone_and_save_refuse_a_broken_grid);
+    tcase_add_test(tc, clone_refuses_a_broken_grid);
+    tcase_add_test(tc, save_refuses_a_broken_grid);
+    tcase_add_test(tc, accumulate_refuses_a_broken_grid);
+    tcase_add_test(tc, fall_refuses_a_broken_grid);
+    tcase_add_test(tc, render_refuses_a_broken_grid);
+    tcase_add_test(tc, melt_refuses_a_broken_grid);
     tcase_add_test(tc, melt_step_after_a_broken_write_fails_at_once);
     tcase_add_test(tc, fall_advance_after_a_broken_write_fails);
     tcase_add_test(tc, block_advection_equals_the_per_vortex_lookup_bitwise);
