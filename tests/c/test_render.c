@@ -413,7 +413,7 @@ END_TEST
  * L = rho mu0 e^(-tau/mu0) e^(-tau), tau from the marcher's own density.
  * Snow sits on the top face: no gap (tau is the whole layer's) and no
  * voxel face in front of it. */
-START_TEST(triangles_under_snow_get_its_shadow_and_transmittance)
+START_TEST(triangles_under_snow_match_the_attenuated_closed_form)
 {
     snow_grid *g = test_grid_new(40, 40, 24, 1.0);
     for (int z = 0; z < 24; ++z)
@@ -666,7 +666,8 @@ START_TEST(sky_directions_are_in_the_upper_hemisphere)
 }
 END_TEST
 
-START_TEST(noise_is_bounded_and_centred)
+/* 20000 samples of the value noise along a skew line. */
+static void noise_samples(double *v, int n)
 {
     snow_grid *g = test_grid_new(8, 8, 8, 1.0);
     snow_render_def d = snow_render_def_default();
@@ -676,16 +677,28 @@ START_TEST(noise_is_bounded_and_centred)
     d.camera.look_at[2] = 0.0;
     snow_render_ctx *c;
     ck_assert_int_eq(snow_render_prepare(g, &d, &c), SNOW_OK);
-    double mean = 0.0;
-    const int n = 20000;
-    for (int i = 0; i < n; ++i) {
-        double v = render_noise(c->noise, 0.37 * i, 0.61 * i + 3.1, 0.13 * i + 7.7);
-        ck_assert(v >= -1.0 && v <= 1.0);
-        mean += v / n;
-    }
-    ck_assert_msg(fabs(mean) < 0.02, "mean %g", mean);
+    for (int i = 0; i < n; ++i) v[i] = render_noise(c->noise, 0.37 * i, 0.61 * i + 3.1, 0.13 * i + 7.7);
     snow_render_free(c);
     snow_grid_free(g);
+}
+
+enum { NOISE_SAMPLES = 20000 };
+
+START_TEST(noise_is_bounded)
+{
+    static double v[NOISE_SAMPLES];
+    noise_samples(v, NOISE_SAMPLES);
+    for (int i = 0; i < NOISE_SAMPLES; ++i) ck_assert(v[i] >= -1.0 && v[i] <= 1.0);
+}
+END_TEST
+
+START_TEST(noise_is_centred)
+{
+    static double v[NOISE_SAMPLES];
+    noise_samples(v, NOISE_SAMPLES);
+    double mean = 0.0;
+    for (int i = 0; i < NOISE_SAMPLES; ++i) mean += v[i] / NOISE_SAMPLES;
+    ck_assert_msg(fabs(mean) < 0.02, "mean %g", mean);
 }
 END_TEST
 
@@ -743,34 +756,72 @@ static void expect_error(const snow_grid *g, const snow_render_def *d, snow_stat
     ck_assert_msg(strstr(snow_last_error(), text) != NULL, "message '%s' lacks '%s'", snow_last_error(), text);
 }
 
-START_TEST(bad_cameras_and_parameters_fail_clearly)
+/* The small lantern and a valid 4x4 iso view of it. */
+static snow_grid *lantern_view(snow_render_def *d)
 {
     snow_grid *g = small_lantern();
-    snow_render_def d = snow_render_def_default();
-    ck_assert_int_eq(snow_render_view(g, SNOW_RENDER_VIEW_ISO, &d), SNOW_OK);
-    d.camera.width = 4;
-    d.camera.height = 4;
-    snow_render_def bad = d;
+    *d = snow_render_def_default();
+    ck_assert_int_eq(snow_render_view(g, SNOW_RENDER_VIEW_ISO, d), SNOW_OK);
+    d->camera.width = 4;
+    d->camera.height = 4;
+    return g;
+}
+
+START_TEST(a_camera_inside_an_object_fails_clearly)
+{
+    snow_render_def bad;
+    snow_grid *g = lantern_view(&bad);
     /* The lantern's shaft: the grid centre, a quarter up. */
     bad.camera.position[0] = bad.camera.position[1] = 0.32;
     bad.camera.position[2] = 0.16;
     expect_error(g, &bad, SNOW_ERR_ARGUMENT, "inside an OBJECT voxel");
-    bad = d;
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(a_camera_inside_the_ground_fails_clearly)
+{
+    snow_render_def bad;
+    snow_grid *g = lantern_view(&bad);
     bad.camera.position[2] = 0.01;
     bad.camera.position[0] = bad.camera.position[1] = 0.05;
     expect_error(g, &bad, SNOW_ERR_ARGUMENT, "inside a GROUND voxel");
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(a_bad_image_size_fails_clearly)
+{
+    snow_render_def d, bad;
+    snow_grid *g = lantern_view(&d);
     bad = d;
     bad.camera.width = 0;
     expect_error(g, &bad, SNOW_ERR_ARGUMENT, "width = 0 pixels is outside the allowed range 1..16384");
     bad = d;
     bad.camera.height = 0;
     expect_error(g, &bad, SNOW_ERR_ARGUMENT, "height = 0");
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(a_degenerate_camera_fails_clearly)
+{
+    snow_render_def d, bad;
+    snow_grid *g = lantern_view(&d);
     bad = d;
     memcpy(bad.camera.look_at, bad.camera.position, sizeof bad.camera.look_at);
     expect_error(g, &bad, SNOW_ERR_ARGUMENT, "must differ from its position");
     bad = d;
     bad.camera.fov = 0.0;
     expect_error(g, &bad, SNOW_ERR_ARGUMENT, "fov = 0 degrees");
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(bad_render_parameters_fail_clearly)
+{
+    snow_render_def d, bad;
+    snow_grid *g = lantern_view(&d);
     bad = d;
     bad.albedo = 1.5;
     expect_error(g, &bad, SNOW_ERR_ARGUMENT, "albedo = 1.5 is outside the allowed range 0..1");
@@ -780,15 +831,37 @@ START_TEST(bad_cameras_and_parameters_fail_clearly)
     bad = d;
     bad.step = 2.0;
     expect_error(g, &bad, SNOW_ERR_ARGUMENT, "step = 2");
-    bad = d;
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(an_uninitialised_def_fails_clearly)
+{
+    snow_render_def bad;
+    snow_grid *g = lantern_view(&bad);
     bad.cookie = 0;
     expect_error(g, &bad, SNOW_ERR_DEF, "not initialised");
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(a_camera_inside_snow_is_allowed)
+{
     /* Inside snow is allowed: the camera then sees the snow around it. */
+    snow_render_def bad;
+    snow_grid *g = lantern_view(&bad);
     uint8_t img[3 * 16];
-    bad = d;
     bad.camera.position[0] = bad.camera.position[1] = 0.05;
     bad.camera.position[2] = 0.045;   /* the 2-voxel layer on the 1-voxel ground */
     ck_assert_msg(snow_render_image(g, &bad, img) == SNOW_OK, "%s", snow_last_error());
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(unknown_presets_are_refused)
+{
+    snow_render_def bad;
+    snow_grid *g = lantern_view(&bad);
     ck_assert_int_eq(snow_render_set_quality(&bad, (snow_render_quality)5), SNOW_ERR_ARGUMENT);
     ck_assert_int_eq(snow_render_view(g, (snow_render_view_kind)7, &bad), SNOW_ERR_ARGUMENT);
     snow_grid_free(g);
@@ -823,7 +896,7 @@ Suite *make_suite(void)
     tcase_add_test(t, slab_matches_closed_form_for_every_sun);
     tcase_add_test(t, wall_lit_from_the_east_matches_closed_form);
     tcase_add_test(t, triangles_shade_a_cylinder_smoothly);
-    tcase_add_test(t, triangles_under_snow_get_its_shadow_and_transmittance);
+    tcase_add_test(t, triangles_under_snow_match_the_attenuated_closed_form);
     tcase_add_test(t, triangles_cast_shadows_on_the_snow);
     tcase_add_test(t, bad_surface_arrays_fail_clearly);
     tcase_add_test(t, light_volume_transmittance_is_exp_minus_tau);
@@ -834,9 +907,17 @@ Suite *make_suite(void)
     tcase_add_test(t, octaves_only_add_light);
     tcase_add_test(t, phase_is_normalised);
     tcase_add_test(t, sky_directions_are_in_the_upper_hemisphere);
-    tcase_add_test(t, noise_is_bounded_and_centred);
+    tcase_add_test(t, noise_is_bounded);
+    tcase_add_test(t, noise_is_centred);
     tcase_add_test(t, sun_from_the_melt_history);
-    tcase_add_test(t, bad_cameras_and_parameters_fail_clearly);
+    tcase_add_test(t, a_camera_inside_an_object_fails_clearly);
+    tcase_add_test(t, a_camera_inside_the_ground_fails_clearly);
+    tcase_add_test(t, a_bad_image_size_fails_clearly);
+    tcase_add_test(t, a_degenerate_camera_fails_clearly);
+    tcase_add_test(t, bad_render_parameters_fail_clearly);
+    tcase_add_test(t, an_uninitialised_def_fails_clearly);
+    tcase_add_test(t, a_camera_inside_snow_is_allowed);
+    tcase_add_test(t, unknown_presets_are_refused);
     tcase_add_test(t, png_is_written_atomically);
     suite_add_tcase(s, t);
     return s;

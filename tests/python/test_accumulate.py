@@ -19,26 +19,49 @@ def test_python_defaults_are_the_c_defaults():
     assert (d.ts, d.td, d.alpha, d.beta, d.ka, d.kb, d.slide_threshold) == (-5, 5, 0.1, 0.2, 30, 0, 0.3)
 
 
-def test_in_place_mass_accounting_and_no_overlap():
+@pytest.fixture(scope="module")
+def lantern_run():
+    """5000 particles on the 40^3 lantern, in place: the scene, its material
+    before, and the counts."""
     s = libsnow.Scene.builtin("lantern", size=40, snow_depth=1)
     before = s.material.copy()
     r = libsnow.accumulate(s, tg=5, particles=5000)
-    after = s.material
+    return s, before, r
+
+
+def test_every_particle_is_deposited_or_lost(lantern_run):
+    s, before, r = lantern_run
     assert r["deposited"] + r["lost"] == 5000
-    added = (before == libsnow.AIR) & (after == libsnow.SNOW)
+
+
+def test_each_deposited_particle_is_one_new_snow_voxel(lantern_run):
+    s, before, r = lantern_run
+    added = (before == libsnow.AIR) & (s.material == libsnow.SNOW)
     assert added.sum() == r["deposited"]
-    solid = before != libsnow.AIR
-    np.testing.assert_array_equal(after[solid], before[solid])     # nothing overwritten
-    assert s.step == 5000
     steps = s.deposit_step[added]
     assert steps.min() >= 1 and steps.max() <= 5000
+
+
+def test_nothing_solid_is_overwritten(lantern_run):
+    s, before, r = lantern_run
+    solid = before != libsnow.AIR
+    np.testing.assert_array_equal(s.material[solid], before[solid])
+
+
+def test_the_scene_step_advances_by_the_particles(lantern_run):
+    s, before, r = lantern_run
+    assert s.step == 5000
+
+
+def test_the_history_entry_records_the_run(lantern_run):
+    s, before, r = lantern_run
     name, h = s.history[-1]
     assert name.endswith("_accumulate")
     assert h["particles_deposited"] == r["deposited"] and h["particles_lost"] == r["lost"]
     assert h["tg"] == 5 and h["kb"] == 40 and h["seed"] == 1 and "wall_time_s" in h
 
 
-def test_fast_and_reference_give_the_same_grid():
+def test_the_fast_path_gives_the_reference_grid():
     a = libsnow.Scene.builtin("post", size=32)
     b = a.copy()
     libsnow.accumulate(a, tg=5, particles=4000, kb=10, wind=(0.5, 0.2, 0))
@@ -47,15 +70,21 @@ def test_fast_and_reference_give_the_same_grid():
     np.testing.assert_array_equal(a.deposit_step, b.deposit_step)
 
 
-def test_wet_snow_overhangs_and_dry_snow_does_not():
-    """The Tg pattern of thesis Fig. 6 at a reduced scale: 40^3 post, Kb = 40."""
-    def hanging(tg):
-        s = libsnow.Scene.builtin("post", size=40)
-        libsnow.accumulate(s, tc=-10, tg=tg, particles=16000)
-        m = s.material
-        return int(((m[1:] == libsnow.SNOW) & (m[:-1] == libsnow.AIR)).sum())
-    wet, dry = hanging(5), hanging(-5)
-    assert wet > 40 and dry <= 5, (wet, dry)
+def _hanging(tg):
+    """Overhanging snow voxels of the Tg pattern of thesis Fig. 6 at a
+    reduced scale: 40^3 post, Kb = 40."""
+    s = libsnow.Scene.builtin("post", size=40)
+    libsnow.accumulate(s, tc=-10, tg=tg, particles=16000)
+    m = s.material
+    return int(((m[1:] == libsnow.SNOW) & (m[:-1] == libsnow.AIR)).sum())
+
+
+def test_wet_snow_overhangs():
+    assert _hanging(5) > 40
+
+
+def test_dry_snow_does_not_overhang():
+    assert _hanging(-5) <= 5
 
 
 def _shape_measures():
@@ -116,27 +145,46 @@ def test_bad_values_raise_value_error():
     assert s.counts()["snow"] == 0
 
 
-def test_snowtool_seeds_span_int64_and_are_recorded_exactly(snowtool, tmp_path):
-    """--seed takes 0..2^63 - 1 in every stage (the history holds int64); a
-    seed past that, negative or not a number exits 2 naming the range."""
+def test_snowtool_records_the_largest_int64_seed_exactly(snowtool, tmp_path):
+    """--seed takes 0..2^63 - 1 in every stage (the history holds int64)."""
     scene, out = tmp_path / "p.h5", tmp_path / "a.h5"
     snowtool("scene", "post", "--size", 16, "--quiet", "-o", scene, check=0)
     big = 2 ** 63 - 1
     snowtool("accumulate", scene, out, "--particles", 50, "--seed", big, "--quiet", check=0)
     with h5py.File(out) as f:
         assert int(f["history/1_accumulate"].attrs["seed"]) == big
+
+
+def test_snowtool_refuses_a_seed_outside_int64_naming_the_range(snowtool, tmp_path):
+    """A seed past 2^63 - 1, negative or not a number exits 2 naming the range."""
+    scene = tmp_path / "p.h5"
+    snowtool("scene", "post", "--size", 16, "--quiet", "-o", scene, check=0)
     for stage in ("accumulate", "fall", "melt"):
         for bad in (2 ** 63, -1, "7x"):
             proc = snowtool(stage, scene, tmp_path / "b.h5", "--seed", bad, check=2)
             assert "9223372036854775807" in proc.stderr and not (tmp_path / "b.h5").exists(), (stage, bad)
 
 
-def test_snowtool_accumulate_appends_and_records(snowtool, tmp_path):
-    scene, once, twice = tmp_path / "p.h5", tmp_path / "a.h5", tmp_path / "b.h5"
+@pytest.fixture(scope="module")
+def snowtool_runs(snowtool, tmp_path_factory):
+    """A 32^3 post, then 3000 particles on it, then 2000 more with wind, and
+    the 3000 again by the plain algorithm; and the first run's stdout."""
+    tmp = tmp_path_factory.mktemp("accumulate")
+    scene, once, twice, ref = tmp / "p.h5", tmp / "a.h5", tmp / "b.h5", tmp / "r.h5"
     snowtool("scene", "post", "--size", 32, "--snow-depth", 1, "--quiet", "-o", scene, check=0)
     proc = snowtool("accumulate", scene, once, "--tc", -15, "--tg", 5, "--particles", 3000, "--seed", 9, check=0)
-    assert "deposited" in proc.stdout
     snowtool("accumulate", once, twice, "--particles", 2000, "--wind", "0.3,0,0", "--quiet", check=0)
+    snowtool("accumulate", scene, ref, "--tc", -15, "--tg", 5, "--particles", 3000, "--seed", 9,
+             "--reference", "--quiet", check=0)
+    return scene, once, twice, ref, proc.stdout
+
+
+def test_snowtool_accumulate_prints_the_counts(snowtool_runs):
+    assert "deposited" in snowtool_runs[4]
+
+
+def test_snowtool_accumulate_adds_the_deposited_snow(snowtool_runs):
+    scene, once, twice = snowtool_runs[:3]
     with h5py.File(scene) as f0, h5py.File(once) as f1, h5py.File(twice) as f2:
         m0, m1, m2 = (f["voxels/material"][...] for f in (f0, f1, f2))
         h1 = f1["history/1_accumulate"].attrs
@@ -144,13 +192,27 @@ def test_snowtool_accumulate_appends_and_records(snowtool, tmp_path):
         assert (m1 == 1).sum() - (m0 == 1).sum() == h1["particles_deposited"]
         assert (m2 == 1).sum() - (m1 == 1).sum() == h2["particles_deposited"]
         assert h1["particles_deposited"] + h1["particles_lost"] == 3000
+
+
+def test_snowtool_accumulate_records_its_parameters(snowtool_runs):
+    scene, once, twice = snowtool_runs[:3]
+    with h5py.File(once) as f1, h5py.File(twice) as f2:
+        h1 = f1["history/1_accumulate"].attrs
+        h2 = f2["history/2_accumulate"].attrs
         assert h1["tc"] == -15 and h1["tg"] == 5 and h1["seed"] == 9 and h1["reference"] == 0
-        assert list(h2["wind"]) == [0.3, 0, 0] and h2["first_step"] == 3001
+        assert list(h2["wind"]) == [0.3, 0, 0]
+
+
+def test_snowtool_accumulate_continues_the_steps(snowtool_runs):
+    twice = snowtool_runs[2]
+    with h5py.File(twice) as f2:
+        assert f2["history/2_accumulate"].attrs["first_step"] == 3001
         assert f2.attrs["step"] == 5000
         assert f2["voxels/deposit_step"][...].max() <= 5000
-    ref = tmp_path / "r.h5"
-    snowtool("accumulate", scene, ref, "--tc", -15, "--tg", 5, "--particles", 3000, "--seed", 9,
-             "--reference", "--quiet", check=0)
+
+
+def test_snowtool_accumulate_reference_gives_the_same_grid(snowtool_runs):
+    once, ref = snowtool_runs[1], snowtool_runs[3]
     with h5py.File(once) as f1, h5py.File(ref) as fr:
         np.testing.assert_array_equal(f1["voxels/material"][...], fr["voxels/material"][...])
 
