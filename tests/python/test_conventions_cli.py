@@ -41,17 +41,26 @@ def test_every_stage_takes_out_positional_or_with_o(snowtool, src, tmp_path, sta
     assert "given twice" in proc.stderr
 
 
-def test_scene_and_render_take_both_forms(snowtool, tmp_path):
+def test_scene_takes_the_output_as_an_argument_or_with_o(snowtool, tmp_path):
     snowtool("scene", "post", "--size", 16, tmp_path / "p.h5", "--quiet", check=0)
     snowtool("scene", "post", "--size", 16, "-o", tmp_path / "q.h5", "--quiet", check=0)
     assert np.array_equal(material(tmp_path / "p.h5"), material(tmp_path / "q.h5"))
+
+
+def test_scene_requires_an_output(snowtool):
     assert "required" in snowtool("scene", "post", check=2).stderr
+
+
+def test_render_takes_the_output_as_an_argument_or_with_o(snowtool, src, tmp_path):
     args = ("--width", 32, "--height", 24, "--quiet")
-    snowtool("render", tmp_path / "p.h5", tmp_path / "p.png", *args, check=0)
-    snowtool("render", tmp_path / "p.h5", "-o", tmp_path / "q.png", *args, check=0)
+    snowtool("render", src, tmp_path / "p.png", *args, check=0)
+    snowtool("render", src, "-o", tmp_path / "q.png", *args, check=0)
     assert np.array_equal(np.asarray(Image.open(tmp_path / "p.png")), np.asarray(Image.open(tmp_path / "q.png")))
+
+
+def test_info_has_no_output_flag(snowtool, src, tmp_path):
     # info writes nothing: -o is not one of its flags.
-    assert "unknown flag '-o'" in snowtool("info", tmp_path / "p.h5", "-o", tmp_path / "x", check=2).stderr
+    assert "unknown flag '-o'" in snowtool("info", src, "-o", tmp_path / "x", check=2).stderr
 
 
 @pytest.mark.parametrize("name", ["x.jpg", "x.exr", "x.PNG.tif", "x"])

@@ -23,7 +23,7 @@ def small(depth=2, size=24):
     return libsnow.Scene.builtin("lantern", size=size, snow_depth=depth)
 
 
-def test_stage_modules_are_modules_and_callable():
+def test_stage_modules_are_callable_modules():
     import libsnow.melt as m
     import libsnow.render as r
     from libsnow import accumulate, fall
@@ -31,10 +31,17 @@ def test_stage_modules_are_modules_and_callable():
     for module in (m, r, accumulate, fall):
         assert isinstance(module, types.ModuleType) and callable(module)
     assert m is libsnow.melt and m.defaults()["steps"] == 81 and callable(m.melt_sun)
+
+
+def test_a_stage_module_has_the_signature_of_its_function():
+    import libsnow.melt as m
     assert inspect.signature(libsnow.melt) == inspect.signature(m.melt)
     assert "progress" in inspect.signature(libsnow.render).parameters
-    scene = small()
-    assert libsnow.melt(scene, steps=2)["steps"] == 2 == m.melt(small(), steps=2)["steps"]
+
+
+def test_calling_a_stage_module_calls_its_function():
+    import libsnow.melt as m
+    assert libsnow.melt(small(), steps=2)["steps"] == 2 == m.melt(small(), steps=2)["steps"]
 
 
 @pytest.mark.parametrize("call", [
@@ -77,12 +84,20 @@ def Scene_unhashable(scene):
     return True
 
 
-def test_every_public_member_is_documented_and_typed():
+def _public_scene_members():
     for name, member in vars(libsnow.Scene).items():
         if name.startswith("_") and name not in ("__init__", "__eq__", "__array__"):
             continue
-        target = member.fget if isinstance(member, property) else getattr(member, "__func__", member)
+        yield name, member.fget if isinstance(member, property) else getattr(member, "__func__", member)
+
+
+def test_every_public_member_is_documented():
+    for name, target in _public_scene_members():
         assert inspect.getdoc(target), name
+
+
+def test_every_public_member_is_typed():
+    for name, target in _public_scene_members():
         assert inspect.signature(target).return_annotation is not inspect.Signature.empty or name == "__init__", name
     for function in (libsnow.melt.melt, libsnow.render.render, libsnow.accumulate.accumulate, libsnow.fall.fall,
                      libsnow.builtin_scenes):
@@ -126,13 +141,19 @@ def test_progress_reports_through_the_c_hook():
         libsnow.melt(small(), steps=1, progress="yes")
 
 
-def test_progress_shown_on_request_and_silent_off_a_terminal(capsys, monkeypatch):
+def test_progress_is_silent_off_a_terminal(capsys):
     libsnow.melt(small(), steps=3)                   # stderr is not a terminal here: nothing
     assert capsys.readouterr().err == ""
+
+
+def test_progress_on_request_uses_tqdm(capsys):
     pytest.importorskip("tqdm")
     libsnow.melt(small(), steps=3, progress=True)    # tqdm when installed
     err = capsys.readouterr().err
     assert "melt" in err and "3/3" in err and "it/s" in err
+
+
+def test_progress_on_request_without_tqdm_is_a_text_line(capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "tqdm", None)   # not installed: a text line
     monkeypatch.setitem(sys.modules, "tqdm.auto", None)
     libsnow.melt(small(), steps=3, progress=True)
