@@ -5,6 +5,8 @@ import re
 import subprocess
 from pathlib import Path
 
+import pytest
+
 import libsnow
 from conftest import PREFIX
 
@@ -23,16 +25,31 @@ def build(source, exe):
                     *pkg_config("--cflags", "--libs")], check=True)
 
 
-def test_embed_example_compiles_and_runs(tmp_path):
-    exe = tmp_path / "embed"
+@pytest.fixture(scope="module")
+def embedded(tmp_path_factory):
+    """examples/embed.c built with the README's line and run: its scene and stdout."""
+    tmp = tmp_path_factory.mktemp("embed")
+    exe = tmp / "embed"
     build(ROOT / "examples" / "embed.c", exe)
-    out = tmp_path / "embedded.h5"
+    out = tmp / "embedded.h5"
     env = {k: v for k, v in os.environ.items() if k != "LD_LIBRARY_PATH"}   # the .pc's rpath finds libsnow
     proc = subprocess.run([str(exe), str(out)], capture_output=True, text=True, check=True, env=env)
-    scene = libsnow.Scene.load(out)
+    return libsnow.Scene.load(out), proc.stdout
+
+
+def test_embed_example_writes_its_scene(embedded):
+    scene, _ = embedded
     assert scene.shape == (40, 32, 48)
-    c = scene.counts()
-    assert f"{c['object']} object" in proc.stdout and c["snow"] == 3 * 48 * 32
+    assert scene.counts()["snow"] == 3 * 48 * 32
+
+
+def test_embed_example_prints_the_counts(embedded):
+    scene, stdout = embedded
+    assert f"{scene.counts()['object']} object" in stdout
+
+
+def test_embed_example_records_its_history(embedded):
+    scene, _ = embedded
     assert [name for name, _ in scene.history] == ["0_embed_example"]
 
 

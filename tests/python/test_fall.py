@@ -39,18 +39,38 @@ def test_python_defaults_are_the_c_defaults():
     assert params["fixed_vortices"].default == () and d.fixed_count == 0
 
 
-def test_fall_returns_arrays_and_stores_the_state(tmp_path):
+@pytest.fixture(scope="module")
+def post_fall(tmp_path_factory):
+    """300 flakes, 120 steps, 4 vortices over a 32^3 post, saved: the scene,
+    the result and the file."""
     scene = libsnow.Scene.builtin("post", size=32)
     r = libsnow.fall(scene, flakes=300, steps=120, vortices=4, seed=5)
+    path = tmp_path_factory.mktemp("fall") / "f.h5"
+    scene.save(path)
+    return scene, r, path
+
+
+def test_fall_returns_the_flake_arrays(post_fall):
+    scene, r, path = post_fall
     assert r.position.shape == (300, 3) and r.position.dtype == np.float64
     assert r.velocity.shape == (300, 3) and r.state.shape == (300,)
     assert np.isfinite(r.position).all()
+    assert r.vortices["centre"].shape == (4, 3)
+
+
+def test_fall_returns_the_landings_in_step_order(post_fall):
+    scene, r, path = post_fall
     assert len(r.landing_step) == len(r.landing_position) > 0
     assert (np.diff(r.landing_step) >= 0).all()
-    assert r.vortices["centre"].shape == (4, 3)
+
+
+def test_fall_advances_the_scene_clock(post_fall):
+    scene, r, path = post_fall
     assert scene.step == 120 and abs(scene.time - 1.2) < 1e-12
-    path = tmp_path / "f.h5"
-    scene.save(path)
+
+
+def test_fall_stores_its_state_in_the_file(post_fall):
+    scene, r, path = post_fall
     with h5py.File(path) as f:
         pos = f["flakes/position"]
         assert pos.dtype == np.float32 and pos.shape == (300, 3)
@@ -60,6 +80,11 @@ def test_fall_returns_arrays_and_stores_the_state(tmp_path):
         np.testing.assert_array_equal(landed, r.landed.astype(np.uint8))
         assert f["vortices/radius"].shape == (4,)
         assert f["landings/step"].shape == r.landing_step.shape
+
+
+def test_fall_records_its_history(post_fall):
+    scene, r, path = post_fall
+    with h5py.File(path) as f:
         names = list(f["history"])
         h = f["history/" + names[-1]].attrs
         assert h["stage"] in ("fall", b"fall")
@@ -67,7 +92,7 @@ def test_fall_returns_arrays_and_stores_the_state(tmp_path):
         assert "wall_time_s" in h
 
 
-def test_same_seed_same_result_and_stepping_equals_one_run():
+def test_stepping_equals_one_run_of_the_same_seed():
     scene = libsnow.Scene.builtin("lantern", size=32)
     a = libsnow.fall(scene, flakes=200, steps=60, store=False, **libsnow.fall_preset("storm"))
     sim = libsnow.Snowfall(scene, flakes=200, **libsnow.fall_preset("storm"))
@@ -112,13 +137,19 @@ def test_unstable_euler_is_refused_with_the_limit():
     assert np.isfinite(r.velocity).all()
 
 
-def test_fixed_vortex_and_wind_query():
+def _fixed_vortex_sim():
     scene = libsnow.Scene.from_arrays(np.zeros((16, 16, 16), np.uint8), voxel_size=0.1)
-    sim = libsnow.Snowfall(scene, flakes=1, vortices=0, fixed_vortices=[((0.8, 0.8, 0.8), (0, 0, 1), 0.2, 2.0)])
-    u = sim.wind((0.9, 0.8, 0.8))          # inside the core, r = 0.1: omega r along +y
+    return libsnow.Snowfall(scene, flakes=1, vortices=0, fixed_vortices=[((0.8, 0.8, 0.8), (0, 0, 1), 0.2, 2.0)])
+
+
+def test_wind_query_inside_a_fixed_vortex_core():
+    u = _fixed_vortex_sim().wind((0.9, 0.8, 0.8))          # inside the core, r = 0.1: omega r along +y
     w = (1 - (0.1 / (2.5 * 0.2)) ** 2) ** 2
     np.testing.assert_allclose(u, [0.0, 2.0 * 0.1 * w, 0.0], atol=1e-14)
-    assert sim.vortices()["fixed"].tolist() == [1]
+
+
+def test_a_fixed_vortex_is_listed_as_fixed():
+    assert _fixed_vortex_sim().vortices()["fixed"].tolist() == [1]
 
 
 def test_animation_writes_a_gif(tmp_path):
@@ -153,7 +184,7 @@ def test_snowtool_fall_writes_the_file(snowtool, tmp_path):
         assert f.attrs["step"] == 40
 
 
-def test_snowtool_fall_start_and_velocity(snowtool, tmp_path):
+def test_snowtool_fall_start_velocity_give_every_flake_the_same_path(snowtool, tmp_path):
     src, out = tmp_path / "in.h5", tmp_path / "out.h5"
     snowtool("scene", "ground", "--size", 16, "-o", src, check=0)
     snowtool("fall", src, out, "--flakes", 5, "--steps", 3, "--vortices", 0, "--random", 0, "--no-respawn",
