@@ -44,39 +44,76 @@ def test_nakaya():
         flake.model_for_temperature(-500, 0)
 
 
-def test_texel_info_and_evenness(plate):
-    full = flake.Texel("plate", resolution=15, bundle=4, compressed=False)
-    a, b = full.info, plate.info
+@pytest.fixture(scope="module")
+def full_plate():
+    return flake.Texel("plate", resolution=15, bundle=4, compressed=False)
+
+
+def test_the_compressed_texel_is_20_times_smaller(full_plate, plate):
+    a, b = full_plate.info, plate.info
     assert not a["compressed"] and b["compressed"] and b["symmetric"]
     assert b["bytes"] * 20 < a["bytes"]
+
+
+def test_texel_density_is_even(full_plate, plate):
     w = np.array([0.3, -0.4, 0.5])
     w /= np.linalg.norm(w)
-    for t in (full, plate):
+    for t in (full_plate, plate):
         assert t.density((0.1, 0.2, 0.0), w) == pytest.approx(t.density((0.1, 0.2, 0.0), -w), rel=1e-6)
-        # face-on the plate is opaque, edge-on nearly transparent
+
+
+def test_a_plate_is_opaque_face_on_nearly_transparent_edge_on(full_plate, plate):
+    for t in (full_plate, plate):
         assert t.density((0.1, 0.2, 0.0), (0, 0, 1)) > 5 * t.density((0.1, 0.2, 0.0), (1, 0, 0))
+
+
+def test_direction_nodes_are_exposed():
     assert flake.direction(0) == pytest.approx((-1.0, 0.0, 0.0))
+
+
+def test_bad_texel_arguments_raise_value_error():
     with pytest.raises(ValueError, match="resolution"):
         flake.Texel("plate", resolution=8)
     with pytest.raises(ValueError, match="not one of"):
         flake.Texel("snowman")
 
 
-def test_composite_depth_and_checks(plate):
-    w = h = 48
-    bg = np.full((h, w, 3), 40, np.uint8)
+def _one_plate(plate, w=48, h=48):
+    """One plate seen face-on in a 48x48 picture: its position and keywords."""
     pos = np.array([[0.0, 0.0, 0.0]], np.float32)
     kw = dict(camera=(0, 0, 0.1), look_at=(0, 0, 0), fov=10, width=w, height=h, type="plate",
               texels={"plate": plate}, rotation=np.array([[1, 0, 0, 0]], np.float32),
               radius=np.array([0.004], np.float32), impostor_pixels=0)
+    return pos, kw
+
+
+def test_composite_over_an_srgb_background(plate):
+    w = h = 48
+    bg = np.full((h, w, 3), 40, np.uint8)
+    pos, kw = _one_plate(plate)
     img = flake.render_flakes(pos, background=bg, **kw)
     assert img.dtype == np.uint8 and img.shape == (h, w, 3)
     assert (img[h // 2, w // 2] > 150).all(), "the plate seen face-on is bright white"
     assert (bg == 40).all(), "the background is not modified"
+
+
+def test_composite_depth_hides_flakes_behind_the_background(plate):
+    w = h = 48
+    bg = np.full((h, w, 3), 40, np.uint8)
+    pos, kw = _one_plate(plate)
     hidden = flake.render_flakes(pos, background=bg, depth=np.full((h, w), 0.05, np.float32), **kw)
     assert (hidden == bg).all()
+
+
+def test_composite_over_a_linear_background(plate):
+    w = h = 48
+    pos, kw = _one_plate(plate)
     lin = flake.render_flakes(pos, background=np.zeros((h, w, 3), np.float32), **kw)
     assert lin.dtype == np.float32 and lin.max() > 0.5
+
+
+def test_composite_checks_its_arrays(plate):
+    pos, kw = _one_plate(plate)
     with pytest.raises(ValueError, match="positions"):
         flake.render_flakes(np.zeros((2, 2), np.float32), **kw)
     with pytest.raises(ValueError, match="float32"):
@@ -86,20 +123,32 @@ def test_composite_depth_and_checks(plate):
                             types=np.array([9], np.uint8), texels={"plate": plate}, radius=np.array([0.01], np.float32))
 
 
-def test_sun_light_takes_away_the_sun_and_nothing_else(plate):
-    """A flake with sun_light 0 is the flake under a black sun; with 1 the
-    flake without the array (the scene's shadows reach flakes this way)."""
+def _sun_light_case(plate):
     w = h = 32
-    pos = np.array([[0.0, 0.0, 0.0]], np.float32)
-    kw = dict(camera=(0, 0, 0.1), look_at=(0, 0, 0), fov=10, width=w, height=h, type="plate",
-              texels={"plate": plate}, rotation=np.array([[1, 0, 0, 0]], np.float32),
-              radius=np.array([0.004], np.float32), impostor_pixels=0,
-              background=np.zeros((h, w, 3), np.float32))
+    pos, kw = _one_plate(plate, w, h)
+    kw["background"] = np.zeros((h, w, 3), np.float32)
+    return pos, kw
+
+
+def test_full_sun_light_is_no_sun_light_array(plate):
+    """With sun_light 1 the flake is the flake without the array."""
+    pos, kw = _sun_light_case(plate)
     plain = flake.render_flakes(pos, **kw)
     np.testing.assert_array_equal(flake.render_flakes(pos, sun_light=np.ones(1, np.float32), **kw), plain)
+
+
+def test_zero_sun_light_is_a_black_sun(plate):
+    """A flake with sun_light 0 is the flake under a black sun, lit by the
+    sky alone (the scene's shadows reach flakes this way)."""
+    pos, kw = _sun_light_case(plate)
+    plain = flake.render_flakes(pos, **kw)
     shadowed = flake.render_flakes(pos, sun_light=np.zeros(1, np.float32), **kw)
     np.testing.assert_array_equal(shadowed, flake.render_flakes(pos, **{**kw, "sun_color": (0, 0, 0)}))
     assert 0 < shadowed.sum() < 0.8 * plain.sum()
+
+
+def test_sun_light_outside_0_1_raises(plate):
+    pos, kw = _sun_light_case(plate)
     with pytest.raises(ValueError, match="sun_light"):
         flake.render_flakes(pos, sun_light=np.full(1, 2.0, np.float32), **kw)
 
