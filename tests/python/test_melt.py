@@ -45,32 +45,70 @@ def test_sun_rises_in_the_east():
     assert e > 0 and n < 0 and 0 < u < 0.5
 
 
-def test_melt_profile_and_mass():
+@pytest.fixture(scope="module")
+def melted():
+    """15 default steps on the 32^3 lantern: the scene and the profile."""
     scene = small()
-    p = libsnow.melt(scene, steps=15)
+    return scene, libsnow.melt(scene, steps=15)
+
+
+def test_melt_profile_times_every_phase(melted):
+    scene, p = melted
     for key in ("rays_s", "conduction_s", "melting_s", "collapse_s"):
         assert p[key] >= 0.0
     assert p["total_s"] >= p["rays_s"]
+
+
+def test_melt_profile_counts_what_melted(melted):
+    scene, p = melted
     assert p["steps"] == 15 and p["melted"] > 0 and p["remaining"] > 0
-    assert p["initial_snow"] == p["melted"] + p["lost"] + p["remaining"]
     assert p["remaining"] == scene.counts()["snow"]
+
+
+def test_melt_conserves_the_snow(melted):
+    scene, p = melted
+    assert p["initial_snow"] == p["melted"] + p["lost"] + p["remaining"]
+
+
+def test_melt_advances_the_scene_clock(melted):
+    scene, p = melted
     assert scene.step == 15 and scene.time == pytest.approx(15 * 360.0)
+
+
+def test_melt_records_its_history(melted):
+    scene, p = melted
     name, attrs = scene.history[-1]
     assert name.endswith("_melt") and attrs["steps"] == 15 and attrs["seed"] == 1 and "wall_time_s" in attrs
+
+
+def test_the_snow_left_is_below_freezing(melted):
+    scene, p = melted
     assert scene.temperature[scene.material == libsnow.SNOW].max() < 0
 
 
-def test_on_step_can_stop_and_errors_name_the_parameter():
+def test_on_step_can_stop_the_melt():
     scene = small()
     seen = []
     libsnow.melt(scene, on_step=lambda step, sc: seen.append(step) or step == 3)
     assert seen == [1, 2, 3] and scene.step == 3
+
+
+def test_a_bad_melt_value_names_the_parameter():
     with pytest.raises(libsnow.SnowValueError, match="samples"):
         libsnow.melt(small(), samples=0)
+
+
+def test_an_unknown_melt_keyword_is_a_type_error():
     with pytest.raises(TypeError, match="unexpected keyword argument 'sunshine'"):
         libsnow.melt(small(), sunshine=1)
+
+
+def test_an_unstable_explicit_melt_is_refused():
     with pytest.raises(libsnow.SnowUnstableError, match="explicit"):
         libsnow.melt(small(), preset="radiation", explicit_update=1)
+
+
+def test_a_non_finite_temperature_is_refused_before_any_step():
     bad = small()
     bad.add_temperature(-5.0)[3, 4, 5] = np.nan
     with pytest.raises(libsnow.SnowValueError, match="not finite"):
@@ -78,10 +116,7 @@ def test_on_step_can_stop_and_errors_name_the_parameter():
     assert bad.step == 0
 
 
-def test_snowtool_help_and_exit_codes(snowtool, tmp_path):
-    src = tmp_path / "in.h5"
-    small().save(src)
-    out = tmp_path / "out.h5"
+def test_snowtool_melt_help_lists_every_flag(snowtool):
     h = snowtool("melt", "--help", check=0).stdout
     for flag in ("--preset", "--steps", "--dt", "--date", "--start", "--utc-offset", "--latitude", "--longitude",
                  "--no-refraction", "--sky-rays", "--object-rays",
@@ -91,13 +126,23 @@ def test_snowtool_help_and_exit_codes(snowtool, tmp_path):
                  "--no-objects", "--no-air", "--no-collapse", "--explicit", "--seed", "--states"):
         assert flag in h, flag
     assert "explicit limits" in h
+
+
+def test_snowtool_melt_bad_values_exit_2_writing_nothing(snowtool, tmp_path):
+    src = tmp_path / "in.h5"
+    small().save(src)
+    out = tmp_path / "out.h5"
     assert "range" in snowtool("melt", src, out, "--dt", "-1", check=2).stderr
     assert "HH:MM" in snowtool("melt", src, out, "--start", "25:00", check=2).stderr
     assert "sun, radiation" in snowtool("melt", src, out, "--preset", "moon", check=2).stderr
     assert "unstable" in snowtool("melt", src, out, "--preset", "radiation", "--explicit", check=2).stderr
-    snowtool("melt", tmp_path / "missing.h5", out, check=3)
     snowtool("melt", src, tmp_path / "no" / "out.h5", check=2)
     assert not out.exists()
+
+
+def test_snowtool_melt_missing_input_exits_3(snowtool, tmp_path):
+    snowtool("melt", tmp_path / "missing.h5", tmp_path / "out.h5", check=3)
+    assert not (tmp_path / "out.h5").exists()
 
 
 def read(path):
@@ -126,17 +171,33 @@ def test_resume_through_files_is_bitwise(snowtool, tmp_path):
     assert np.array_equal(scene.material, a[0]) and np.array_equal(scene.temperature, a[1])
 
 
-def test_file_temperatures_win_and_frames(snowtool, tmp_path):
+@pytest.fixture(scope="module")
+def warm_cylinder_melt(snowtool, tmp_path_factory):
+    """3 steps of snowtool melt on a cylinder whose file holds 30 C objects,
+    with --t-object 80 and --states: the output, the frames folder, stdout."""
+    tmp = tmp_path_factory.mktemp("melt_states")
     scene = small("cylinder", 24, 2)
     t = np.where(scene.material == libsnow.OBJECT, 30.0, -5.0).astype(np.float32)
     warm = libsnow.Scene.from_arrays(scene.material, temperature=t)
-    src = tmp_path / "warm.h5"
+    src = tmp / "warm.h5"
     warm.save(src)
-    frames = tmp_path / "frames"
+    frames = tmp / "frames"
     frames.mkdir()
-    run = snowtool("melt", src, tmp_path / "out.h5", "--steps", "3", "--t-object", "80", "--states", frames, check=0)
-    assert "rays" in run.stdout and "conduction" in run.stdout and "collapse" in run.stdout
-    m, temp, *_ = read(tmp_path / "out.h5")
+    run = snowtool("melt", src, tmp / "out.h5", "--steps", "3", "--t-object", "80", "--states", frames, check=0)
+    return tmp / "out.h5", frames, run.stdout
+
+
+def test_snowtool_melt_prints_the_phase_breakdown(warm_cylinder_melt):
+    stdout = warm_cylinder_melt[2]
+    assert "rays" in stdout and "conduction" in stdout and "collapse" in stdout
+
+
+def test_file_temperatures_win_over_the_flags(warm_cylinder_melt):
+    m, temp, *_ = read(warm_cylinder_melt[0])
     assert np.all(temp[m == libsnow.OBJECT] == 30.0)
+
+
+def test_snowtool_melt_states_writes_a_file_per_step(warm_cylinder_melt):
+    frames = warm_cylinder_melt[1]
     assert sorted(p.name for p in frames.iterdir()) == ["melt_00001.h5", "melt_00002.h5", "melt_00003.h5"]
     assert read(frames / "melt_00003.h5")[3] == 3
