@@ -80,27 +80,51 @@ def test_spencer_was_a_quarter_degree_off():
     assert 0.1 < min(errs) and max(errs) < 0.35, (min(errs), max(errs))
 
 
-def test_melt_flags_and_keywords_give_the_same_sun(snowtool, tmp_path):
-    scene = libsnow.Scene.builtin("ground", size=16, snow_depth=2)
-    src = tmp_path / "in.h5"
-    scene.save(src)
-    out = tmp_path / "out.h5"
+NEW_YORK = dict(year=2024, month=12, day=21, start_hour=13.5 + 15 / 3600, utc_offset=-5.0, latitude=40.7,
+                longitude=-74.0, refraction=0)
+
+
+@pytest.fixture(scope="module")
+def new_york_melt(snowtool, tmp_path_factory):
+    """3 steps on a 16^3 ground scene on a New York winter afternoon, through
+    snowtool's flags and through Python's keywords."""
+    tmp = tmp_path_factory.mktemp("melt_sun")
+    src, out = tmp / "in.h5", tmp / "out.h5"
+    libsnow.Scene.builtin("ground", size=16, snow_depth=2).save(src)
     snowtool("melt", src, out, "--steps", "3", "--date", "2024-12-21", "--start", "13:30:15", "--utc-offset",
              "-5", "--latitude", "40.7", "--longitude", "-74.0", "--no-refraction", "--quiet", check=0)
-    kw = dict(year=2024, month=12, day=21, start_hour=13.5 + 15 / 3600, utc_offset=-5.0, latitude=40.7,
-              longitude=-74.0, refraction=0)
     py = libsnow.Scene.builtin("ground", size=16, snow_depth=2)
-    libsnow.melt(py, steps=3, **kw)
+    libsnow.melt(py, steps=3, **NEW_YORK)
+    return src, out, py
+
+
+def test_melt_flags_give_the_result_of_the_keywords(new_york_melt):
+    src, out, py = new_york_melt
     with h5py.File(out) as f:
         assert np.array_equal(f["voxels/temperature"][...], py.temperature)
-    name, attrs = py.history[-1]
-    sun = melt_sun(3 * 360.0, **kw)
+
+
+def test_the_melt_history_holds_the_sun_at_the_melt_clock(new_york_melt):
+    name, attrs = new_york_melt[2].history[-1]
+    sun = melt_sun(3 * 360.0, **NEW_YORK)
     assert attrs["sun_azimuth"] == pytest.approx(sun["azimuth"], abs=1e-12)
     assert attrs["sun_elevation"] == pytest.approx(sun["elevation"], abs=1e-12)
+
+
+def test_the_melt_history_holds_the_date_fields(new_york_melt):
+    name, attrs = new_york_melt[2].history[-1]
     assert (attrs["year"], attrs["month"], attrs["day"], attrs["refraction"]) == (2024, 12, 21, 0)
+
+
+def test_the_melt_sun_is_where_pvlib_sees_it():
     # The same instant as pvlib sees it (New York, winter solstice, 13:30:15 EST + 18 min).
+    sun = melt_sun(3 * 360.0, **NEW_YORK)
     _, zen, az = pvlib_sun(unix(2024, 12, 21, 13.5 + 15 / 3600, -5) + 1080, 40.7, -74.0, 0, 1010, 10, 69.2)
     assert abs(sun["elevation"] - (90 - zen)) < 0.01 and abs(sun["azimuth"] - az) < 0.01
+
+
+def test_snowtool_melt_refuses_a_bad_date_or_clock_time(snowtool, new_york_melt):
+    src, out, _ = new_york_melt
     assert "day = 30" in snowtool("melt", src, out, "--date", "2025-02-30", check=2).stderr
     assert "YYYY-MM-DD" in snowtool("melt", src, out, "--date", "15/01/2026", check=2).stderr
     assert "HH:MM" in snowtool("melt", src, out, "--start", "9:00:61", check=2).stderr

@@ -43,38 +43,63 @@ def test_every_format_either_up_axis(tmp_path, ext, up):
     assert obj[:, 0].min() == ground // (nx * ny)                        # standing on the slab
 
 
-def test_node_transforms_and_parts(tmp_path):
+@pytest.fixture(scope="module")
+def two_boxes(tmp_path_factory):
+    """Two boxes as glTF nodes, one turned and one turned and moved: the
+    scene voxelized from the file, saved."""
+    tmp = tmp_path_factory.mktemp("mesh_nodes")
     scene = trimesh.Scene()
     move = trimesh.transformations.translation_matrix((2.0, 0.0, 0.0))
     turn = trimesh.transformations.rotation_matrix(-np.pi / 2, (1, 0, 0))
     scene.add_geometry(box_mesh(), node_name="a", transform=turn)
     scene.add_geometry(box_mesh(), node_name="b", transform=turn @ move)
-    path = tmp_path / "two.glb"
+    path = tmp / "two.glb"
     scene.export(path)
     s = libsnow.Scene.from_mesh(path, voxel_size=D, margin=0.1, ground="none")
+    p = tmp / "two.h5"
+    s.save(p)
+    return s, p
+
+
+def test_node_transforms_place_the_parts(two_boxes):
+    s, _ = two_boxes
     assert s.counts() == {"air": s.counts()["air"], "snow": 0, "object": 2 * box_voxels(), "ground": 0}
     assert s.origin[0] == pytest.approx(LO[0] - 0.1, abs=1e-6)
     assert s.shape[2] == round((2.0 + SIZE[0] + 0.2) / D)
-    p = tmp_path / "two.h5"
-    s.save(p)
+
+
+def test_each_node_is_a_surface_part(two_boxes):
+    _, p = two_boxes
     with h5py.File(p) as f:
         assert list(f["surface/part_material"][:]) == [libsnow.scene.OBJECT] * 2
         v = f["surface/vertices"][:]
         assert v[:, 0].min() == pytest.approx(LO[0], abs=1e-6) and v[:, 0].max() == pytest.approx(2.0 + LO[0] + SIZE[0], abs=1e-6)
 
 
-def test_arrays_several_meshes_ground_and_temperature(tmp_path):
+def _box_on_a_plate():
+    """A 15 C box (arrays) on a plate given as the ground."""
     m = box_mesh()
     plate = trimesh.creation.box((1.0, 1.0, 0.1), transform=trimesh.transformations.translation_matrix((0.35, 0.35, -0.05)))
-    s = libsnow.Scene.from_mesh([
+    return libsnow.Scene.from_mesh([
         {"source": (m.vertices, m.faces), "temperature": 15.0},
         {"source": (plate.vertices, plate.faces), "material": "ground"},
     ], voxel_size=D, margin=0.1, up="z")
-    c = s.counts()
+
+
+def test_a_mesh_given_as_ground_is_the_ground():
+    c = _box_on_a_plate().counts()
     assert c["object"] == box_voxels() and c["ground"] == 20 * 20 * 2     # no slab: the plate is the ground
+
+
+def test_a_mesh_temperature_is_its_voxels_temperature():
+    s = _box_on_a_plate()
     t = s.temperature
     assert np.all(t[s.material == libsnow.scene.OBJECT] == 15.0)
     assert np.all(t[s.material == libsnow.scene.GROUND] == 1.0)          # melt's default ground temperature
+
+
+def test_snow_is_laid_on_a_mesh_scene():
+    s = _box_on_a_plate()
     before = s.counts()
     s.lay_snow(2)
     nz, ny, nx = s.shape
@@ -95,15 +120,18 @@ def test_bad_input_is_named(tmp_path):
         libsnow.Scene.from_mesh(tmp_path / "missing.obj")
 
 
-def test_snowtool_mesh_and_its_errors(snowtool, tmp_path):
+def test_snowtool_scene_from_a_mesh(snowtool, tmp_path):
     path = tmp_path / "box.stl"
     box_mesh().export(path)
     out = tmp_path / "box.h5"
-    proc = snowtool("scene", "--mesh", path, "--up", "z", "--voxel-size", D, "--margin", 0.1, "--snow-depth", 1,
-                    "-o", out, check=0)
+    snowtool("scene", "--mesh", path, "--up", "z", "--voxel-size", D, "--margin", 0.1, "--snow-depth", 1,
+             "-o", out, check=0)
     s = libsnow.Scene.load(out)
     assert s.counts()["object"] == box_voxels() and s.counts()["snow"] == s.shape[1] * s.shape[2]
     assert dict(s.history[0][1])["meshes"] == str(path)
+
+
+def test_snowtool_scene_names_a_bad_mesh_file(snowtool, tmp_path):
     bad = tmp_path / "bad.obj"
     bad.write_text("v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n")
     proc = snowtool("scene", "--mesh", bad, "-o", tmp_path / "x.h5", check=3)
@@ -113,6 +141,12 @@ def test_snowtool_mesh_and_its_errors(snowtool, tmp_path):
     proc = snowtool("scene", "--mesh", junk, "-o", tmp_path / "x.h5", check=3)
     assert str(junk) in proc.stderr
     snowtool("scene", "--mesh", tmp_path / "none.obj", "-o", tmp_path / "x.h5", check=3)
+    assert not (tmp_path / "x.h5").exists()
+
+
+def test_snowtool_scene_refuses_bad_mesh_flags(snowtool, tmp_path):
+    path = tmp_path / "box.stl"
+    box_mesh().export(path)
     snowtool("scene", "--mesh", path, "--up", "w", "-o", tmp_path / "x.h5", check=2)
     snowtool("scene", "--mesh", path, "--size", 32, "--voxel-size", 0.1, "-o", tmp_path / "x.h5", check=2)
     snowtool("scene", "lantern", "--mesh", path, "-o", tmp_path / "x.h5", check=2)
