@@ -275,9 +275,12 @@ def test_a_long_wind_value_is_read_whole(snowtool, small_scene, tmp_path):
     assert fall["wind"] == [0.0, 0.0, 1.0]                   # not cut to 0,0,0
 
 
-def test_info_quiet_prints_nothing_and_still_checks(snowtool, small_scene, tmp_path):
+def test_info_quiet_prints_nothing(snowtool, small_scene):
     proc = snowtool("info", small_scene, "--quiet", check=0)
     assert proc.stdout == "" and proc.stderr == ""
+
+
+def test_info_quiet_still_checks_the_file(snowtool, tmp_path):
     bad = tmp_path / "bad.h5"
     bad.write_bytes(b"not a scene")
     proc = snowtool("info", bad, "--quiet", check=3)

@@ -7,6 +7,8 @@ import sys
 import zipfile
 from pathlib import Path
 
+import pytest
+
 import libsnow
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -27,26 +29,43 @@ def clean_checkout(dest):
     return dest
 
 
-def test_wheel_and_pip_install_into_a_clean_venv(tmp_path):
-    src = clean_checkout(tmp_path / "libsnow")
-    venv = tmp_path / "venv"
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    """A wheel of a clean copy of the checkout, and `pip install <checkout>`
+    into a clean venv: the wheel's file names, the venv and a scratch folder."""
+    tmp = tmp_path_factory.mktemp("pip")
+    src = clean_checkout(tmp / "libsnow")
+    venv = tmp / "venv"
     run(sys.executable, "-m", "venv", venv)
-    pip, python = venv / "bin" / "pip", venv / "bin" / "python"
+    pip = venv / "bin" / "pip"
     # One build directory for both commands, so the install does not
     # compile again; -O0 because this checks the packaging, not the speed.
-    config = [f"-Cbuild-dir={tmp_path / 'build'}", "-Csetup-args=-Doptimization=0"]
-    run(pip, "wheel", "--no-deps", "-q", "-w", tmp_path / "dist", *config, src)
-    (wheel,) = (tmp_path / "dist").glob("libsnow-*.whl")
+    config = [f"-Cbuild-dir={tmp / 'build'}", "-Csetup-args=-Doptimization=0"]
+    run(pip, "wheel", "--no-deps", "-q", "-w", tmp / "dist", *config, src)
+    (wheel,) = (tmp / "dist").glob("libsnow-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
+    run(pip, "install", "-q", *config, src)
+    return names, venv, tmp
+
+
+def test_the_wheel_holds_the_package_library_tool(installed):
+    names = installed[0]
     for name in ("libsnow/__init__.py", "libsnow/py.typed", "libsnow/snowtool", ".libsnow.mesonpy.libs/libsnow.so"):
         assert name in names, (name, names)
     assert any(n.startswith("libsnow/_ffi.") for n in names)
-    run(pip, "install", "-q", *config, src)
-    out = run(python, "-c", "import importlib.metadata, libsnow; "
-                            "print(libsnow.__version__, importlib.metadata.version('libsnow'), libsnow.__file__)",
-              cwd=tmp_path).stdout.split()
+
+
+def test_pip_install_puts_this_version_into_the_venv(installed):
+    _, venv, tmp = installed
+    out = run(venv / "bin" / "python", "-c", "import importlib.metadata, libsnow; "
+              "print(libsnow.__version__, importlib.metadata.version('libsnow'), libsnow.__file__)",
+              cwd=tmp).stdout.split()
     assert out[0] == out[1] == libsnow.__version__
     assert str(venv) in out[2]   # the venv's copy, not the checkout's
+
+
+def test_the_installed_snowtool_runs(installed):
+    _, venv, tmp = installed
     assert run(venv / "bin" / "snowtool", "--version").stdout.split() == ["snowtool", libsnow.__version__]
-    run(venv / "bin" / "snowtool", "scene", "post", "--size", 16, tmp_path / "p.h5", "--quiet")
-    assert libsnow.Scene.load(tmp_path / "p.h5").counts() == libsnow.Scene.builtin("post", size=16).counts()
+    run(venv / "bin" / "snowtool", "scene", "post", "--size", 16, tmp / "p.h5", "--quiet")
+    assert libsnow.Scene.load(tmp / "p.h5").counts() == libsnow.Scene.builtin("post", size=16).counts()

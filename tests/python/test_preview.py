@@ -118,13 +118,21 @@ def test_faces_turned_from_sun_are_darker():
     assert brightness(south_face).min() > brightness(west_face).max()
 
 
-def test_non_cubic_grid_and_output_format():
+def _non_cubic_preview():
     material = np.zeros((5, 30, 70), dtype=np.uint8)
     material[:2] = preview.GROUND
     material[2, :, :35] = preview.SNOW
-    image = preview.shade(material, width=37, height=23)
+    return preview.shade(material, width=37, height=23)
+
+
+def test_preview_output_format():
+    image = _non_cubic_preview()
     assert image.shape == (23, 37, 3)
     assert image.dtype == np.uint8
+
+
+def test_preview_of_a_non_cubic_grid_shows_it():
+    image = _non_cubic_preview()
     assert (image != preview.background(37, 23)).any()
 
 

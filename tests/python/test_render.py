@@ -40,17 +40,25 @@ def test_render_returns_an_rgb_array(lantern):
     np.testing.assert_array_equal(np.asarray(image), rgb)
 
 
-def test_snow_is_bright_but_not_clipped_and_stone_is_darker(lantern):
+def test_lit_snow_is_near_white(lantern):
     rgb = libsnow.render(lantern, width=160, height=120, view="front").astype(int)
-    lum = rgb.sum(axis=2)
-    # Lit snow near white, never clipped to pure white.
-    assert np.percentile(lum, 99) > 3 * 200
+    assert np.percentile(rgb.sum(axis=2), 99) > 3 * 200
+
+
+def test_lit_snow_is_never_clipped(lantern):
+    rgb = libsnow.render(lantern, width=160, height=120, view="front").astype(int)
     assert (rgb == 255).all(axis=2).sum() == 0
+
+
+def test_the_sunlit_side_of_the_roof_is_brighter_than_the_shaded(lantern):
     # From the top (north up, east right) the sun-facing south-east of the
     # snowy roof is near white, its shaded north-west clearly darker.
     top = libsnow.render(lantern, width=64, height=64, view="top").astype(int).sum(axis=2)
     assert top[36:42, 36:42].mean() > 3 * 200
     assert top[24:28, 24:28].mean() < top[36:42, 36:42].mean() - 3 * 40
+
+
+def test_bare_stone_is_far_darker_than_snow():
     # Bare stone (no snow layer) is grey, far darker than snow.
     bare = libsnow.Scene.builtin("post", size=32)
     stone = libsnow.render(bare, width=64, height=64, view="top").astype(int)
@@ -66,16 +74,20 @@ def test_empty_scene_is_sky_only():
     assert (rgb[..., 2] > rgb[..., 0]).all()
 
 
-def test_radiance_is_linear_and_matches_the_picture(lantern):
+def test_radiance_is_a_finite_non_negative_float_image(lantern):
     rad = libsnow.render(lantern, **SMALL, radiance=True)
     assert rad.shape == (48, 64, 3) and rad.dtype == np.float32
     assert np.isfinite(rad).all() and (rad >= 0).all()
 
 
-def test_quality_presets_and_explicit_samples(lantern):
+def test_final_quality_differs_from_draft(lantern):
     draft = libsnow.render(lantern, **SMALL, quality="draft")
     final = libsnow.render(lantern, **SMALL, quality="final")
     assert not np.array_equal(draft, final)
+
+
+def test_final_quality_is_8_samples_at_quarter_voxel_steps(lantern):
+    final = libsnow.render(lantern, **SMALL, quality="final")
     np.testing.assert_array_equal(final, libsnow.render(lantern, **SMALL, spp=8, step=0.25))
 
 
