@@ -6,28 +6,49 @@ import pytest
 import libsnow
 
 
-def test_builtin_lantern_shape_and_materials():
-    s = libsnow.Scene.builtin("lantern", size=64, snow_depth=2)
+@pytest.fixture(scope="module")
+def lantern64():
+    return libsnow.Scene.builtin("lantern", size=64, snow_depth=2)
+
+
+def test_builtin_lantern_shape(lantern64):
+    s = lantern64
     assert s.shape == (64, 64, 64)
     assert s.voxel_size == 0.02
     m = s.material
     assert m.dtype == np.uint8 and m.shape == (64, 64, 64)
     assert (m[0] == libsnow.GROUND).all()          # z is the first index
-    counts = s.counts()
+
+
+def test_builtin_lantern_materials(lantern64):
+    counts = lantern64.counts()
     assert counts["object"] > 0 and counts["snow"] == 2 * 64 * 64
     assert sum(counts.values()) == 64 ** 3
+
+
+def test_builtin_scenes_are_listed():
     assert set(libsnow.builtin_scenes()) == {"ground", "post", "lantern", "cylinder"}
 
 
-def test_views_share_c_memory_and_writes_go_through(tmp_path):
+def test_views_share_c_memory():
     s = libsnow.Scene.builtin("ground", size=16)
     a, b = s.material, s.material
     assert a.__array_interface__["data"][0] == b.__array_interface__["data"][0]
     assert np.shares_memory(a, b)
-    a[10, 3, 4] = libsnow.SNOW
+
+
+def test_numpy_writes_reach_c():
+    s = libsnow.Scene.builtin("ground", size=16)
+    s.material[10, 3, 4] = libsnow.SNOW
     assert s.counts()["snow"] == 1                # C sees the numpy write
     t = s.add_temperature(-5.0)
     assert t.dtype == np.float32 and (t == -5.0).all()
+
+
+def test_numpy_writes_are_saved(tmp_path):
+    s = libsnow.Scene.builtin("ground", size=16)
+    s.material[10, 3, 4] = libsnow.SNOW
+    t = s.add_temperature(-5.0)
     t[10, 3, 4] = -1.5
     d = s.add_deposit_step()
     d[10, 3, 4] = 7

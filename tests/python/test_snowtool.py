@@ -44,15 +44,24 @@ def test_info_describes_the_file(snowtool, tmp_path):
     assert "clock: time 0 s, step 0" in proc.stdout
 
 
-def test_help_version_and_quiet(snowtool, tmp_path):
+def test_help_shows_each_stage_usage(snowtool):
     for stage in ("scene", "info"):
         proc = snowtool(stage, "--help", check=0)
         assert proc.stdout.startswith(f"usage: snowtool {stage}")
     assert "lantern" in snowtool("scene", "--help", check=0).stdout
-    assert snowtool("--version", check=0).stdout.strip() == f"snowtool {libsnow.__version__}"
     assert "scene" in snowtool("--help", check=0).stdout
+
+
+def test_version_is_the_library_version(snowtool):
+    assert snowtool("--version", check=0).stdout.strip() == f"snowtool {libsnow.__version__}"
+
+
+def test_quiet_prints_nothing(snowtool, tmp_path):
     proc = snowtool("scene", "ground", "--size", 8, "--quiet", "--threads", 1, "-o", tmp_path / "g.h5", check=0)
     assert proc.stdout == "" and proc.stderr == ""
+
+
+def test_an_unknown_stage_exits_2(snowtool):
     assert snowtool("nonsense").returncode == 2
 
 
