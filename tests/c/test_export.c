@@ -95,19 +95,42 @@ static snow_grid *covered_block(void)
     return g;
 }
 
-START_TEST(snow_mesh_is_closed_and_meets_the_walls)
+START_TEST(the_snow_mesh_is_closed)
 {
     snow_grid *g = covered_block();
     snow_export_def d = snow_export_def_default();
     snow_export_mesh m;
     ck_assert_int_eq(snow_export_snow_mesh(g, &d, &m), SNOW_OK);
     ck_assert(closed_and_oriented(&m));
+    snow_export_mesh_free(&m);
+    ck_assert_int_eq(m.triangle_count, 0);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(the_snow_mesh_holds_the_snow_volume)
+{
+    snow_grid *g = covered_block();
+    snow_export_def d = snow_export_def_default();
+    snow_export_mesh m;
+    ck_assert_int_eq(snow_export_snow_mesh(g, &d, &m), SNOW_OK);
     int64_t counts[4];
     snow_grid_count_materials(g, counts);
     double voxels = (double)counts[SNOW_SNOW] * 1e-3;
     double v = snow_export_mesh_volume(&m);
     /* Inside the snow voxels' volume, short of it only by the rounded free edges. */
     ck_assert_msg(v < voxels && v > 0.96 * voxels, "mesh %g voxels %g", v, voxels);
+    snow_export_mesh_free(&m);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(the_snow_mesh_meets_the_walls)
+{
+    snow_grid *g = covered_block();
+    snow_export_def d = snow_export_def_default();
+    snow_export_mesh m;
+    ck_assert_int_eq(snow_export_snow_mesh(g, &d, &m), SNOW_OK);
     /* The snow lies on the ground's face (z = 0.2 m) and is cut square at the box. */
     float lo[3] = {1e9f, 1e9f, 1e9f}, hi[3] = {-1e9f, -1e9f, -1e9f};
     for (int64_t i = 0; i < m.vertex_count; ++i)
@@ -117,18 +140,27 @@ START_TEST(snow_mesh_is_closed_and_meets_the_walls)
         }
     ck_assert(fabsf(lo[2] - 0.2f) < 1e-6f && fabsf(lo[0]) < 1e-6f && fabsf(hi[0] - 2.4f) < 1e-6f);
     ck_assert(fabsf(hi[1] - 2.0f) < 1e-6f && hi[2] < 1.2f && hi[2] > 1.1f);
-    /* Unit normals. */
+    snow_export_mesh_free(&m);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(the_snow_mesh_normals_are_unit)
+{
+    snow_grid *g = covered_block();
+    snow_export_def d = snow_export_def_default();
+    snow_export_mesh m;
+    ck_assert_int_eq(snow_export_snow_mesh(g, &d, &m), SNOW_OK);
     for (int64_t i = 0; i < m.vertex_count; ++i) {
         const float *n = &m.normals[3 * i];
         ck_assert(fabs(sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) - 1.0) < 1e-5);
     }
     snow_export_mesh_free(&m);
-    ck_assert_int_eq(m.triangle_count, 0);
     snow_grid_free(g);
 }
 END_TEST
 
-START_TEST(same_mesh_and_height_map_for_any_thread_count)
+START_TEST(same_mesh_for_any_thread_count)
 {
     snow_grid *g = covered_block();
     snow_export_def d1 = snow_export_def_default(), d2 = d1;
@@ -144,11 +176,31 @@ START_TEST(same_mesh_and_height_map_for_any_thread_count)
     ck_assert(memcmp(a.triangles, b.triangles, (size_t)a.triangle_count * 12) == 0);
     snow_export_mesh_free(&a);
     snow_export_mesh_free(&b);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(same_height_map_for_any_thread_count)
+{
+    snow_grid *g = covered_block();
+    snow_export_def d1 = snow_export_def_default(), d2 = d1;
+    d1.threads = 1;
+    d2.threads = 2;
     float h1[24 * 20], h2[24 * 20];
     ck_assert_int_eq(snow_height_map(g, &d1, h1), SNOW_OK);
     ck_assert_int_eq(snow_height_map(g, &d2, h2), SNOW_OK);
     ck_assert(memcmp(h1, h2, sizeof h1) == 0);
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(the_height_map_holds_the_snow_volume)
+{
     /* The blur moves snow sideways, never makes or loses it. */
+    snow_grid *g = covered_block();
+    snow_export_def d = snow_export_def_default();
+    float h1[24 * 20];
+    ck_assert_int_eq(snow_height_map(g, &d, h1), SNOW_OK);
     double sum = 0.0;
     for (int i = 0; i < 24 * 20; ++i) sum += h1[i];
     int64_t counts[4];
@@ -159,13 +211,18 @@ START_TEST(same_mesh_and_height_map_for_any_thread_count)
 }
 END_TEST
 
-START_TEST(formats_by_extension_and_clear_failures)
+START_TEST(the_format_comes_from_the_extension)
 {
     ck_assert_int_eq(snow_export_format_of("a/b.PLY"), SNOW_EXPORT_PLY);
     ck_assert_int_eq(snow_export_format_of("b.glb"), SNOW_EXPORT_GLB);
     ck_assert_int_eq(snow_export_format_of("b.tiff"), SNOW_EXPORT_HEIGHT_TIFF);
     ck_assert_int_eq(snow_export_format_of("b.h5"), SNOW_EXPORT_AUTO);
     ck_assert_int_eq(snow_export_format_of(".ply"), SNOW_EXPORT_AUTO);
+}
+END_TEST
+
+START_TEST(a_failed_export_names_the_problem_writing_nothing)
+{
     snow_grid *g = covered_block();
     snow_export_def d = snow_export_def_default();
     ck_assert_int_eq(snow_export(g, SNOW_TEST_PATH("x.h5"), &d, NULL), SNOW_ERR_ARGUMENT);
@@ -182,12 +239,18 @@ START_TEST(formats_by_extension_and_clear_failures)
     memset(&raw, 0, sizeof raw);
     ck_assert_int_eq(snow_export(g, SNOW_TEST_PATH("x.ply"), &raw, NULL), SNOW_ERR_DEF);
     ck_assert_int_ne(access(SNOW_TEST_PATH("x.ply"), F_OK), 0);
-    /* A written file replaces the old one whole. */
+    snow_grid_free(g);
+}
+END_TEST
+
+START_TEST(a_written_file_replaces_the_old_one_whole)
+{
+    snow_grid *g = covered_block();
     FILE *f = fopen(SNOW_TEST_PATH("x.stl"), "wb");
     ck_assert_ptr_nonnull(f);
     fputs("old", f);
     fclose(f);
-    d = snow_export_def_default();
+    snow_export_def d = snow_export_def_default();
     ck_assert_int_eq(snow_export(g, SNOW_TEST_PATH("x.stl"), &d, NULL), SNOW_OK);
     snow_export_mesh m;
     ck_assert_int_eq(snow_export_snow_mesh(g, &d, &m), SNOW_OK);
@@ -208,9 +271,16 @@ Suite *make_suite(void)
     TCase *t = tcase_create("export");
     tcase_set_timeout(t, 120);
     tcase_add_test(t, mesher_converges_at_second_order_to_a_sphere);
-    tcase_add_test(t, snow_mesh_is_closed_and_meets_the_walls);
-    tcase_add_test(t, same_mesh_and_height_map_for_any_thread_count);
-    tcase_add_test(t, formats_by_extension_and_clear_failures);
+    tcase_add_test(t, the_snow_mesh_is_closed);
+    tcase_add_test(t, the_snow_mesh_holds_the_snow_volume);
+    tcase_add_test(t, the_snow_mesh_meets_the_walls);
+    tcase_add_test(t, the_snow_mesh_normals_are_unit);
+    tcase_add_test(t, same_mesh_for_any_thread_count);
+    tcase_add_test(t, same_height_map_for_any_thread_count);
+    tcase_add_test(t, the_height_map_holds_the_snow_volume);
+    tcase_add_test(t, the_format_comes_from_the_extension);
+    tcase_add_test(t, a_failed_export_names_the_problem_writing_nothing);
+    tcase_add_test(t, a_written_file_replaces_the_old_one_whole);
     suite_add_tcase(s, t);
     return s;
 }

@@ -1009,12 +1009,18 @@ static void history_compound_attr(hid_t f)
     H5Gclose(g);
 }
 
-START_TEST(bad_arrays_and_history)
+START_TEST(bad_extra_arrays_are_refused)
 {
     const char *p = SNOW_TEST_PATH("io_bad_extra.h5");
     expect_edit_fails(p, array_i16, SNOW_ERR_FORMAT, "/drops/kind", "type i16");
     expect_edit_fails(p, array_scalar, SNOW_ERR_FORMAT, "/drops/count", "rank 0");
     expect_edit_fails(p, array_bad_name, SNOW_ERR_FORMAT, "/drops/bad-name", "letters");
+}
+END_TEST
+
+START_TEST(a_bad_history_is_refused)
+{
+    const char *p = SNOW_TEST_PATH("io_bad_history.h5");
     expect_edit_fails(p, history_not_group, SNOW_ERR_FORMAT, "/history/0_fall", "not a group");
     expect_edit_fails(p, history_compound_attr, SNOW_ERR_FORMAT, "/history/0_fall: attribute 'pair'",
                       "compound");
@@ -1300,7 +1306,8 @@ Suite *make_suite(void)
     tcase_add_test(tc, bad_material);
     tcase_add_test(tc, exceeds_max_voxels);
     tcase_add_test(tc, bad_voxel_fields);
-    tcase_add_test(tc, bad_arrays_and_history);
+    tcase_add_test(tc, bad_extra_arrays_are_refused);
+    tcase_add_test(tc, a_bad_history_is_refused);
     tcase_add_test(tc, foreign_file);
     tcase_add_test(tc, external_storage_is_refused);
     tcase_add_test(tc, corrupted_global_heap_is_refused);

@@ -53,14 +53,29 @@ static int interior(const snow_melt *m, int64_t idx)
     return x >= MARGIN && x < m->nx - MARGIN && y >= MARGIN && y < m->ny - MARGIN;
 }
 
-START_TEST(planes_get_true_normals_and_uniform_exposure)
+/* Snow planes at 0, 20, 35, 50 degrees facing each of 4 ways, their
+ * interior surface voxels observed once and shared by the tests below. */
+static struct {
+    int done;
+    double err[4][4];           /* worst normal error on the plane, degrees */
+    int64_t err_voxel[4][4];    /* where */
+    double b_dev[4][4];         /* worst |B - B_plane| / B_plane */
+    int64_t b_voxel[4][4];
+    double b_seen[4][4], b_true[4][4];
+    int64_t checked[4][4];      /* interior surface voxels */
+    int stair[4][4];            /* any with more than one air face */
+    double b_spread;            /* widest B range on one plane */
+} planes;
+
+static const double PLANE_ANGLES[4] = {0, 20, 35, 50};
+
+static void observe_planes(void)
 {
-    static const double ANGLES[4] = {0, 20, 35, 50};
-    double worst = 0.0, b_spread = 0.0;
+    if (planes.done) return;
     for (int a = 0; a < 4; ++a)
         for (int f = 0; f < 4; ++f) {
             double n[3];
-            plane_normal(ANGLES[a], f, n);
+            plane_normal(PLANE_ANGLES[a], f, n);
             snow_grid *g = snow_plane(n);
             snow_melt_def d = snow_melt_def_default();
             d.samples = 4;
@@ -68,32 +83,61 @@ START_TEST(planes_get_true_normals_and_uniform_exposure)
             ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
             const double sun[3] = {0, 0, -1};
             ck_assert_int_eq(melt_rays_update(m, sun), SNOW_OK);
-            int64_t checked = 0;
-            int stair = 0;
             double b_true = plane_exposure(n), b_lo = INFINITY, b_hi = -INFINITY;
+            planes.b_true[a][f] = b_true;
             for (int64_t i = 0; i < m->surf_count; ++i) {
                 const melt_surface *sv = &m->surf[i];
                 if (!interior(m, sv->idx)) continue;
                 const double *e = m->slots[sv->slot].normal;
                 double c = e[0] * n[0] + e[1] * n[1] + e[2] * n[2];
                 double err = acos(c > 1 ? 1 : c) * 180.0 / PI;
-                if (err > worst) worst = err;
-                ck_assert_msg(err < 5.0, "plane %g deg facing %d: voxel %lld normal off by %.2f deg", ANGLES[a], f,
-                              (long long)sv->idx, err);
-                ck_assert_msg(fabs(sv->b - b_true) <= 0.08 * b_true, "plane %g deg facing %d: voxel %lld has B = %g, the plane %g",
-                              ANGLES[a], f, (long long)sv->idx, sv->b, b_true);
+                if (err > planes.err[a][f]) planes.err[a][f] = err, planes.err_voxel[a][f] = sv->idx;
+                double dev = fabs(sv->b - b_true) / b_true;
+                if (dev > planes.b_dev[a][f])
+                    planes.b_dev[a][f] = dev, planes.b_voxel[a][f] = sv->idx, planes.b_seen[a][f] = sv->b;
                 if (sv->b < b_lo) b_lo = sv->b;
                 if (sv->b > b_hi) b_hi = sv->b;
-                stair |= sv->n_air > 1; /* the staircase the old rule counted as corners */
-                ++checked;
+                planes.stair[a][f] |= sv->n_air > 1; /* the staircase the old rule counted as corners */
+                ++planes.checked[a][f];
             }
-            ck_assert_int_gt(checked, 100);
-            ck_assert_int_eq(stair, ANGLES[a] > 0);
-            if (b_hi - b_lo > b_spread) b_spread = b_hi - b_lo;
+            if (b_hi - b_lo > planes.b_spread) planes.b_spread = b_hi - b_lo;
             snow_melt_free(m);
             snow_grid_free(g);
         }
-    fprintf(stderr, "planes: worst normal error %.2f deg, widest B range on one plane %.3f\n", worst, b_spread);
+    planes.done = 1;
+}
+
+START_TEST(planes_get_true_normals)
+{
+    observe_planes();
+    double worst = 0.0;
+    for (int a = 0; a < 4; ++a)
+        for (int f = 0; f < 4; ++f) {
+            ck_assert_int_gt(planes.checked[a][f], 100);
+            ck_assert_msg(planes.err[a][f] < 5.0, "plane %g deg facing %d: voxel %lld normal off by %.2f deg",
+                          PLANE_ANGLES[a], f, (long long)planes.err_voxel[a][f], planes.err[a][f]);
+            if (planes.err[a][f] > worst) worst = planes.err[a][f];
+        }
+    fprintf(stderr, "planes: worst normal error %.2f deg\n", worst);
+}
+END_TEST
+
+START_TEST(planes_get_uniform_exposure)
+{
+    observe_planes();
+    for (int a = 0; a < 4; ++a)
+        for (int f = 0; f < 4; ++f)
+            ck_assert_msg(planes.b_dev[a][f] <= 0.08, "plane %g deg facing %d: voxel %lld has B = %g, the plane %g",
+                          PLANE_ANGLES[a], f, (long long)planes.b_voxel[a][f], planes.b_seen[a][f], planes.b_true[a][f]);
+    fprintf(stderr, "planes: widest B range on one plane %.3f\n", planes.b_spread);
+}
+END_TEST
+
+START_TEST(tilted_planes_show_the_staircase_the_old_rule_counted)
+{
+    observe_planes();
+    for (int a = 0; a < 4; ++a)
+        for (int f = 0; f < 4; ++f) ck_assert_int_eq(planes.stair[a][f], PLANE_ANGLES[a] > 0);
 }
 END_TEST
 
@@ -198,23 +242,54 @@ END_TEST
 /* The hemisphere axis: within 5.03 degrees of the normal (the lattice's
  * worst case, half a 1/8 cell on both axes at a face centre), axis normals
  * kept exactly, and a snapped normal snaps to itself. */
-START_TEST(snapped_normal_stays_close_and_axis_normals_exact)
+/* Normal i of 20000 spread over the sphere (golden-angle spiral). */
+static void spiral_normal(int i, double n[3])
+{
+    double z = 1.0 - (2.0 * i + 1.0) / 20000.0, r = sqrt(1.0 - z * z), phi = 2.399963229728653 * i;
+    n[0] = r * cos(phi), n[1] = r * sin(phi), n[2] = z;
+}
+
+START_TEST(a_snapped_normal_stays_within_5_degrees)
 {
     double worst = 0.0;
     for (int i = 0; i < 20000; ++i) {
-        /* A deterministic spread over the sphere (golden-angle spiral). */
-        double z = 1.0 - (2.0 * i + 1.0) / 20000.0, r = sqrt(1.0 - z * z), phi = 2.399963229728653 * i;
-        double n[3] = {r * cos(phi), r * sin(phi), z}, s[3], s2[3];
+        double n[3], s[3];
+        spiral_normal(i, n);
         melt_snap_normal(n, s);
         double c = n[0] * s[0] + n[1] * s[1] + n[2] * s[2];
         double deg = acos(c > 1.0 ? 1.0 : c) * 180.0 / 3.14159265358979323846;
         if (deg > worst) worst = deg;
-        ck_assert_double_eq_tol(s[0] * s[0] + s[1] * s[1] + s[2] * s[2], 1.0, 1e-12);
-        melt_snap_normal(s, s2);
-        for (int a = 0; a < 3; ++a) ck_assert_double_eq(s2[a], s[a]);
     }
     ck_assert_double_le(worst, 5.03);
     ck_assert_double_ge(worst, 4.5); /* the lattice is 1/8, not finer */
+}
+END_TEST
+
+START_TEST(a_snapped_normal_is_a_unit_vector)
+{
+    for (int i = 0; i < 20000; ++i) {
+        double n[3], s[3];
+        spiral_normal(i, n);
+        melt_snap_normal(n, s);
+        ck_assert_double_eq_tol(s[0] * s[0] + s[1] * s[1] + s[2] * s[2], 1.0, 1e-12);
+    }
+}
+END_TEST
+
+START_TEST(snapping_a_snapped_normal_changes_nothing)
+{
+    for (int i = 0; i < 20000; ++i) {
+        double n[3], s[3], s2[3];
+        spiral_normal(i, n);
+        melt_snap_normal(n, s);
+        melt_snap_normal(s, s2);
+        for (int a = 0; a < 3; ++a) ck_assert_double_eq(s2[a], s[a]);
+    }
+}
+END_TEST
+
+START_TEST(axis_normals_snap_exactly)
+{
     for (int a = 0; a < 6; ++a) {
         double n[3] = {0, 0, 0}, s[3];
         n[a / 2] = a % 2 ? 1.0 : -1.0;
@@ -290,11 +365,16 @@ Suite *make_suite(void)
     Suite *s = suite_create("melt_shade");
     TCase *tc = tcase_create("melt_shade");
     tcase_set_timeout(tc, 300);
-    tcase_add_test(tc, planes_get_true_normals_and_uniform_exposure);
+    tcase_add_test(tc, planes_get_true_normals);
+    tcase_add_test(tc, planes_get_uniform_exposure);
+    tcase_add_test(tc, tilted_planes_show_the_staircase_the_old_rule_counted);
     tcase_add_test(tc, sun_leaves_steep_slopes_facing_away_in_shade);
     tcase_add_test(tc, exposure_keeps_the_face_count);
     tcase_add_test(tc, normal_of_a_lone_voxel_is_up);
-    tcase_add_test(tc, snapped_normal_stays_close_and_axis_normals_exact);
+    tcase_add_test(tc, a_snapped_normal_stays_within_5_degrees);
+    tcase_add_test(tc, a_snapped_normal_is_a_unit_vector);
+    tcase_add_test(tc, snapping_a_snapped_normal_changes_nothing);
+    tcase_add_test(tc, axis_normals_snap_exactly);
     tcase_add_test(tc, interrupted_run_resumes_exactly);
     suite_add_tcase(s, tc);
     return s;
