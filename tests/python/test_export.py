@@ -60,30 +60,52 @@ def test_round_trip_watertight_volume_outward(tmp_path, ext, lantern):
     assert np.allclose(mesh.bounds[0][:2], 0, atol=1e-6) and np.allclose(mesh.bounds[1][:2], n, atol=1e-6)
 
 
-def test_small_scene_closed_and_placed():
+def test_small_scene_mesh_is_closed():
+    v, t, _ = libsnow.snow_mesh(_scene())
+    mesh = trimesh.Trimesh(v, t, process=False)
+    assert mesh.is_watertight and mesh.is_winding_consistent
+
+
+def test_small_scene_mesh_holds_the_snow_volume():
     scene = _scene()
     v, t, _ = libsnow.snow_mesh(scene)
     mesh = trimesh.Trimesh(v, t, process=False)
-    assert mesh.is_watertight and mesh.is_winding_consistent
     # The thin 3-voxel cover loses 3 % to its rounded free edges (docs/export.md).
     assert mesh.volume == pytest.approx(_snow_volume(scene), rel=0.04)
+
+
+def test_small_scene_mesh_is_placed_in_scene_metres():
+    scene = _scene()
+    v, t, _ = libsnow.snow_mesh(scene)
+    mesh = trimesh.Trimesh(v, t, process=False)
     lo = np.array(scene.origin) + D * np.array([0, 0, 3])
     assert np.allclose(mesh.bounds[0], lo, atol=1e-6)
     assert mesh.bounds[1][2] == pytest.approx(2.0 + 15 * D, abs=0.5 * D)
 
 
-def test_arrays_normals_outward_and_same_as_file(tmp_path):
-    scene = _scene()
-    v, t, n = libsnow.snow_mesh(scene)
+def test_mesh_arrays_are_float32_int32():
+    v, t, n = libsnow.snow_mesh(_scene())
     assert v.dtype == np.float32 and t.dtype == np.int32 and v.shape == n.shape
+
+
+def test_mesh_normals_are_unit_outward():
+    v, t, n = libsnow.snow_mesh(_scene())
     assert np.allclose(np.linalg.norm(n, axis=1), 1, atol=1e-5)
     # Vertex normals agree with the outward faces around them.
     fn = _face_normals(v, t)
     assert (np.einsum("ij,ij->i", fn, n[t].mean(axis=1)) > 0).all()
-    # Every edge in exactly two triangles, once in each direction.
+
+
+def test_mesh_edges_are_each_in_two_triangles_once_each_way():
+    v, t, n = libsnow.snow_mesh(_scene())
     directed = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
     assert len(np.unique(directed, axis=0)) == len(directed)
     assert len(np.unique(np.sort(directed, axis=1), axis=0)) * 2 == len(directed)
+
+
+def test_mesh_arrays_are_the_file_arrays(tmp_path):
+    scene = _scene()
+    v, t, n = libsnow.snow_mesh(scene)
     libsnow.export(scene, tmp_path / "a.ply")
     mesh = trimesh.load(tmp_path / "a.ply", process=False)
     assert np.array_equal(np.asarray(mesh.vertices, np.float32), v)
@@ -148,12 +170,19 @@ def test_objects_from_the_surface_arrays(tmp_path):
 
 
 @pytest.mark.skipif(not lib.snow_export_has_decimation(), reason="built without meshoptimizer")
-def test_decimation_keeps_the_budget_and_the_volume():
+def test_decimation_keeps_the_face_budget():
     scene = _scene()
     v0, t0, _ = libsnow.snow_mesh(scene)
     v, t, n = libsnow.snow_mesh(scene, faces=2000)
     assert 1000 < len(t) <= 2000 < len(t0)
     assert t.max() == len(v) - 1  # unused vertices dropped
+
+
+@pytest.mark.skipif(not lib.snow_export_has_decimation(), reason="built without meshoptimizer")
+def test_decimation_keeps_the_volume():
+    scene = _scene()
+    v0, t0, _ = libsnow.snow_mesh(scene)
+    v, t, n = libsnow.snow_mesh(scene, faces=2000)
     vol = np.einsum("ij,ij->i", v[t[:, 0]], np.cross(v[t[:, 1]], v[t[:, 2]])).sum() / 6
     vol0 = np.einsum("ij,ij->i", v0[t0[:, 0]], np.cross(v0[t0[:, 1]], v0[t0[:, 2]])).sum() / 6
     assert vol == pytest.approx(vol0, rel=0.01)
@@ -187,27 +216,53 @@ def test_vdb_header(tmp_path):
     assert b"density" in head and b"temperature" in head
 
 
-def test_snowtool_export_codes_and_atomicity(snowtool, tmp_path):
-    scene = _scene()
+@pytest.fixture
+def export_src(tmp_path):
+    """The small scene saved, and an old snow.ply beside it."""
     src = tmp_path / "in.h5"
-    scene.save(src)
+    _scene().save(src)
     out = tmp_path / "snow.ply"
     out.write_bytes(b"old")
+    return src, out
+
+
+def _bad_flag_exports(snowtool, src, out, tmp_path):
     for bad in (["--up", "x"], ["--faces", "2"], ["--faces", "1.5"], ["--smoothing", "9"]):
         proc = snowtool("export", src, out, *bad, check=2)
         assert proc.stderr.startswith("snowtool export:")
     snowtool("export", src, tmp_path / "snow.xyz", check=2)
     snowtool("export", src, tmp_path / "d.png", "--objects", check=2)
+
+
+def _bad_input_exports(snowtool, out, tmp_path):
     snowtool("export", tmp_path / "missing.h5", out, check=3)
     (tmp_path / "junk.h5").write_bytes(b"not hdf5")
     snowtool("export", tmp_path / "junk.h5", out, check=3)
+
+
+def test_snowtool_export_bad_flags_exit_2(snowtool, export_src, tmp_path):
+    _bad_flag_exports(snowtool, *export_src, tmp_path)
+
+
+def test_snowtool_export_bad_input_exits_3(snowtool, export_src, tmp_path):
+    _bad_input_exports(snowtool, export_src[1], tmp_path)
+
+
+def test_snowtool_export_failures_leave_only_the_old_file(snowtool, export_src, tmp_path):
+    src, out = export_src
+    _bad_flag_exports(snowtool, src, out, tmp_path)
+    _bad_input_exports(snowtool, out, tmp_path)
     assert out.read_bytes() == b"old"
-    proc = snowtool("export", src, out, "--objects", check=0)
-    assert "snow.ply" in proc.stdout
-    assert trimesh.load(out, force="mesh", process=False).faces.shape[0] > len(libsnow.snow_mesh(scene)[1])
     # Nothing half-written or left behind by the failures.
     assert not (tmp_path / "d.png").exists()
     assert not any(p.name.startswith(".") for p in tmp_path.iterdir())
+
+
+def test_snowtool_export_objects_replaces_the_file(snowtool, export_src):
+    src, out = export_src
+    proc = snowtool("export", src, out, "--objects", check=0)
+    assert "snow.ply" in proc.stdout
+    assert trimesh.load(out, force="mesh", process=False).faces.shape[0] > len(libsnow.snow_mesh(_scene())[1])
 
 
 @pytest.mark.skipif(__import__("shutil").which("ffmpeg") is None, reason="ffmpeg is not installed")

@@ -52,7 +52,7 @@ def _grey(path):
     return np.asarray(Image.open(path).convert("L")).astype(np.float64) / 255.0
 
 
-def test_blender_places_mesh_and_volume_in_scene_metres(rendered):
+def test_blender_places_the_mesh_in_scene_metres(rendered):
     out, report, scene, _ = rendered
     v, t, _ = libsnow.snow_mesh(scene, faces=20000)
     snow = np.array(report["snow"], float)
@@ -60,19 +60,30 @@ def test_blender_places_mesh_and_volume_in_scene_metres(rendered):
     ov = libsnow.object_mesh(scene)[0]
     assert np.allclose(np.array(report["objects"], float), np.concatenate([ov.min(axis=0), ov.max(axis=0)]),
                        atol=1e-5)
+    assert 19000 <= int(report["snow_faces"][0]) <= 20000
+
+
+def test_blender_places_the_volume_in_scene_metres(rendered):
+    out, report, scene, _ = rendered
+    v, t, _ = libsnow.snow_mesh(scene, faces=20000)
+    snow = np.array(report["snow"], float)
     # The VDB's active voxel centres: the snow's box, widened by the blur band.
     volume = np.array(report["volume"], float)
     assert np.allclose(volume[:2], 0.5 * D, atol=1e-6) and np.allclose(volume[3:5], (N - 0.5) * D, atol=1e-6)
     assert snow[2] - 4 * D <= volume[2] <= snow[2] and snow[5] <= volume[5] <= snow[5] + 4 * D
     assert report["grids"] == ["density"]
-    assert 19000 <= int(report["snow_faces"][0]) <= 20000
 
 
-def test_blender_frame_shows_the_cap_and_nothing_floating(rendered):
+def test_blender_frame_shows_nothing_floating(rendered):
     out, _, scene, expected = rendered
     bright = _grey(out / "mesh.png") > 0.5
     near = ndimage.binary_dilation(expected, iterations=3)
     assert (bright & ~near).sum() <= 16  # nothing white away from the snow (0.1 % of the frame)
+
+
+def test_blender_frame_shows_the_cap(rendered):
+    out, _, scene, expected = rendered
+    bright = _grey(out / "mesh.png") > 0.5
     snow_z = np.nonzero((scene.material == libsnow.SNOW).any(axis=(1, 2)))[0]
     assert snow_z.max() > 30  # the lantern's roof carries snow
     cap = expected.copy()

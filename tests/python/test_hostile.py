@@ -60,19 +60,31 @@ def test_external_raw_storage_is_refused(snowtool, tmp_path, secret):
     expect_exit_3(snowtool, path2, "/misc/leak", "external raw storage")
 
 
-def test_external_and_soft_links_are_refused(snowtool, tmp_path):
+def _link_target(tmp_path):
     other = tmp_path / "other.h5"
     with h5py.File(other, "w") as f:
         f["t"] = np.zeros((4, 5, 6), np.float32)
         f.create_group("g")["a"] = np.zeros(3)
+    return other
+
+
+def test_an_external_link_to_a_dataset_is_refused(snowtool, tmp_path):
+    other = _link_target(tmp_path)
     path = tmp_path / "elink.h5"
     write_scene(path)
     edit(path, lambda f: f["voxels"].__setitem__("temperature", h5py.ExternalLink(str(other), "/t")))
     expect_exit_3(snowtool, path, "/voxels/temperature", "external link")
+
+
+def test_an_external_link_to_a_group_is_refused(snowtool, tmp_path):
+    other = _link_target(tmp_path)
     path = tmp_path / "elink_group.h5"
     write_scene(path)
     edit(path, lambda f: f.__setitem__("misc", h5py.ExternalLink(str(other), "/g")))
     expect_exit_3(snowtool, path, "/misc", "external link")
+
+
+def test_a_soft_link_is_refused(snowtool, tmp_path):
     path = tmp_path / "softlink.h5"
     write_scene(path)
     edit(path, lambda f: f.create_group("misc").__setitem__("m", h5py.SoftLink("/voxels/material")))
@@ -269,16 +281,33 @@ s.close()
 """
 
 
-def test_save_over_a_file_size_limit_reports_and_exits_cleanly(tmp_path):
-    out = tmp_path / "big.h5"
+@pytest.fixture(scope="module")
+def save_over_limit(tmp_path_factory):
+    """A save under a 4 KiB file size limit over an old file, in a child
+    process: the process, the output and its folder."""
+    tmp = tmp_path_factory.mktemp("fsize")
+    out = tmp / "big.h5"
     out.write_bytes(b"old contents")
     proc = subprocess.run([sys.executable, "-c", SAVE_UNDER_LIMIT, str(out)], capture_output=True, text=True,
                           timeout=120)
+    return proc, out, tmp
+
+
+def test_save_over_a_file_size_limit_exits_cleanly(save_over_limit):
+    proc = save_over_limit[0]
     assert proc.returncode == 0, (proc.returncode, proc.stderr)  # no SIGSEGV at exit
-    assert "error:" in proc.stdout and "File too large" in proc.stdout, proc.stdout
     assert "infinite loop" not in proc.stderr and "HDF5" not in proc.stderr, proc.stderr
+
+
+def test_save_over_a_file_size_limit_raises_the_error(save_over_limit):
+    proc = save_over_limit[0]
+    assert "error:" in proc.stdout and "File too large" in proc.stdout, proc.stdout
+
+
+def test_save_over_a_file_size_limit_keeps_the_old_file(save_over_limit):
+    _, out, tmp = save_over_limit
     assert out.read_bytes() == b"old contents"
-    assert sorted(os.listdir(tmp_path)) == ["big.h5"]  # the temporary is gone
+    assert sorted(os.listdir(tmp)) == ["big.h5"]  # the temporary is gone
 
 
 def test_snowtool_over_a_file_size_limit_exits_1(tmp_path, snowtool):
@@ -297,7 +326,7 @@ def test_snowtool_over_a_file_size_limit_exits_1(tmp_path, snowtool):
 
 # ---- issue 17.6: temporaries ----
 
-def test_temporaries_are_hidden_unique_and_beside_the_target(tmp_path):
+def test_a_stale_temporary_is_never_reused(tmp_path):
     # A stale temporary from a killed run is never reused or overwritten.
     s = libsnow.Scene.builtin("post", size=16, snow_depth=2)
     stale = tmp_path / ".out.h5.tmp.abcdef"

@@ -27,17 +27,38 @@ def same(a, b):
     return np.array_equal(a.material, b.material) and np.array_equal(a.temperature, b.temperature)
 
 
-def test_on_step_stop_records_and_resumes_exactly():
+@pytest.fixture(scope="module")
+def stopped():
+    """30 steps in one run, and 30 steps as 12 stopped by on_step plus 18:
+    the scenes, the profiles and the history as the stopped run left it."""
     once = small()
-    p = libsnow.melt(once, steps=30)
-    assert not p["interrupted"] and last_melt(once)["interrupted"] == 0
+    p_once = libsnow.melt(once, steps=30)
     twice = small()
-    p = libsnow.melt(twice, steps=30, on_step=lambda step, sc: step == 12)
-    assert p["interrupted"] and p["steps"] == 12 and twice.step == 12
-    h = last_melt(twice)
-    assert h["interrupted"] == 1 and h["steps"] == 12 and h["melt_step"] == 12
-    assert [name for name, _ in twice.history].count(twice.history[-1][0]) == 1  # one entry, not two
+    p_stopped = libsnow.melt(twice, steps=30, on_step=lambda step, sc: step == 12)
+    stopped_at = {"step": twice.step, "entry": dict(last_melt(twice)), "names": [name for name, _ in twice.history]}
     libsnow.melt(twice, steps=18)
+    return once, p_once, twice, p_stopped, stopped_at
+
+
+def test_an_uninterrupted_melt_records_interrupted_0(stopped):
+    once, p_once = stopped[:2]
+    assert not p_once["interrupted"] and last_melt(once)["interrupted"] == 0
+
+
+def test_on_step_stops_the_melt_after_that_step(stopped):
+    p_stopped, stopped_at = stopped[3:]
+    assert p_stopped["interrupted"] and p_stopped["steps"] == 12 and stopped_at["step"] == 12
+
+
+def test_a_stopped_melt_records_one_history_entry_for_its_steps(stopped):
+    stopped_at = stopped[4]
+    h = stopped_at["entry"]
+    assert h["interrupted"] == 1 and h["steps"] == 12 and h["melt_step"] == 12
+    assert stopped_at["names"].count(stopped_at["names"][-1]) == 1  # one entry, not two
+
+
+def test_a_stopped_melt_resumes_exactly(stopped):
+    once, _, twice = stopped[:3]
     assert same(once, twice) and once.time == twice.time and once.step == twice.step == 30
 
 
@@ -82,12 +103,14 @@ def test_ctrl_c_writes_the_whole_steps_done(tmp_path):
     assert libsnow.Scene.load(nxt).step == k + 2
 
 
-def test_fig12_sunlit_roof_melts_first_and_the_north_keeps_its_snow():
+@pytest.fixture(scope="module")
+def fig12_lost():
     """Thesis Fig. 12 (docs/melt.md, "Figures"): preset sun on the 128^3
-    lantern with a 10-voxel layer. Measured: lost at step 35, south half of the
-    lantern's snow 0.89, north half 0.40 (before issue 13: 0.97 / 0.49; the
-    issue asks <= 0.35 there, not reached), its due-north sector 0.18; the
-    ground keeps about half its snow to step 80."""
+    lantern with a 10-voxel layer; the part of each region's snow lost at
+    steps 35 and 80. Measured: lost at step 35, south half of the lantern's
+    snow 0.89, north half 0.40 (before issue 13: 0.97 / 0.49; the issue asks
+    <= 0.35 there, not reached), its due-north sector 0.18; the ground keeps
+    about half its snow to step 80."""
     scene = libsnow.Scene.builtin("lantern", size=128, snow_depth=10)
     start = scene.material.copy()
     nz, ny, nx = start.shape
@@ -108,7 +131,21 @@ def test_fig12_sunlit_roof_melts_first_and_the_north_keeps_its_snow():
                 lost[name, step] = 1.0 - snow[mask].sum() / mask.sum()
 
     libsnow.melt(scene, preset="sun", on_step=on_step)
-    assert lost["south", 35] >= 0.85, lost
-    assert lost["north", 35] <= 0.45, lost
-    assert lost["due_north", 35] <= 0.25, lost
-    assert lost["south", 80] == 1.0 and lost["ground", 80] <= 0.6, lost
+    return lost
+
+
+def test_fig12_the_sunlit_roof_melts_first(fig12_lost):
+    assert fig12_lost["south", 35] >= 0.85, fig12_lost
+
+
+def test_fig12_the_north_keeps_its_snow(fig12_lost):
+    assert fig12_lost["north", 35] <= 0.45, fig12_lost
+    assert fig12_lost["due_north", 35] <= 0.25, fig12_lost
+
+
+def test_fig12_the_lantern_is_bare_by_step_80(fig12_lost):
+    assert fig12_lost["south", 80] == 1.0, fig12_lost
+
+
+def test_fig12_the_ground_keeps_half_its_snow(fig12_lost):
+    assert fig12_lost["ground", 80] <= 0.6, fig12_lost
