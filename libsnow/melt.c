@@ -212,26 +212,17 @@ snow_status snow_melt_record(snow_melt *m)
     snow_sun sun;
     SNOW_FORWARD(snow_sun_position(&m->sun, m->elapsed, &sun));
     SNOW_FORWARD(snow_grid_history_append(m->grid, "melt", &e));
+    /* The parameters from the def's table, then what the run did ("steps":
+     * the steps taken, which an interrupted run makes fewer than asked). */
+    SNOW_FORWARD(melt_record_def(d, e));
     const struct { const char *key; double v; } reals[] = {
-        {"dt", d->dt}, {"start_hour", d->start_hour}, {"utc_offset", d->utc_offset}, {"latitude", d->latitude},
-        {"longitude", d->longitude}, {"sun_azimuth", sun.azimuth}, {"sun_elevation", sun.elevation},
-        {"t_sun", d->t_sun}, {"t_sky", d->t_sky}, {"t_ground", d->t_ground}, {"t_object", d->t_object},
-        {"t_air", d->t_air}, {"t_snow_initial", d->t_snow_initial}, {"snow_conductivity", d->snow_conductivity},
-        {"snow_density", d->snow_density}, {"snow_heat_capacity", d->snow_heat_capacity},
-        {"object_conductivity", d->object_conductivity}, {"ground_conductivity", d->ground_conductivity},
-        {"air_transfer", d->air_transfer}, {"nu", d->nu}, {"xi", d->xi}, {"c", d->c},
-        {"latent_heat_value", d->latent_heat_value}, {"substep", d->substep}, {"melt_time_s", m->elapsed},
+        {"sun_azimuth", sun.azimuth}, {"sun_elevation", sun.elevation}, {"melt_time_s", m->elapsed},
         {"rays_s", m->profile.rays_s}, {"conduction_s", m->profile.conduction_s},
         {"melting_s", m->profile.melting_s}, {"collapse_s", m->profile.collapse_s},
         {"wall_time_s", omp_get_wtime() - m->created},
     };
     const struct { const char *key; int64_t v; } ints[] = {
-        {"steps", m->profile.steps}, {"year", d->year}, {"month", d->month}, {"day", d->day},
-        {"refraction", d->refraction}, {"sky_rays", d->sky_rays}, {"object_rays", d->object_rays},
-        {"samples", d->samples}, {"sun", d->sun}, {"sky", d->sky}, {"objects", d->objects}, {"air", d->air},
-        {"collapse", d->collapse}, {"explicit_update", d->explicit_update}, {"fresh_rays", d->fresh_rays},
-        {"full_work", d->full_work}, {"latent_heat", d->latent_heat}, {"max_substeps", d->max_substeps},
-        {"seed", (int64_t)d->seed}, {"melt_step", m->melt_step}, {"substeps", m->profile.substeps},
+        {"steps", m->profile.steps}, {"melt_step", m->melt_step}, {"substeps", m->profile.substeps},
         {"initial_snow", m->profile.initial_snow}, {"melted", m->profile.melted}, {"lost", m->profile.lost},
         {"remaining", m->profile.remaining}, {"interrupted", m->interrupted},
     };

@@ -163,9 +163,11 @@ void melt_free_slot(snow_melt *m, int64_t idx);
 
 /* melt_def.c: the sun's inputs from the melt def's fields. */
 void melt_sun_def(const snow_melt_def *d, snow_sun_def *sun);
-/* melt_sun.c: snow_sun_def_validate with the messages naming `who` (sun,
- * melt) and the clock time field `hour_name`. */
-snow_status melt_sun_validate(const snow_sun_def *d, const char *who, const char *hour_name);
+/* melt_sun.c: the day within its month (the one bound a table cannot hold);
+ * the message names `who` (sun, melt). */
+snow_status melt_sun_day_check(const snow_sun_def *d, const char *who);
+/* The def's parameters into a history entry (its table, snow/param.h). */
+snow_status melt_record_def(const snow_melt_def *d, snow_history_entry *e);
 
 /* melt_heat.c */
 /* The float64 state from /melt/temperature64 (where it still rounds to the voxels) or the voxels. */

@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "melt_internal.h"
+#include "param_internal.h"
 #include "melt_sun_tables.h"
 
 static const double PI = 3.14159265358979323846;
@@ -95,23 +96,16 @@ static double poly(const double *a, int n, double x)
     return v;
 }
 
+#define SNOW_PARAM_STRUCT snow_sun_def
+static const snow_param_info sun_params[] = {SNOW_SUN_PARAMS(SNOW_PARAM_ROW)};
+SNOW_PARAM_ACCESSORS(sun, sun_params)
+#undef SNOW_PARAM_STRUCT
+
 snow_sun_def snow_sun_def_default(void)
 {
     snow_sun_def d;
     memset(&d, 0, sizeof d);
-    /* The thesis's place and morning (docs/melt.md "Solar position"). */
-    d.year = 2026;
-    d.month = 1;
-    d.day = 15;
-    d.hour = SNOW_SUN_THESIS_START_HOUR;
-    d.utc_offset = 9.0;
-    d.latitude = 39.7;
-    d.longitude = 141.15;
-    d.elevation = 0.0;
-    d.pressure = 1010.0;
-    d.temperature = 10.0;
-    d.delta_t = NAN;
-    d.refraction = 1;
+    snow_param_table_defaults(sun_params, snow_sun_param_count(), &d);
     d.cookie = SNOW_COOKIE;
     return d;
 }
@@ -119,37 +113,16 @@ snow_sun_def snow_sun_def_default(void)
 snow_status snow_sun_def_validate(const snow_sun_def *d)
 {
     SNOW_CHECK_DEF(d, "snow_sun_def");
-    return melt_sun_validate(d, "sun", "hour");
+    SNOW_FORWARD(snow_param_table_check(sun_params, snow_sun_param_count(), d, "sun"));
+    return melt_sun_day_check(d, "sun");
 }
 
-snow_status melt_sun_validate(const snow_sun_def *d, const char *who, const char *hour_name)
+snow_status melt_sun_day_check(const snow_sun_def *d, const char *who)
 {
-    SNOW_RETURN_IF(d->year < -2000 || d->year > 6000, SNOW_ERR_ARGUMENT,
-                   "%s year = %d is outside the allowed range -2000..6000 (SPA)", who, d->year);
-    SNOW_RETURN_IF(d->month < 1 || d->month > 12, SNOW_ERR_ARGUMENT, "%s month = %d is outside the allowed range 1..12",
-                   who, d->month);
+    /* The table bounds the day by 31; the month bounds it further. */
     int dim = days_in_month(d->year, d->month);
-    SNOW_RETURN_IF(d->day < 1 || d->day > dim, SNOW_ERR_ARGUMENT,
-                   "%s day = %d is outside the allowed range 1..%d of %04d-%02d", who, d->day, dim, d->year, d->month);
-    SNOW_RETURN_IF(!snow_is_finite(d->hour) || d->hour < 0 || d->hour >= 24, SNOW_ERR_ARGUMENT,
-                   "%s %s = %g is outside the allowed range [0, 24) (clock time, hours)", who, hour_name, d->hour);
-    SNOW_RETURN_IF(!snow_is_finite(d->utc_offset) || fabs(d->utc_offset) > 14, SNOW_ERR_ARGUMENT,
-                   "%s utc_offset = %g is outside the allowed range [-14, 14] hours east of UTC", who, d->utc_offset);
-    SNOW_RETURN_IF(!snow_is_finite(d->latitude) || fabs(d->latitude) > 90, SNOW_ERR_ARGUMENT,
-                   "%s latitude = %g is outside the allowed range [-90, 90] degrees north", who, d->latitude);
-    SNOW_RETURN_IF(!snow_is_finite(d->longitude) || fabs(d->longitude) > 180, SNOW_ERR_ARGUMENT,
-                   "%s longitude = %g is outside the allowed range [-180, 180] degrees east", who, d->longitude);
-    SNOW_RETURN_IF(!snow_is_finite(d->elevation) || d->elevation < -1e4 || d->elevation > 1e5, SNOW_ERR_ARGUMENT,
-                   "sun elevation = %g is outside the allowed range [-10000, 100000] m", d->elevation);
-    SNOW_RETURN_IF(!snow_is_finite(d->pressure) || d->pressure <= 0 || d->pressure > 5000, SNOW_ERR_ARGUMENT,
-                   "sun pressure = %g is outside the allowed range (0, 5000] mbar", d->pressure);
-    SNOW_RETURN_IF(!snow_is_finite(d->temperature) || d->temperature <= -273 || d->temperature > 1000,
-                   SNOW_ERR_ARGUMENT, "sun temperature = %g is outside the allowed range (-273, 1000] C",
-                   d->temperature);
-    SNOW_RETURN_IF(!isnan(d->delta_t) && !(fabs(d->delta_t) <= 8000), SNOW_ERR_ARGUMENT,
-                   "sun delta_t = %g is outside the allowed range [-8000, 8000] s (NaN: estimated)", d->delta_t);
-    SNOW_RETURN_IF(d->refraction != 0 && d->refraction != 1, SNOW_ERR_ARGUMENT,
-                   "%s refraction = %d is outside the allowed range 0..1", who, d->refraction);
+    SNOW_RETURN_IF(d->day > dim, SNOW_ERR_ARGUMENT, "%s day = %d is outside the allowed range 1..%d of %04d-%02d",
+                   who, d->day, dim, d->year, d->month);
     return SNOW_OK;
 }
 

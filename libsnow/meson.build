@@ -1,5 +1,6 @@
 libsnow_sources = files(
   'status.c',
+  'param.c',
   'rng.c',
   'grid.c',
   'history.c',

@@ -1,43 +1,42 @@
 """Emits the C source of the cffi extension `libsnow._ffi` (API mode).
 
-The cdef is made from the public headers themselves (preprocessor lines,
-C++ guards and the export macro removed), and the generated C includes the
-real header, so the compiler checks every declaration against it: the
-bindings cannot drift from the library.
+The cdef is made from the public headers themselves: their own #include
+lines dropped (they are given in dependency order) and the rest run through
+the C preprocessor, which expands the parameter tables (snow/param.h) into
+the def structs' fields and drops the C++ guards and the export macro. The
+generated C includes the real header, so the compiler checks every
+declaration against it: the bindings cannot drift from the library.
 
-usage: build_ffi.py OUT.c HEADER...
+usage: build_ffi.py OUT.c --cc CC [ARG...] -- HEADER...
 """
 import re
+import subprocess
 import sys
 
 import cffi
 
 
-def header_to_cdef(text: str) -> str:
-    text = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
-    text = re.sub(r"//[^\n]*", "", text)
-    lines, skip_cplusplus = [], 0
-    for line in text.splitlines():
-        stripped = line.strip()
-        if stripped.startswith("#ifdef __cplusplus"):
-            skip_cplusplus = 1
-            continue
-        if skip_cplusplus:
-            if stripped.startswith("#endif"):
-                skip_cplusplus = 0
-            continue
-        if stripped.startswith("#"):
-            continue
-        lines.append(line.replace("SNOW_API ", ""))
-    return "\n".join(lines)
+def headers_to_cdef(cc: list, headers: list) -> str:
+    text = []
+    for path in headers:
+        with open(path, encoding="utf-8") as f:
+            text.append(re.sub(r"^\s*#\s*include[^\n]*", "", f.read(), flags=re.M))
+    # -undef: no __GNUC__, so SNOW_API is empty; -P: no line markers.
+    done = subprocess.run(cc + ["-E", "-P", "-undef", "-x", "c", "-"], input="\n".join(text),
+                          capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        sys.exit(f"build_ffi.py: the preprocessor failed:\n{done.stderr}")
+    return done.stdout
 
 
 def main(argv):
-    out, headers = argv[1], argv[2:]
+    out = argv[1]
+    if argv[2] != "--cc" or "--" not in argv:
+        sys.exit(__doc__)
+    split = argv.index("--")
+    cc, headers = argv[3:split], argv[split + 1:]
     ffi = cffi.FFI()
-    for path in headers:
-        with open(path, encoding="utf-8") as f:
-            ffi.cdef(header_to_cdef(f.read()))
+    ffi.cdef(headers_to_cdef(cc, headers))
     # The progress hook of libsnow._progress: Python code run between the C
     # stages' bands of work (reports, Ctrl-C).
     ffi.cdef('extern "Python" int _snow_progress_py(void *, const char *, int64_t, int64_t);')

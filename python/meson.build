@@ -2,7 +2,7 @@ py = import('python').find_installation(pure: false)
 
 # Headers in dependency order: each may use the types of those before it.
 ffi_headers = files(
-  '../include/snow/status.h', '../include/snow/rng.h', '../include/snow/grid.h',
+  '../include/snow/export.h', '../include/snow/status.h', '../include/snow/param.h', '../include/snow/rng.h', '../include/snow/grid.h',
   '../include/snow/history.h', '../include/snow/progress.h', '../include/snow/scene.h',
   '../include/snow/surface.h', '../include/snow/mesh.h',
   '../include/snow/io.h',
@@ -16,7 +16,7 @@ ffi_headers = files(
 ffi_c = custom_target('libsnow_ffi_c',
   input: ['build_ffi.py'] + ffi_headers,
   output: '_ffi.c',
-  command: [py, '@INPUT0@', '@OUTPUT@', ffi_headers])
+  command: [py, '@INPUT0@', '@OUTPUT@', '--cc'] + meson.get_compiler('c').cmd_array() + ['--', ffi_headers])
 
 py.extension_module('_ffi', ffi_c,
   dependencies: [libsnow_dep, py.dependency()],
@@ -28,6 +28,7 @@ py.extension_module('_ffi', ffi_c,
 py.install_sources(
   'libsnow/__init__.py',
   'libsnow/_errors.py',
+  'libsnow/_params.py',
   'libsnow/_progress.py',
   'libsnow/_snowtool.py',
   'libsnow/py.typed',

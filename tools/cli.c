@@ -96,26 +96,6 @@ static int parse_double(const char *cmd, const cli_flag *f, const char *text, do
     return EXIT_OK;
 }
 
-int cli_parse_list(const char *text, int count, double *out)
-{
-    /* Reads in place, so no length limit cuts a value; an empty field, a
-     * leading or trailing comma or a space fails strtod or the separator. */
-    const char *p = text;
-    for (int k = 0; k < count; ++k) {
-        char *end;
-        errno = 0;
-        double v = strtod(p, &end);
-        if (end == p || errno == ERANGE || !isfinite(v) || isspace((unsigned char)*p)) return 0;
-        out[k] = v;
-        p = end;
-        if (k + 1 < count) {
-            if (*p != ',') return 0;
-            ++p;
-        }
-    }
-    return *p == '\0';
-}
-
 static int parse_vec3(const char *cmd, const cli_flag *f, const char *text, double out[3])
 {
     double v[3];
@@ -157,9 +137,85 @@ static int apply(const char *cmd, const cli_flag *f, void *target, const char *v
     return EXIT_USAGE;
 }
 
+/* The parameter row a flag "--[no-]PREFIXname-with-dashes" names. */
+typedef struct param_flag {
+    const cli_params *set;
+    snow_param_info info;
+    int negated; /* --no-NAME of a BOOL */
+} param_flag;
+
+static int skipped(const cli_params *set, const char *field)
+{
+    if (set->skip == NULL) return 0;
+    size_t n = strlen(field);
+    for (const char *p = strstr(set->skip, field); p != NULL; p = strstr(p + 1, field))
+        if ((p == set->skip || p[-1] == ' ') && (p[n] == ' ' || p[n] == '\0')) return 1;
+    return 0;
+}
+
+/* "--t-sun" of field "t_sun" under prefix. */
+static void flag_name(const cli_params *set, const char *field, int negated, char *out, size_t size)
+{
+    snprintf(out, size, "--%s%s%s", negated ? "no-" : "", set->prefix ? set->prefix : "", field);
+    for (char *c = out + 2; *c; ++c)
+        if (*c == '_') *c = '-';
+}
+
+static int find_param(const cli_command *cmd, const char *arg, size_t len, param_flag *out)
+{
+    char name[96];
+    for (int s = 0; s < cmd->params_count; ++s) {
+        const cli_params *set = &cmd->params[s];
+        for (int i = 0; i < set->count(); ++i) {
+            snow_param_info info;
+            if (set->get(i, &info) != SNOW_OK || skipped(set, info.name)) continue;
+            for (int negated = 0; negated <= (info.type == SNOW_PARAM_BOOL); ++negated) {
+                flag_name(set, info.name, negated, name, sizeof name);
+                if (strlen(name) == len && strncmp(name, arg, len) == 0) {
+                    out->set = set;
+                    out->info = info;
+                    out->negated = negated;
+                    return 1;
+                }
+            }
+        }
+    }
+    return 0;
+}
+
+static int apply_param(const char *cmd, const param_flag *pf, const char *flag, const char *value)
+{
+    const char *text = pf->info.type == SNOW_PARAM_BOOL ? (pf->negated ? "false" : "true") : value;
+    if (snow_param_set_text(&pf->info, pf->set->def, text) != SNOW_OK) {
+        fprintf(stderr, "snowtool %s: %s: %s\n", cmd, flag, snow_last_error());
+        return EXIT_USAGE;
+    }
+    return EXIT_OK;
+}
+
+/* The last --preset NAME before "--", applied to its def first. */
+static int apply_preset(const cli_command *cmd, int argc, char **argv)
+{
+    const char *found = NULL;
+    for (int i = 0; i < argc && strcmp(argv[i], "--") != 0; ++i) {
+        if (strcmp(argv[i], "--preset") == 0 && i + 1 < argc) found = argv[++i];
+        else if (strncmp(argv[i], "--preset=", 9) == 0) found = argv[i] + 9;
+    }
+    if (found == NULL) return EXIT_OK;
+    if (cmd->preset->apply(cmd->preset->def, found) != SNOW_OK) {
+        fprintf(stderr, "snowtool %s: --preset: %s\n", cmd->name, snow_last_error());
+        return EXIT_USAGE;
+    }
+    return EXIT_OK;
+}
+
 int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common)
 {
     memset(common, 0, sizeof *common);
+    if (cmd->preset != NULL) {
+        int rc = apply_preset(cmd, argc, argv);
+        if (rc != EXIT_OK) return rc;
+    }
     int only_positional = 0;
     for (int i = 0; i < argc; ++i) {
         const char *arg = argv[i];
@@ -178,6 +234,32 @@ int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common)
         }
         const char *eq = strchr(arg, '=');
         size_t len = eq ? (size_t)(eq - arg) : strlen(arg);
+        if (cmd->preset != NULL && len == 8 && strncmp(arg, "--preset", 8) == 0) {
+            if (eq == NULL) ++i; /* applied already (apply_preset) */
+            continue;
+        }
+        param_flag pf;
+        if (find_param(cmd, arg, len, &pf)) {
+            const char *value = NULL;
+            if (pf.info.type == SNOW_PARAM_BOOL) {
+                if (eq != NULL) {
+                    fprintf(stderr, "snowtool %s: %.*s takes no value\n", cmd->name, (int)len, arg);
+                    return EXIT_USAGE;
+                }
+            } else if (eq != NULL) {
+                value = eq + 1;
+            } else if (i + 1 < argc) {
+                value = argv[++i];
+            } else {
+                fprintf(stderr, "snowtool %s: %.*s needs a value\n", cmd->name, (int)len, arg);
+                return EXIT_USAGE;
+            }
+            char flag[96];
+            snprintf(flag, sizeof flag, "%.*s", (int)len, arg);
+            int rc = apply_param(cmd->name, &pf, flag, value);
+            if (rc != EXIT_OK) return rc;
+            continue;
+        }
         const cli_flag *f = find_flag(cmd, arg, len);
         if (f == NULL) {
             fprintf(stderr, "snowtool %s: unknown flag '%.*s' (see snowtool %s --help)\n", cmd->name, (int)len, arg,
@@ -242,9 +324,44 @@ static void print_flag(const cli_flag *f)
     printf("\n");
 }
 
+static const char *metavar(const snow_param_info *p)
+{
+    switch (p->type) {
+    case SNOW_PARAM_INT: case SNOW_PARAM_INT64: case SNOW_PARAM_SEED: return "N";
+    case SNOW_PARAM_DOUBLE: return "X";
+    case SNOW_PARAM_VEC3: return "X,Y,Z";
+    case SNOW_PARAM_CHOICE: return "NAME";
+    case SNOW_PARAM_STRING: return "TEXT";
+    case SNOW_PARAM_BOOL: break;
+    }
+    return NULL;
+}
+
+/* One line per parameter: the table's help, unit, default and range. */
+static void print_params(const cli_params *set)
+{
+    for (int i = 0; i < set->count(); ++i) {
+        snow_param_info p;
+        if (set->get(i, &p) != SNOW_OK || skipped(set, p.name)) continue;
+        char name[96], left[128], value[128], range[160];
+        flag_name(set, p.name, 0, name, sizeof name);
+        if (p.type == SNOW_PARAM_BOOL) snprintf(left, sizeof left, "--[no-]%s", name + 2);
+        else snprintf(left, sizeof left, "%s %s", name, metavar(&p));
+        snow_param_format_value(&p, set->def, value, sizeof value);
+        snow_param_format_range(&p, range, sizeof range);
+        printf("  %-26s %s%s%s (default %s; %s)\n", left, p.help, p.unit[0] ? ", " : "", p.unit, value, range);
+    }
+}
+
 void cli_print_help(const cli_command *cmd)
 {
     printf("usage: snowtool %s %s\n\n%s\n\nflags:\n", cmd->name, cmd->usage, cmd->summary);
+    if (cmd->preset != NULL) {
+        printf("  %-26s applied first, wherever it stands:", "--preset NAME");
+        for (int i = 0; i < cmd->preset->count(); ++i) printf("%s %s", i ? "," : "", cmd->preset->name(i));
+        printf("\n");
+    }
+    for (int i = 0; i < cmd->params_count; ++i) print_params(&cmd->params[i]);
     for (int i = 0; i < cmd->flag_count; ++i) print_flag(&cmd->flags[i]);
     for (int i = 0; i < (cmd->no_output ? COMMON_OUTPUT : COMMON_FLAG_COUNT); ++i) print_flag(&common_flags[i]);
     printf("\nexit codes: 0 success, 1 runtime failure, 2 usage error, 3 bad input file\n");

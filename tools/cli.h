@@ -26,6 +26,27 @@ typedef struct cli_flag {
     const char *help;     /* one line; the default is appended */
 } cli_flag;
 
+/* A def's parameter table as flags (include/snow/param.h): the field
+ * "t_sun" is --t-sun VALUE (with `prefix`: --PREFIXt-sun), a BOOL both
+ * --NAME and --no-NAME. The values go through snow_param_set_text, so the
+ * flag's bounds, help and default are the table's. */
+typedef struct cli_params {
+    int (*count)(void);
+    snow_status (*get)(int index, snow_param_info *info);
+    void *def;
+    const char *prefix;   /* "" or e.g. "camera-" */
+    const char *skip;     /* " a b " : fields that are no flag here (set another way), or NULL */
+} cli_params;
+
+/* --preset NAME: applied before every other flag, wherever it stands (the
+ * last one given wins); the names come from the stage's preset list. */
+typedef struct cli_preset {
+    snow_status (*apply)(void *def, const char *name);
+    int (*count)(void);
+    const char *(*name)(int index);
+    void *def;
+} cli_preset;
+
 typedef struct cli_command {
     const char *name;          /* "scene" */
     const char *usage;         /* "NAME [flags] -o OUT.h5" */
@@ -34,6 +55,9 @@ typedef struct cli_command {
     const cli_flag *flags;
     int flag_count;
     int no_output;             /* 1: no -o/--output (a stage that writes nothing) */
+    const cli_params *params;  /* parameter tables, or NULL */
+    int params_count;
+    const cli_preset *preset;  /* --preset, or NULL */
 } cli_command;
 
 /* Options every subcommand takes. */
@@ -52,9 +76,8 @@ typedef struct cli_common {
 int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common);
 void cli_print_help(const cli_command *cmd);
 
-/* "a,b[,c]": exactly `count` finite numbers separated by single commas,
- * nothing else (no empty field, no space, any length). 1 if so. */
-int cli_parse_list(const char *text, int count, double *out);
+/* "a,b[,c]": exactly `count` finite numbers (snow_param_parse_list). */
+#define cli_parse_list snow_param_parse_list
 
 /* Exit code for a library failure: file problems -> 3, bad values -> 2, else 1. */
 int cli_exit_code(snow_status status);

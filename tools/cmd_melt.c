@@ -9,18 +9,6 @@
 #include "cli.h"
 #include "commands.h"
 
-/* The value of --preset anywhere on the line, or NULL. */
-static const char *find_preset(int argc, char **argv)
-{
-    const char *found = NULL;
-    for (int i = 0; i < argc; ++i) {
-        if (strcmp(argv[i], "--") == 0) break;
-        if (strcmp(argv[i], "--preset") == 0 && i + 1 < argc) found = argv[++i];
-        else if (strncmp(argv[i], "--preset=", 9) == 0) found = argv[i] + 9;
-    }
-    return found;
-}
-
 /* "HH:MM" or "HH:MM:SS" -> hours in [0, 24). */
 static int parse_clock(const char *text, double *hours)
 {
@@ -95,73 +83,89 @@ static int melt_progress(void *user, const char *stage, int64_t done, int64_t to
     return stop || interrupt_requested;
 }
 
-int cmd_melt(int argc, char **argv)
+static snow_status apply_preset(void *def, const char *name) { return snow_melt_preset(def, name); }
+
+/* --date and --start: the def's year, month, day and start_hour in the
+ * forms people write them. */
+static int apply_date_time(const char *date, const char *start, snow_melt_def *def)
 {
-    /* --frames means pictures in every stage (fall writes PNG frames); the
-     * per-step scene files are --states (docs/conventions.md). */
+    if (start != NULL && !parse_clock(start, &def->start_hour)) {
+        fprintf(stderr, "snowtool melt: --start '%s' is not a time HH:MM[:SS] (allowed 00:00..23:59:59)\n", start);
+        return EXIT_USAGE;
+    }
+    if (date != NULL && !parse_date(date, &def->year, &def->month, &def->day)) {
+        fprintf(stderr, "snowtool melt: --date '%s' is not a date YYYY-MM-DD (years -2000..6000)\n", date);
+        return EXIT_USAGE;
+    }
+    return EXIT_OK;
+}
+
+/* --frames means pictures in every stage (fall writes PNG frames); the
+ * per-step scene files are --states (docs/conventions.md). */
+static int refuse_frames(int argc, char **argv)
+{
     for (int i = 0; i < argc && strcmp(argv[i], "--") != 0; ++i)
         if (strcmp(argv[i], "--frames") == 0 || strncmp(argv[i], "--frames=", 9) == 0) {
             fprintf(stderr, "snowtool melt: --frames is --states DIR here (the .h5 state after every step); "
                             "render them with snowtool render --sequence DIR OUT_DIR\n");
             return EXIT_USAGE;
         }
-    snow_melt_def def = snow_melt_def_default();
-    const char *preset = find_preset(argc, argv);
-    if (preset != NULL && snow_melt_preset(&def, preset) != SNOW_OK) {
-        fprintf(stderr, "snowtool melt: --preset: %s\n", snow_last_error());
-        return EXIT_USAGE;
+    return EXIT_OK;
+}
+
+/* The outputs can be written: OUT.h5, and DIR/melt_*.h5 with --states. */
+static int check_outputs(const char *output, const char *states)
+{
+    int rc = cli_check_output("melt", output);
+    if (rc != EXIT_OK || states == NULL) return rc;
+    if ((rc = cli_prepare_dir("melt", "--states", states)) != EXIT_OK) return rc;
+    char probe[4096];
+    snprintf(probe, sizeof probe, "%s/melt_00000.h5", states);
+    return cli_check_output("melt", probe);
+}
+
+/* Melts with Ctrl-C stopping after the step in progress: OUT.h5 then holds
+ * the whole steps done, with the history entry marked interrupted
+ * (docs/melt.md). A second Ctrl-C kills at once: the atomic save leaves no
+ * OUT.h5. */
+static int run_and_save(snow_grid *grid, snow_melt_def *def, melt_hook *hook, const char *output,
+                        snow_melt_profile *profile)
+{
+    def->progress.fn = melt_progress;
+    def->progress.user = hook;
+    interrupt_requested = 0;
+    void (*previous)(int) = signal(SIGINT, on_sigint);
+    snow_status st = snow_melt_run(grid, def, profile);
+    signal(SIGINT, previous == SIG_ERR ? SIG_DFL : previous);
+    int interrupted = st == SNOW_ERR_STATE && hook->rc == EXIT_OK && interrupt_requested;
+    if (hook->rc != EXIT_OK) return hook->rc;
+    if (st != SNOW_OK && !interrupted) return cli_report("melt", st);
+    if (interrupted) fprintf(stderr, "snowtool melt: %s; writing them to %s\n", snow_last_error(), output);
+    if (snow_grid_save(grid, output) != SNOW_OK) {
+        fprintf(stderr, "snowtool melt: %s\n", snow_last_error());
+        return EXIT_RUNTIME;
     }
-    const char *preset_flag = NULL, *start = NULL, *date = NULL, *frames = NULL;
-    int no_sun = 0, no_sky = 0, no_objects = 0, no_air = 0, no_collapse = 0, no_refraction = 0;
-    uint64_t seed = def.seed;
+    return interrupted ? EXIT_RUNTIME : EXIT_OK;
+}
+
+int cmd_melt(int argc, char **argv)
+{
+    int rc = refuse_frames(argc, argv);
+    if (rc != EXIT_OK) return rc;
+    snow_melt_def def = snow_melt_def_default();
+    const char *start = NULL, *date = NULL, *states = NULL;
     const cli_flag flags[] = {
-        {"--preset", CLI_STRING, &preset_flag, 0, 0, "NAME", "thesis Table 1 preset: sun (Fig. 12) or radiation (Fig. 13)"},
-        {"--steps", CLI_INT, &def.steps, 0, SNOW_MELT_STEPS_MAX, "N", "steps to run"},
-        {"--dt", CLI_DOUBLE, &def.dt, 1e-6, 1e7, "S", "step in seconds"},
-        {"--date", CLI_STRING, &date, 0, 0, "YYYY-MM-DD", "date at melt clock 0 in the --utc-offset zone (default 2026-01-15)"},
-        {"--start", CLI_STRING, &start, 0, 0, "HH:MM[:SS]", "clock time at melt clock 0 (default 08:44:37: 09:00 solar time)"},
-        {"--utc-offset", CLI_DOUBLE, &def.utc_offset, -14, 14, "H", "time zone, hours east of UTC (default 9, JST)"},
-        {"--latitude", CLI_DOUBLE, &def.latitude, -90, 90, "DEG", "latitude, degrees north (default 39.7)"},
-        {"--longitude", CLI_DOUBLE, &def.longitude, -180, 180, "DEG", "longitude, degrees east (default 141.15)"},
-        {"--no-refraction", CLI_SWITCH, &no_refraction, 0, 0, NULL, "the sun's direction without refraction"},
-        {"--sky-rays", CLI_INT, &def.sky_rays, 1, SNOW_MELT_RAYS_MAX, "N", "n of eq. 8: sky weight n/(n+1); rays with --fresh-rays"},
-        {"--object-rays", CLI_INT, &def.object_rays, 1, SNOW_MELT_RAYS_MAX, "M", "m of eq. 9: object rays with --fresh-rays"},
-        {"--samples", CLI_INT, &def.samples, 1, SNOW_MELT_SAMPLES_MAX, "N", "cached hemisphere rays per surface voxel"},
-        {"--t-sun", CLI_DOUBLE, &def.t_sun, -100, 1000, "C", "direct sun temperature"},
-        {"--t-sky", CLI_DOUBLE, &def.t_sky, -100, 1000, "C", "diffuse sky temperature"},
-        {"--t-ground", CLI_DOUBLE, &def.t_ground, -100, 1000, "C", "ground temperature (where the file has none)"},
-        {"--t-object", CLI_DOUBLE, &def.t_object, -100, 1000, "C", "object temperature (where the file has none)"},
-        {"--t-air", CLI_DOUBLE, &def.t_air, -100, 1000, "C", "air temperature"},
-        {"--t-snow-initial", CLI_DOUBLE, &def.t_snow_initial, -100, -1e-9, "C", "snow temperature (where the file has none)"},
-        {"--snow-conductivity", CLI_DOUBLE, &def.snow_conductivity, 1e-12, 1e4, "W/mK", "snow conductivity lambda"},
-        {"--snow-density", CLI_DOUBLE, &def.snow_density, 1e-9, 1e5, "KG/M3", "snow density rho"},
-        {"--snow-heat-capacity", CLI_DOUBLE, &def.snow_heat_capacity, 1e-9, 1e7, "J/KGK", "snow specific heat c_p"},
-        {"--object-conductivity", CLI_DOUBLE, &def.object_conductivity, 0, 1e4, "W/mK", "object conductivity"},
-        {"--ground-conductivity", CLI_DOUBLE, &def.ground_conductivity, 0, 1e4, "W/mK", "ground conductivity"},
-        {"--air-transfer", CLI_DOUBLE, &def.air_transfer, 0, 1e4, "W/mK", "h of eq. 11 (an air face conducts h*d W/K)"},
-        {"--nu", CLI_DOUBLE, &def.nu, 0, 1e4, "W/K", "sun and sky coefficient nu of eq. 10"},
-        {"--xi", CLI_DOUBLE, &def.xi, 0, 1e4, "W/K", "object coefficient xi of eq. 10"},
-        {"--c", CLI_DOUBLE, &def.c, 1e-12, 1e12, "VOX2", "distance constant c of eq. 9, voxels^2"},
-        {"--no-sun", CLI_SWITCH, &no_sun, 0, 0, NULL, "no direct sun"},
-        {"--no-sky", CLI_SWITCH, &no_sky, 0, 0, NULL, "no diffuse sky"},
-        {"--no-objects", CLI_SWITCH, &no_objects, 0, 0, NULL, "no radiation from objects and ground"},
-        {"--no-air", CLI_SWITCH, &no_air, 0, 0, NULL, "no exchange with the air"},
-        {"--no-collapse", CLI_SWITCH, &no_collapse, 0, 0, NULL, "floating clumps stay where they are"},
-        {"--explicit", CLI_SWITCH, &def.explicit_update, 0, 0, NULL, "the thesis's explicit update (refused beyond its limit)"},
-        {"--fresh-rays", CLI_SWITCH, &def.fresh_rays, 0, 0, NULL, "new random rays every step (the thesis)"},
-        {"--full-work", CLI_SWITCH, &def.full_work, 0, 0, NULL, "no shortcuts (same result, slower)"},
-        {"--latent-heat", CLI_SWITCH, &def.latent_heat, 0, 0, NULL, "a voxel melts only after absorbing L*m"},
-        {"--latent-heat-value", CLI_DOUBLE, &def.latent_heat_value, 1e-9, 1e8, "J/KG", "L"},
-        {"--max-substeps", CLI_INT, &def.max_substeps, 1, SNOW_MELT_SUBSTEPS_MAX, "N", "refuse a dt needing more sub-steps"},
-        {"--substep", CLI_DOUBLE, &def.substep, 1e-6, 1e7, "S", "longest sub-step of the default scheme (accuracy)"},
-        {"--seed", CLI_SEED, &seed, 0, 0, "N", "seed of the random rays (keep it when resuming)"},
-        {"--states", CLI_STRING, &frames, 0, 0, "DIR", "also write the scene file DIR/melt_<step>.h5 after every step"},
+        {"--date", CLI_STRING, &date, 0, 0, "YYYY-MM-DD", "year, month and day at once"},
+        {"--start", CLI_STRING, &start, 0, 0, "HH:MM[:SS]", "start_hour as a clock time"},
+        {"--states", CLI_STRING, &states, 0, 0, "DIR", "also write the scene file DIR/melt_<step>.h5 after every step"},
     };
+    const cli_params params = {snow_melt_param_count, snow_melt_param, &def, "", NULL};
+    const cli_preset preset = {apply_preset, snow_melt_preset_count, snow_melt_preset_name, &def};
     const cli_command cmd = {"melt", "IN.h5 OUT.h5 [--preset sun|radiation] [flags]",
                              "Melts the snow under sun, sky, warm objects and air (SPEC section 5); OUT.h5 can be melted on.",
-                             2, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0};
+                             2, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0, &params, 1, &preset};
     cli_common common;
-    int rc = cli_parse(&cmd, argc, argv, &common);
+    rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK) return rc;
     if (common.help) {
         double cond, update;
@@ -170,64 +174,20 @@ int cmd_melt(int argc, char **argv)
                    update);
         return EXIT_OK;
     }
-    if (start != NULL && !parse_clock(start, &def.start_hour)) {
-        fprintf(stderr, "snowtool melt: --start '%s' is not a time HH:MM[:SS] (allowed 00:00..23:59:59)\n", start);
-        return EXIT_USAGE;
-    }
-    if (date != NULL && !parse_date(date, &def.year, &def.month, &def.day)) {
-        fprintf(stderr, "snowtool melt: --date '%s' is not a date YYYY-MM-DD (years -2000..6000)\n", date);
-        return EXIT_USAGE;
-    }
-    def.refraction = !no_refraction;
-    def.sun = !no_sun;
-    def.sky = !no_sky;
-    def.objects = !no_objects;
-    def.air = !no_air;
-    def.collapse = !no_collapse;
-    def.seed = seed;
+    if ((rc = apply_date_time(date, start, &def)) != EXIT_OK) return rc;
     if (snow_melt_def_validate(&def) != SNOW_OK) return cli_report("melt", SNOW_ERR_ARGUMENT);
     const char *input = common.positional[0], *output = common.positional[1];
-    rc = cli_check_output("melt", output);
-    if (rc != EXIT_OK) return rc;
-    if (frames != NULL && (rc = cli_prepare_dir("melt", "--states", frames)) != EXIT_OK) return rc;
-    if (frames != NULL) {
-        char probe[4096];
-        snprintf(probe, sizeof probe, "%s/melt_00000.h5", frames);
-        rc = cli_check_output("melt", probe);
-        if (rc != EXIT_OK) return rc;
-    }
+    if ((rc = check_outputs(output, states)) != EXIT_OK) return rc;
     cli_apply_threads(&common);
     snow_grid *grid = NULL;
-    rc = cli_load("melt", input, &grid);
-    if (rc != EXIT_OK) return rc;
+    if ((rc = cli_load("melt", input, &grid)) != EXIT_OK) return rc;
 
     cli_progress progress;
     cli_progress_init(&progress, &common);
-    melt_hook hook = {cli_progress_hook(&progress), frames, grid, EXIT_OK};
-    def.progress.fn = melt_progress;
-    def.progress.user = &hook;
-    /* Ctrl-C stops after the step in progress: OUT.h5 then holds the whole
-     * steps done, with the history entry marked interrupted (docs/melt.md). A
-     * second Ctrl-C kills at once: the atomic save leaves no OUT.h5. */
-    interrupt_requested = 0;
-    void (*previous)(int) = signal(SIGINT, on_sigint);
+    melt_hook hook = {cli_progress_hook(&progress), states, grid, EXIT_OK};
     snow_melt_profile profile;
-    snow_status st = snow_melt_run(grid, &def, &profile);
-    signal(SIGINT, previous == SIG_ERR ? SIG_DFL : previous);
+    rc = run_and_save(grid, &def, &hook, output, &profile);
     cli_progress_done(&progress);
-    int interrupted = st == SNOW_ERR_STATE && hook.rc == EXIT_OK && interrupt_requested;
-    if (hook.rc != EXIT_OK) rc = hook.rc;
-    else if (st != SNOW_OK && !interrupted) rc = cli_report("melt", st);
-    if (interrupted) fprintf(stderr, "snowtool melt: %s; writing them to %s\n", snow_last_error(), output);
-    if (rc == EXIT_OK) {
-        st = snow_grid_save(grid, output);
-        if (st != SNOW_OK) {
-            fprintf(stderr, "snowtool melt: %s\n", snow_last_error());
-            rc = EXIT_RUNTIME;
-        } else if (interrupted) {
-            rc = EXIT_RUNTIME;
-        }
-    }
     if (rc == EXIT_OK && !common.quiet) print_breakdown(&profile);
     snow_grid_free(grid);
     return rc;

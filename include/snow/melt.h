@@ -19,6 +19,7 @@
 #include <stdint.h>
 #include "snow/export.h"
 #include "snow/grid.h"
+#include "snow/param.h"
 #include "snow/progress.h"
 #include "snow/status.h"
 
@@ -33,19 +34,37 @@ enum snow_melt_limits {
     SNOW_MELT_SUBSTEPS_MAX = 10000000 /* max_substeps */
 };
 
+/* The thesis's place and morning (Table 1: 09:00 local solar time,
+ * docs/melt.md): 08:44:37 JST at Morioka (39.7 N, 141.15 E) on 2026-01-15,
+ * when the sun's hour angle is -45 degrees. */
+#define SNOW_SUN_THESIS_START_HOUR (8.0 + 44.0 / 60.0 + 37.0 / 3600.0)
+#define SNOW_SUN_THESIS_YEAR 2026
+#define SNOW_SUN_THESIS_MONTH 1
+#define SNOW_SUN_THESIS_DAY 15
+#define SNOW_SUN_THESIS_UTC_OFFSET 9.0
+#define SNOW_SUN_THESIS_LATITUDE 39.7
+#define SNOW_SUN_THESIS_LONGITUDE 141.15
+
 /* Where and when the sun is computed (the inputs of NREL's SPA, Reda and
- * Andreas 2004): a civil date and clock time in a zone, and a place. */
+ * Andreas 2004): a civil date and clock time in a zone, and a place. The
+ * day's upper bound is further the length of the month. Rows:
+ * X(TYPE, name, default, BOUNDS, lower, upper, unit, help), see snow/param.h. */
+#define SNOW_SUN_PARAMS(X) \
+    X(INT, year, SNOW_SUN_THESIS_YEAR, CC, -2000, 6000, "", "year of the date in the zone (SPA's range)") \
+    X(INT, month, SNOW_SUN_THESIS_MONTH, CC, 1, 12, "", "month of the date") \
+    X(INT, day, SNOW_SUN_THESIS_DAY, CC, 1, 31, "", "day of the month") \
+    X(DOUBLE, hour, SNOW_SUN_THESIS_START_HOUR, CO, 0, 24, "h", "clock time in the zone") \
+    X(DOUBLE, utc_offset, SNOW_SUN_THESIS_UTC_OFFSET, CC, -14, 14, "h", "the zone, hours east of UTC (JST 9, MST -7)") \
+    X(DOUBLE, latitude, SNOW_SUN_THESIS_LATITUDE, CC, -90, 90, "deg", "degrees north") \
+    X(DOUBLE, longitude, SNOW_SUN_THESIS_LONGITUDE, CC, -180, 180, "deg", "degrees east") \
+    X(DOUBLE, elevation, 0.0, CC, -1e4, 1e5, "m", "observer above sea level (parallax)") \
+    X(DOUBLE, pressure, 1010.0, OC, 0, 5000, "mbar", "air pressure (refraction)") \
+    X(DOUBLE, temperature, 10.0, OC, -273, 1000, "C", "air temperature (refraction)") \
+    X(DOUBLE, delta_t, NAN, NCC, -8000, 8000, "s", "TT - UT; NaN: estimated from the date") \
+    X(BOOL, refraction, true, CC, 0, 1, "", "the apparent (refracted) sun")
+
 typedef struct snow_sun_def {
-    int year, month, day;      /* date in the zone: year -2000..6000, month 1..12, day 1..days of the month */
-    double hour;               /* clock time in the zone, hours, [0, 24) */
-    double utc_offset;         /* the zone, hours east of UTC (JST +9, MST -7), [-14, 14] */
-    double latitude;           /* degrees north, [-90, 90] */
-    double longitude;          /* degrees east, [-180, 180] */
-    double elevation;          /* observer above sea level, m, [-1e4, 1e5] (parallax) */
-    double pressure;           /* mbar, (0, 5000] (refraction) */
-    double temperature;        /* air, C, (-273, 1000] (refraction) */
-    double delta_t;            /* TT - UT, s, [-8000, 8000]; NaN (default): estimated from the date */
-    int refraction;            /* 1: the apparent (refracted) sun; 0 or 1 */
+    SNOW_SUN_PARAMS(SNOW_PARAM_FIELD)
     uint32_t cookie;           /* set by snow_sun_def_default; do not touch */
 } snow_sun_def;
 
@@ -61,10 +80,6 @@ typedef struct snow_sun {
     double julian_day;         /* UT */
 } snow_sun;
 
-/* The thesis's morning (Table 1: 09:00 local solar time, docs/melt.md):
- * 08:44:37 JST at Morioka (39.7 N, 141.15 E) on 2026-01-15, when the sun's
- * hour angle is -45 degrees. */
-#define SNOW_SUN_THESIS_START_HOUR (8.0 + 44.0 / 60.0 + 37.0 / 3600.0)
 
 /* Defaults: Morioka, 2026-01-15 at SNOW_SUN_THESIS_START_HOUR JST, sea level,
  * 1010 mbar, 10 C, delta_t estimated, refraction on. */
@@ -73,55 +88,63 @@ SNOW_API snow_status snow_sun_def_validate(const snow_sun_def *def);
 /* The sun `seconds` after the def's date and time (any sign; dates roll over). */
 SNOW_API snow_status snow_sun_position(const snow_sun_def *def, double seconds, snow_sun *out);
 
+/* The melt's parameters; the defaults are the "sun" preset of Table 1 with
+ * the constants of docs/melt.md. Rows: X(TYPE, name, default, BOUNDS,
+ * lower, upper, unit, help), see snow/param.h. */
+#define SNOW_MELT_PARAMS(X) \
+    X(INT, steps, 81, CC, 0, SNOW_MELT_STEPS_MAX, "", "steps to run") \
+    X(DOUBLE, dt, 360.0, OC, 0, 1e7, "s", "step") \
+    X(INT, year, SNOW_SUN_THESIS_YEAR, CC, -2000, 6000, "", "year of the date at melt clock 0 in the zone utc_offset") \
+    X(INT, month, SNOW_SUN_THESIS_MONTH, CC, 1, 12, "", "month of that date") \
+    X(INT, day, SNOW_SUN_THESIS_DAY, CC, 1, 31, "", "day of the month of that date") \
+    X(DOUBLE, start_hour, SNOW_SUN_THESIS_START_HOUR, CO, 0, 24, "h", "clock time at melt clock 0 in that zone (08:44:37 JST is 09:00 solar time at Morioka)") \
+    X(DOUBLE, utc_offset, SNOW_SUN_THESIS_UTC_OFFSET, CC, -14, 14, "h", "the zone, hours east of UTC") \
+    X(DOUBLE, latitude, SNOW_SUN_THESIS_LATITUDE, CC, -90, 90, "deg", "degrees north") \
+    X(DOUBLE, longitude, SNOW_SUN_THESIS_LONGITUDE, CC, -180, 180, "deg", "degrees east") \
+    X(BOOL, refraction, true, CC, 0, 1, "", "the sun's direction includes refraction (1010 mbar, 10 C)") \
+    X(INT, sky_rays, 5, CC, 1, SNOW_MELT_RAYS_MAX, "", "n of eq. 8: sky weight n/(n+1) against the sun's 1/(n+1); sky rays with fresh_rays") \
+    X(INT, object_rays, 5, CC, 1, SNOW_MELT_RAYS_MAX, "", "m of eq. 9: object rays with fresh_rays (eq. 9 is a mean, so m sets no weight)") \
+    X(INT, samples, 64, CC, 1, SNOW_MELT_SAMPLES_MAX, "", "cached stratified hemisphere rays per surface voxel (sky and objects share them)") \
+    X(DOUBLE, t_sun, 18.0, CC, -100, 1000, "C", "direct sun temperature T_sun") \
+    X(DOUBLE, t_sky, 1.0, CC, -100, 1000, "C", "diffuse sky temperature T_sky") \
+    X(DOUBLE, t_ground, 1.0, CC, -100, 1000, "C", "ground temperature where the grid has none") \
+    X(DOUBLE, t_object, 2.0, CC, -100, 1000, "C", "object temperature where the grid has none") \
+    X(DOUBLE, t_air, 0.0, CC, -100, 1000, "C", "air temperature T_air") \
+    X(DOUBLE, t_snow_initial, -20.0, CO, -100, 0, "C", "snow temperature where the grid has none") \
+    X(DOUBLE, snow_conductivity, 0.10, OC, 0, 1e4, "W/(m K)", "lambda_v of snow") \
+    X(DOUBLE, snow_density, 400.0, OC, 0, 1e5, "kg/m^3", "snow density rho") \
+    X(DOUBLE, snow_heat_capacity, 2100.0, OC, 0, 1e7, "J/(kg K)", "snow specific heat c_p") \
+    X(DOUBLE, object_conductivity, 0.10, CC, 0, 1e4, "W/(m K)", "lambda of objects") \
+    X(DOUBLE, ground_conductivity, 0.10, CC, 0, 1e4, "W/(m K)", "lambda of ground") \
+    X(DOUBLE, air_transfer, 0.025, CC, 0, 1e4, "W/(m K)", "h of eq. 11: an air face conducts h*A/d = h*d W/K") \
+    X(DOUBLE, nu, 0.01, CC, 0, 1e4, "W/K", "sun/sky coefficient nu of eq. 10, per surface voxel") \
+    X(DOUBLE, xi, 0.0025, CC, 0, 1e4, "W/K", "object coefficient xi of eq. 10, per surface voxel") \
+    X(DOUBLE, c, 4.0, OC, 0, 1e12, "voxels^2", "distance constant c of eq. 9") \
+    X(BOOL, sun, true, CC, 0, 1, "", "direct sun term") \
+    X(BOOL, sky, true, CC, 0, 1, "", "diffuse sky term") \
+    X(BOOL, objects, true, CC, 0, 1, "", "object and ground term (xi)") \
+    X(BOOL, air, true, CC, 0, 1, "", "air exchange (eq. 11)") \
+    X(BOOL, collapse, true, CC, 0, 1, "", "floating clumps fall") \
+    X(BOOL, explicit_update, false, CC, 0, 1, "", "the thesis's forward Euler (refused beyond its limit)") \
+    X(BOOL, fresh_rays, false, CC, 0, 1, "", "new random rays every step, sky_rays and object_rays of them (the thesis); else cached stratified samples") \
+    X(BOOL, full_work, false, CC, 0, 1, "", "no shortcuts: every ray recast every step, object rays always, full relabel (same result, for tests)") \
+    X(BOOL, latent_heat, false, CC, 0, 1, "", "a voxel melts only after absorbing L*m above 0 C") \
+    X(DOUBLE, latent_heat_value, 334000.0, OC, 0, 1e8, "J/kg", "latent heat L") \
+    X(INT, max_substeps, 100000, CC, 1, SNOW_MELT_SUBSTEPS_MAX, "", "refuse a dt needing more conduction sub-steps") \
+    X(DOUBLE, substep, 60.0, OC, 0, 1e7, "s", "longest sub-step of the default scheme (the conduction limit caps it further)") \
+    X(SEED, seed, 1, CC, 0, 0, "", "random rays: keyed by (seed, voxel, ray, step); keep it when resuming")
+
 typedef struct snow_melt_def {
-    int steps;                 /* steps to run, 0..SNOW_MELT_STEPS_MAX */
-    double dt;                 /* step, s, (0, 1e7] */
-    int year, month, day;      /* date at melt clock 0 in the zone utc_offset (snow_sun_def) */
-    double start_hour;         /* clock time at melt clock 0 in that zone, hours, [0, 24) */
-    double utc_offset;         /* the zone, hours east of UTC, [-14, 14] */
-    double latitude;           /* degrees north, [-90, 90] */
-    double longitude;          /* degrees east, [-180, 180] */
-    int refraction;            /* 1: the sun's direction includes refraction (1010 mbar, 10 C); 0 or 1 */
-    int sky_rays;              /* n of eq. 8: sky weight n/(n+1) against the sun's 1/(n+1),
-                                  and the sky sample count with fresh_rays; 1..SNOW_MELT_RAYS_MAX */
-    int object_rays;           /* m of eq. 9: object sample count with fresh_rays (eq. 9 is a
-                                  mean, so m sets no weight); 1..SNOW_MELT_RAYS_MAX */
-    int samples;               /* hemisphere rays per surface voxel of the cached, stratified
-                                  estimator (sky and objects share them); 1..SNOW_MELT_SAMPLES_MAX */
-    double t_sun;              /* direct sun temperature T_sun, C, [-100, 1000] */
-    double t_sky;              /* diffuse sky temperature T_sky, C, [-100, 1000] */
-    double t_ground;           /* ground temperature where the grid has none, C, [-100, 1000] */
-    double t_object;           /* object temperature where the grid has none, C, [-100, 1000] */
-    double t_air;              /* air temperature T_air, C, [-100, 1000] */
-    double t_snow_initial;     /* snow temperature where the grid has none, C, [-100, 0) */
-    double snow_conductivity;  /* lambda_v of snow, W/(m K), (0, 1e4] */
-    double snow_density;       /* rho, kg/m^3, (0, 1e5] */
-    double snow_heat_capacity; /* c_p, J/(kg K), (0, 1e7] */
-    double object_conductivity; /* lambda of objects, W/(m K), [0, 1e4] */
-    double ground_conductivity; /* lambda of ground, W/(m K), [0, 1e4] */
-    double air_transfer;       /* h of eq. 11, W/(m K): an air face conducts h*A/d = h*d W/K; [0, 1e4] */
-    double nu;                 /* sun/sky coefficient nu of eq. 10, W/K per surface voxel, [0, 1e4] */
-    double xi;                 /* object coefficient xi of eq. 10, W/K per surface voxel, [0, 1e4] */
-    double c;                  /* distance constant c of eq. 9, voxels^2, (0, 1e12] */
-    int sun;                   /* 1: direct sun term on; 0 or 1 */
-    int sky;                   /* 1: diffuse sky term on; 0 or 1 */
-    int objects;               /* 1: object term (xi) on; 0 or 1 */
-    int air;                   /* 1: air exchange (eq. 11) on; 0 or 1 */
-    int collapse;              /* 1: floating clumps fall; 0 or 1 */
-    int explicit_update;       /* 1: the thesis's forward Euler (refused beyond its limit); 0 or 1 */
-    int fresh_rays;            /* 1: new random rays every step, sky_rays and object_rays of them
-                                  (the thesis); 0: cached stratified samples; 0 or 1 */
-    int full_work;             /* 1: no shortcuts (recast every ray every step, object rays always,
-                                  full relabel every step); same result, for tests; 0 or 1 */
-    int latent_heat;           /* 1: a voxel melts only after absorbing L*m above 0 C; 0 or 1 */
-    double latent_heat_value;  /* L, J/kg, (0, 1e8] */
-    int max_substeps;          /* refuse a dt needing more conduction sub-steps, 1..SNOW_MELT_SUBSTEPS_MAX */
-    double substep;            /* longest sub-step of the default scheme, s, (0, 1e7]; the conduction
-                                  limit caps it further (accuracy: the splitting error) */
-    uint64_t seed;             /* random rays: keyed by (seed, voxel, ray, step) */
+    SNOW_MELT_PARAMS(SNOW_PARAM_FIELD)
     snow_progress progress;    /* called after every step, calling thread only */
     uint32_t cookie;           /* set by snow_melt_def_default; do not touch */
 } snow_melt_def;
+
+/* Row `index` (0..snow_melt_param_count() - 1) of the table above. */
+SNOW_API int snow_melt_param_count(void);
+SNOW_API snow_status snow_melt_param(int index, snow_param_info *info);
+SNOW_API int snow_sun_param_count(void);
+SNOW_API snow_status snow_sun_param(int index, snow_param_info *info);
 
 /* Where the time went and what happened, summed over the steps of a run. */
 typedef struct snow_melt_profile {
@@ -147,6 +170,10 @@ SNOW_API snow_melt_def snow_melt_def_default(void);
 /* Sets the Table 1 values of preset "sun" (Fig. 12) or "radiation" (Fig. 13):
  * steps, dt, rays and temperatures; other fields are left as they are. */
 SNOW_API snow_status snow_melt_preset(snow_melt_def *def, const char *name);
+/* The preset names, 0..snow_melt_preset_count() - 1 ("sun", "radiation");
+ * NULL outside that range. */
+SNOW_API int snow_melt_preset_count(void);
+SNOW_API const char *snow_melt_preset_name(int index);
 
 /* Checks every field; the message names the first bad one and its range. */
 SNOW_API snow_status snow_melt_def_validate(const snow_melt_def *def);

@@ -5,6 +5,7 @@
 #include "snow/version.h"
 #include "snow/export.h"
 #include "snow/status.h"
+#include "snow/param.h"
 #include "snow/rng.h"
 #include "snow/grid.h"
 #include "snow/history.h"

@@ -5,27 +5,25 @@
     profile = libsnow.melt(scene, preset="sun")
     profile["rays_s"], profile["melted"]
 
-Keyword parameters are the fields of the C `snow_melt_def` (units and
-ranges in include/snow/melt.h and docs/melt.md); their defaults come from
-`snow_melt_def_default()`. A preset ("sun" or "radiation", thesis Table 1)
-is applied first, then the keywords given.
+Keyword parameters are the fields of the C `snow_melt_def`, from its
+parameter table (include/snow/melt.h, snow_melt_param): defaults, bounds
+and units below. A preset ("sun" or "radiation", thesis Table 1) is applied
+first, then the keywords given.
+
+Parameters:
 """
 import inspect
 
-from ._errors import SnowStateError, check, set_field
+from . import _params
+from ._errors import SnowStateError, check
 from ._ffi import ffi, lib
 from ._progress import Progress
 
-# def fields a caller may set, in header order (progress and cookie are not parameters).
-PARAMETERS = (
-    "steps", "dt", "year", "month", "day", "start_hour", "utc_offset", "latitude", "longitude", "refraction",
-    "sky_rays", "object_rays", "samples",
-    "t_sun", "t_sky", "t_ground", "t_object", "t_air", "t_snow_initial",
-    "snow_conductivity", "snow_density", "snow_heat_capacity", "object_conductivity",
-    "ground_conductivity", "air_transfer", "nu", "xi", "c",
-    "sun", "sky", "objects", "air", "collapse", "explicit_update", "fresh_rays", "full_work",
-    "latent_heat", "latent_heat_value", "max_substeps", "substep", "seed",
-)
+__doc__ += _params.doc("melt") + "\n"
+
+# def fields a caller may set, in table order (progress and cookie are not parameters).
+PARAMETERS = _params.names("melt")
+PRESETS = tuple(ffi.string(lib.snow_melt_preset_name(i)).decode() for i in range(lib.snow_melt_preset_count()))
 
 PROFILE_FIELDS = ("rays_s", "conduction_s", "melting_s", "collapse_s", "total_s", "steps", "substeps",
                   "rays", "initial_snow", "melted", "lost", "remaining", "drops", "labelled")
@@ -36,7 +34,7 @@ def defaults(preset=None):
     d = ffi.new("snow_melt_def *", lib.snow_melt_def_default())
     if preset is not None:
         check(lib.snow_melt_preset(d, preset.encode()))
-    return {name: getattr(d, name) for name in PARAMETERS}
+    return _params.values("melt", d)
 
 
 def explicit_limits(voxel_size=0.02, **params):
@@ -47,8 +45,7 @@ def explicit_limits(voxel_size=0.02, **params):
     return out[0], out[1]
 
 
-SUN_PARAMETERS = ("year", "month", "day", "hour", "utc_offset", "latitude", "longitude", "elevation",
-                  "pressure", "temperature", "delta_t", "refraction")
+SUN_PARAMETERS = _params.names("sun")
 SUN_FIELDS = ("zenith", "elevation", "azimuth", "declination", "hour_angle", "julian_day")
 
 
@@ -61,10 +58,9 @@ def sun_position(seconds=0.0, **params):
     north), declination, hour_angle (degrees), julian_day, direction
     (east, north, up)}."""
     d = ffi.new("snow_sun_def *", lib.snow_sun_def_default())
-    for name, value in params.items():
-        if name not in SUN_PARAMETERS:
-            raise SnowValueError(f"sun: unknown parameter '{name}' (allowed: {', '.join(SUN_PARAMETERS)})")
-        setattr(d, name, float("nan") if name == "delta_t" and value is None else value)
+    if params.get("delta_t", 0.0) is None:
+        params["delta_t"] = float("nan")
+    _params.apply("sun", d, params, "sun_position")
     out = ffi.new("snow_sun *")
     check(lib.snow_sun_position(d, seconds, out))
     return {**{name: getattr(out, name) for name in SUN_FIELDS}, "direction": tuple(out.direction)}
@@ -84,10 +80,7 @@ def _make_def(preset, params):
     d = ffi.new("snow_melt_def *", lib.snow_melt_def_default())
     if preset is not None:
         check(lib.snow_melt_preset(d, preset.encode()))
-    for name, value in params.items():
-        if name not in PARAMETERS:
-            raise TypeError(f"melt() got an unexpected keyword argument '{name}' (allowed: {', '.join(PARAMETERS)})")
-        set_field(d, name, value, "melt")
+    _params.apply("melt", d, params, "melt")
     return d
 
 
@@ -157,3 +150,5 @@ melt.__signature__ = inspect.Signature(
      inspect.Parameter("progress", inspect.Parameter.KEYWORD_ONLY, default=None)]
     + [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=value)
        for name, value in defaults().items()], return_annotation=dict)
+
+melt.__doc__ += "\n\nKeyword parameters (C snow_melt_def, its table):\n" + _params.doc("melt") + "\n"

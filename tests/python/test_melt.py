@@ -83,18 +83,14 @@ def test_snowtool_help_and_exit_codes(snowtool, tmp_path):
     small().save(src)
     out = tmp_path / "out.h5"
     h = snowtool("melt", "--help", check=0).stdout
-    for flag in ("--preset", "--steps", "--dt", "--date", "--start", "--utc-offset", "--latitude", "--longitude",
-                 "--no-refraction", "--sky-rays", "--object-rays",
-                 "--t-sun", "--t-sky", "--t-ground", "--t-object", "--t-air", "--t-snow-initial",
-                 "--snow-conductivity", "--snow-density", "--snow-heat-capacity", "--object-conductivity",
-                 "--ground-conductivity", "--air-transfer", "--nu", "--xi", "--c", "--no-sun", "--no-sky",
-                 "--no-objects", "--no-air", "--no-collapse", "--explicit", "--seed", "--states"):
+    for flag in ("--preset", "--date", "--start", "--states", "--[no-]refraction", "--[no-]explicit-update",
+                 "--t-snow-initial"):
         assert flag in h, flag
     assert "explicit limits" in h
     assert "range" in snowtool("melt", src, out, "--dt", "-1", check=2).stderr
     assert "HH:MM" in snowtool("melt", src, out, "--start", "25:00", check=2).stderr
     assert "sun, radiation" in snowtool("melt", src, out, "--preset", "moon", check=2).stderr
-    assert "unstable" in snowtool("melt", src, out, "--preset", "radiation", "--explicit", check=2).stderr
+    assert "unstable" in snowtool("melt", src, out, "--preset", "radiation", "--explicit-update", check=2).stderr
     snowtool("melt", tmp_path / "missing.h5", out, check=3)
     snowtool("melt", src, tmp_path / "no" / "out.h5", check=2)
     assert not out.exists()
