@@ -26,7 +26,8 @@ static void tidy_exponent(char *buf)
 }
 
 /* A number as people write it: the shortest text that reads back as `v`,
- * plain (360, 0.0025) or with an exponent (1e7), the plain one on a tie. */
+ * plain (360, 8000, 0.0025) or with an exponent where that is shorter by
+ * two or more (1e7, 1e-9). */
 static void format_number(double v, char *out, size_t size)
 {
     char general[48] = "", plain[48] = "";
@@ -41,7 +42,7 @@ static void format_number(double v, char *out, size_t size)
             if (strtod(plain, NULL) == v) break;
             plain[0] = '\0';
         }
-    snprintf(out, size, "%s", plain[0] != '\0' && strlen(plain) <= strlen(general) ? plain : general);
+    snprintf(out, size, "%s", plain[0] != '\0' && strlen(plain) <= strlen(general) + 1 ? plain : general);
 }
 
 /* The i-th name of "a|b|c" into out; 0 if there is none. */

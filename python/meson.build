@@ -29,6 +29,7 @@ py.install_sources(
   'libsnow/__init__.py',
   'libsnow/_errors.py',
   'libsnow/_params.py',
+  'libsnow/_docs.py',
   'libsnow/_progress.py',
   'libsnow/_snowtool.py',
   'libsnow/py.typed',

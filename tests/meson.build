@@ -2,7 +2,7 @@ check_dep = dependency('check')
 
 # One executable per concept. CK_FORK=no: libgomp is not fork-safe
 # (STYLE.md), and a crash then fails the whole executable, which is as loud.
-c_tests = ['rng', 'grid', 'scene', 'io', 'fall', 'render', 'accumulate', 'melt', 'melt_shade', 'flake', 'mesh', 'misuse', 'export']
+c_tests = ['rng', 'param', 'grid', 'scene', 'io', 'fall', 'render', 'accumulate', 'melt', 'melt_shade', 'flake', 'mesh', 'misuse', 'export']
 
 foreach name : c_tests
   exe = executable('test_' + name, 'c/test_' + name + '.c', 'c/check_main.c',

@@ -5,7 +5,7 @@ Every stage's keywords, their defaults, bounds, units and help come from
 --help` and the tables in docs/ show the same thing (tests/python/
 test_params.py checks it). Keywords are the C field names.
 
-    python -m libsnow._params --docs docs      # rewrite the docs tables
+    python -m libsnow._docs docs      # rewrite the marked tables in docs/*.md
 """
 import functools
 import sys
@@ -122,21 +122,27 @@ def doc(stage):
     return "\n".join(f"    {p.name:<{width}}  {p.line()}" for p in table(stage))
 
 
-def markdown(stage):
-    """The docs/ table of a stage's parameters."""
-    lines = ["| parameter | flag | type | default | allowed | unit | meaning |",
-             "|---|---|---|---|---|---|---|"]
+def markdown(stage, flag_prefix=None):
+    """The docs/ table of a stage's parameters; with flag_prefix (e.g. "" or
+    "camera-") a column of snowtool's flag for each."""
+    head = ["parameter"] + (["flag"] if flag_prefix is not None else []) + ["type", "default", "allowed", "unit",
+                                                                             "meaning"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for p in table(stage):
-        flag = "--" + p.name.replace("_", "-")
-        if p.type == lib.SNOW_PARAM_BOOL:
-            flag = "--[no-]" + flag[2:]
-        cells = [f"`{p.name}`", f"`{flag}`", TYPE_NAMES[p.type], f"`{p.default_text}`", f"`{p.range}`",
-                 p.unit, p.help.replace("|", "\\|")]
+        cells = [f"`{p.name}`"]
+        if flag_prefix is not None:
+            flag = (flag_prefix + p.name).replace("_", "-")
+            cells.append(f"`--[no-]{flag}`" if p.type == lib.SNOW_PARAM_BOOL else f"`--{flag}`")
+        cells += [TYPE_NAMES[p.type], f"`{p.default_text}`", f"`{p.range}`".replace("|", "\\|"), p.unit,
+                  p.help.replace("|", "\\|")]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
-MARK_BEGIN, MARK_END = "<!-- params:{} begin (python -m libsnow._params --docs docs) -->", "<!-- params:{} end -->"
+# A marked table: "<!-- params:STAGE begin ... -->" with flags, or
+# "<!-- params:STAGE:PREFIX begin ... -->" with flags --PREFIXname, or
+# "<!-- params:STAGE:- begin ... -->" for a def snowtool has no flags for.
+MARK_BEGIN, MARK_END = "<!-- params:{} begin (python -m libsnow._docs docs) -->", "<!-- params:{} end -->"
 
 
 def rewrite_docs(text):
@@ -152,21 +158,6 @@ def rewrite_docs(text):
         stop = text.find(end, start)
         if not text.startswith(begin, start) or stop < 0:
             raise ValueError(f"docs: the table marks of '{stage}' must be '{begin}' ... '{end}'")
-        out.append(text[pos:start] + begin + "\n" + markdown(stage) + end)
+        name, _, prefix = stage.partition(":")
+        out.append(text[pos:start] + begin + "\n" + markdown(name, None if prefix == "-" else prefix) + end)
         pos = stop + len(end)
-
-
-def main(argv):
-    if len(argv) != 3 or argv[1] != "--docs":
-        sys.exit("usage: python -m libsnow._params --docs DOCS_DIR")
-    import pathlib
-    for path in sorted(pathlib.Path(argv[2]).glob("*.md")):
-        old = path.read_text(encoding="utf-8")
-        new = rewrite_docs(old)
-        if new != old:
-            path.write_text(new, encoding="utf-8")
-            print(f"updated {path}")
-
-
-if __name__ == "__main__":
-    main(sys.argv)

@@ -152,3 +152,4 @@ melt.__signature__ = inspect.Signature(
        for name, value in defaults().items()], return_annotation=dict)
 
 melt.__doc__ += "\n\nKeyword parameters (C snow_melt_def, its table):\n" + _params.doc("melt") + "\n"
+sun_position.__doc__ += "\n\nKeyword parameters (C snow_sun_def, its table):\n" + _params.doc("sun") + "\n"
