@@ -95,12 +95,19 @@ static snow_grid *covered_block(void)
     return g;
 }
 
+/* The snow mesh of covered_block() with the default def; *g is the grid. */
+static void covered_mesh(snow_grid **g, snow_export_mesh *m)
+{
+    *g = covered_block();
+    snow_export_def d = snow_export_def_default();
+    ck_assert_int_eq(snow_export_snow_mesh(*g, &d, m), SNOW_OK);
+}
+
 START_TEST(the_snow_mesh_is_closed)
 {
-    snow_grid *g = covered_block();
-    snow_export_def d = snow_export_def_default();
+    snow_grid *g;
     snow_export_mesh m;
-    ck_assert_int_eq(snow_export_snow_mesh(g, &d, &m), SNOW_OK);
+    covered_mesh(&g, &m);
     ck_assert(closed_and_oriented(&m));
     snow_export_mesh_free(&m);
     ck_assert_int_eq(m.triangle_count, 0);
@@ -110,10 +117,9 @@ END_TEST
 
 START_TEST(the_snow_mesh_holds_the_snow_volume)
 {
-    snow_grid *g = covered_block();
-    snow_export_def d = snow_export_def_default();
+    snow_grid *g;
     snow_export_mesh m;
-    ck_assert_int_eq(snow_export_snow_mesh(g, &d, &m), SNOW_OK);
+    covered_mesh(&g, &m);
     int64_t counts[4];
     snow_grid_count_materials(g, counts);
     double voxels = (double)counts[SNOW_SNOW] * 1e-3;
@@ -127,10 +133,9 @@ END_TEST
 
 START_TEST(the_snow_mesh_meets_the_walls)
 {
-    snow_grid *g = covered_block();
-    snow_export_def d = snow_export_def_default();
+    snow_grid *g;
     snow_export_mesh m;
-    ck_assert_int_eq(snow_export_snow_mesh(g, &d, &m), SNOW_OK);
+    covered_mesh(&g, &m);
     /* The snow lies on the ground's face (z = 0.2 m) and is cut square at the box. */
     float lo[3] = {1e9f, 1e9f, 1e9f}, hi[3] = {-1e9f, -1e9f, -1e9f};
     for (int64_t i = 0; i < m.vertex_count; ++i)
@@ -147,10 +152,9 @@ END_TEST
 
 START_TEST(the_snow_mesh_normals_are_unit)
 {
-    snow_grid *g = covered_block();
-    snow_export_def d = snow_export_def_default();
+    snow_grid *g;
     snow_export_mesh m;
-    ck_assert_int_eq(snow_export_snow_mesh(g, &d, &m), SNOW_OK);
+    covered_mesh(&g, &m);
     for (int64_t i = 0; i < m.vertex_count; ++i) {
         const float *n = &m.normals[3 * i];
         ck_assert(fabs(sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) - 1.0) < 1e-5);
