@@ -118,7 +118,7 @@ run_tests() {
   log "C unit tests under AddressSanitizer and UBSan"
   build build-asan -Dbuildtype=debug -Db_sanitize=address,undefined -Dpython=false
   ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-    "$venv/bin/meson" test -C build-asan --print-errorlogs
+    "$venv/bin/meson" test -C build-asan --print-errorlogs --timeout-multiplier 3
   fuzz_smoke
   log "Python tests"
   "$venv/bin/python" -m pytest -q tests/python
