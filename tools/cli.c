@@ -276,7 +276,7 @@ int cli_report(const char *cmd, snow_status status)
 
 int cli_load(const char *cmd, const char *path, snow_grid **out)
 {
-    snow_status rc = snow_grid_load(path, NULL, out);
+    snow_status rc = snow_grid_load_contained(path, NULL, NULL, out); /* docs/security.md */
     if (rc == SNOW_OK) return EXIT_OK;
     fprintf(stderr, "snowtool %s: %s\n", cmd, snow_last_error());
     return rc == SNOW_ERR_NOMEM ? EXIT_RUNTIME : EXIT_BAD_INPUT;

@@ -47,6 +47,36 @@ SNOW_API snow_load_def snow_load_def_default(void);
 SNOW_API snow_status snow_grid_load(const char *path, const snow_load_def *def,
                                     snow_grid **out);
 
+/* ---- loading a file you do not trust (docs/security.md, "Contained loads") ----
+ * HDF5 1.10 can crash on a crafted file inside its own decoders, before
+ * libsnow sees a value. A contained load first runs the same snow_grid_load
+ * in a fork()ed child process under memory, CPU and wall-clock limits; only
+ * if the child loaded the file cleanly does this process load it. */
+typedef struct snow_contain_def {
+    double max_seconds; /* wall-clock limit of the child, s; 0: 60 s + 1 s per MiB of file; >= 0 */
+    int64_t max_bytes;  /* memory the child may map beyond what it inherits; 0: from the file size
+                           and the load def (docs/security.md); >= 0 */
+    uint32_t cookie;    /* set by snow_contain_def_default; do not touch */
+} snow_contain_def;
+
+SNOW_API snow_contain_def snow_contain_def_default(void);
+
+/* 1 where loads can be contained (POSIX: fork), 0 where
+ * snow_grid_load_contained is a plain snow_grid_load (e.g. Windows). */
+SNOW_API int snow_contain_available(void);
+
+/* snow_grid_load, with the file first read by a child process (above);
+ * `contain` may be NULL for the defaults. The result is the child's: its
+ * status and message when it refused the file; SNOW_ERR_FORMAT naming the
+ * file and the HDF5 version when the child crashed (a signal, or a
+ * sanitizer's abort); SNOW_ERR_LIMIT when it ran past max_seconds or ran
+ * out of its max_bytes; SNOW_ERR_NOMEM when no child can be started.
+ * Call it from one thread at a time per process while no other thread is
+ * inside HDF5 (the child inherits HDF5's lock as fork found it; a child
+ * that waits on it ends at max_seconds as SNOW_ERR_LIMIT). */
+SNOW_API snow_status snow_grid_load_contained(const char *path, const snow_load_def *def,
+                                              const snow_contain_def *contain, snow_grid **out);
+
 /* Builds the file in memory, writes it to an exclusive temporary file
  * ".<name>.tmp.XXXXXX" in the target's folder, then renames it over `path`:
  * an interrupted or failed write leaves no partial output. A replaced file

@@ -186,10 +186,15 @@ class Scene:
 
     # ---- making and saving
     @classmethod
-    def load(cls, path: PathLike) -> "Scene":
-        """Reads a libsnow scene file (docs/format.md)."""
+    def load(cls, path: PathLike, contained: bool = True) -> "Scene":
+        """Reads a libsnow scene file (docs/format.md). `contained`: a child process reads it first, so
+        a file that crashes HDF5 raises SnowFormatError instead of killing Python (docs/security.md,
+        "Contained loads"); False loads in this process only (about half the time, trusted files)."""
         out = ffi.new("snow_grid **")
-        check(lib.snow_grid_load(_fspath(path), ffi.NULL, out))
+        if contained:
+            check(lib.snow_grid_load_contained(_fspath(path), ffi.NULL, ffi.NULL, out))
+        else:
+            check(lib.snow_grid_load(_fspath(path), ffi.NULL, out))
         return cls(out[0])
 
     @classmethod
