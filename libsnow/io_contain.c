@@ -210,7 +210,8 @@ static snow_status child_died(int wstatus, double seconds, long long as_budget)
                          maj, min, rel, WTERMSIG(wstatus), signal_name(WTERMSIG(wstatus)));
     if (WIFEXITED(wstatus) && WEXITSTATUS(wstatus) != 0)
         return snow_fail(SNOW_ERR_FORMAT, "HDF5 %u.%u.%u crashed while reading it (the contained load "
-                         "aborted with exit status %d, e.g. a sanitizer report, or ran out of its %lld MiB); "
+                         "aborted with exit status %d, as a sanitizer does on a memory error or past the "
+                         "load's %lld MiB limit); "
                          "the file is damaged or hostile (docs/security.md)", maj, min, rel,
                          WEXITSTATUS(wstatus), as_budget / 1048576);
     return snow_fail(SNOW_ERR_FORMAT, "HDF5 %u.%u.%u crashed while reading it (the contained load ended "

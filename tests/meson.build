@@ -9,7 +9,8 @@ foreach name : c_tests
     dependencies: [libsnow_internal_dep, check_dep],
     include_directories: include_directories('c'))
   test(name, exe,
-    env: ['CK_FORK=no', 'CK_VERBOSITY=normal', 'OMP_NUM_THREADS=2'],
+    env: ['CK_FORK=no', 'CK_VERBOSITY=normal', 'OMP_NUM_THREADS=2',
+      'SNOW_SOURCE_ROOT=' + meson.project_source_root()],
     workdir: meson.current_build_dir(),
     timeout: 300)
 endforeach

@@ -4,6 +4,7 @@
  * with the HDF5 C API. */
 #include <dirent.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -1277,6 +1278,143 @@ START_TEST(foreign_file)
 }
 END_TEST
 
+/* ---- contained loads (io_contain.c, docs/security.md) ---- */
+
+#if defined(__SANITIZE_ADDRESS__)
+#define SNOW_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SNOW_TEST_ASAN 1
+#endif
+#endif
+#ifndef SNOW_TEST_ASAN
+#define SNOW_TEST_ASAN 0
+#endif
+
+/* A contained load that fails with one of `want`/`want2`, its message
+ * starting with the path and naming `needle`; no grid, no id left open. */
+static void expect_contained_fail(const char *path, const snow_contain_def *c, snow_status want,
+                                  snow_status want2, const char *needle)
+{
+    snow_grid *g = (snow_grid *)&g;
+    snow_status rc = snow_grid_load_contained(path, NULL, c, &g);
+    const char *msg = snow_last_error();
+    if (getenv("SNOW_TEST_VERBOSE") != NULL) printf("%s: %s\n", snow_status_name(rc), msg);
+    if ((rc != want && rc != want2) || strncmp(msg, path, strlen(path)) != 0 || strstr(msg, needle) == NULL)
+        ck_abort_msg("contained load '%s': got %s \"%s\"; wanted %s naming '%s'", path, snow_status_name(rc),
+                     msg, snow_status_name(want), needle);
+    ck_assert_ptr_null(g);
+    assert_no_open_ids();
+}
+
+START_TEST(contained_load_is_the_load)
+{
+    ck_assert_int_eq(snow_contain_available(), 1);
+    const char *path = SNOW_TEST_PATH("io_contained.h5");
+    snow_grid *g = test_scene_new("lantern", 24, 2);
+    ck_assert_int_eq(snow_grid_add_temperature(g, -3.0f), SNOW_OK);
+    ck_assert_int_eq(snow_grid_add_deposit_step(g), SNOW_OK);
+    ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
+    snow_grid_free(g);
+    snow_grid *plain = load_ok(path), *contained = NULL;
+    ck_assert_int_eq(snow_grid_load_contained(path, NULL, NULL, &contained), SNOW_OK);
+    assert_no_open_ids();
+    assert_same_grid(plain, contained);
+    snow_grid_free(contained);
+    /* The load def reaches the child: its refusal comes back word for word. */
+    snow_load_def small = snow_load_def_default();
+    small.max_voxels = 100;
+    ck_assert_int_ne(snow_grid_load(path, &small, &contained), SNOW_OK);
+    char plain_msg[1024];
+    snprintf(plain_msg, sizeof plain_msg, "%s", snow_last_error());
+    ck_assert_int_eq(snow_grid_load_contained(path, &small, NULL, &contained), SNOW_ERR_LIMIT);
+    ck_assert_str_eq(snow_last_error(), plain_msg);
+    ck_assert_ptr_null(contained);
+    /* A host that ignores SIGCHLD (children reaped by the kernel) still gets the child's verdict. */
+    void (*old)(int) = signal(SIGCHLD, SIG_IGN);
+    ck_assert_int_eq(snow_grid_load_contained(path, NULL, NULL, &contained), SNOW_OK);
+    assert_same_grid(plain, contained);
+    snow_grid_free(contained);
+    signal(SIGCHLD, old);
+    snow_grid_free(plain);
+    unlink(path);
+}
+END_TEST
+
+START_TEST(contained_load_rules)
+{
+    const char *path = SNOW_TEST_PATH("io_contained_rules.h5");
+    save_good(path);
+    snow_grid *g = NULL;
+    snow_contain_def c = snow_contain_def_default();
+    ck_assert(c.max_seconds == 0 && c.max_bytes == 0);
+    c.max_seconds = -1;
+    ck_assert_int_eq(snow_grid_load_contained(path, NULL, &c, &g), SNOW_ERR_ARGUMENT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "max_seconds"));
+    c = snow_contain_def_default();
+    c.max_bytes = -1;
+    ck_assert_int_eq(snow_grid_load_contained(path, NULL, &c, &g), SNOW_ERR_ARGUMENT);
+    snow_contain_def raw;
+    memset(&raw, 0, sizeof raw);
+    ck_assert_int_eq(snow_grid_load_contained(path, NULL, &raw, &g), SNOW_ERR_DEF);
+    ck_assert_int_eq(snow_grid_load_contained(path, NULL, NULL, NULL), SNOW_ERR_ARGUMENT);
+    ck_assert_int_eq(snow_grid_load_contained("", NULL, NULL, &g), SNOW_ERR_ARGUMENT);
+    ck_assert_int_eq(snow_grid_load_contained(SNOW_TEST_PATH("io_no_such.h5"), NULL, NULL, &g), SNOW_ERR_IO);
+    /* A child past its wall-clock limit is killed: a hang becomes SNOW_ERR_LIMIT. */
+    c = snow_contain_def_default();
+    c.max_seconds = 1e-6;
+    expect_contained_fail(path, &c, SNOW_ERR_LIMIT, SNOW_ERR_LIMIT, "took more than");
+    unlink(path);
+    /* A child out of its memory fails; under ASan its allocator aborts instead of returning NULL. */
+    g = test_grid_new(128, 128, 128, 0.02);
+    ck_assert_int_eq(snow_grid_add_temperature(g, -3.0f), SNOW_OK);
+    ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
+    snow_grid_free(g);
+    c = snow_contain_def_default();
+    c.max_bytes = 4 << 20;
+    expect_contained_fail(path, &c, SNOW_TEST_ASAN ? SNOW_ERR_FORMAT : SNOW_ERR_LIMIT, SNOW_ERR_LIMIT,
+                          SNOW_TEST_ASAN ? "past the load's 4 MiB limit" : "limited to 4 MiB");
+    c.max_bytes = 0;
+    g = NULL;
+    ck_assert_int_eq(snow_grid_load_contained(path, NULL, &c, &g), SNOW_OK);
+    snow_grid_free(g);
+    unlink(path);
+}
+END_TEST
+
+/* Every kept input that crashes HDF5 1.10.8 itself (fuzz/hdf5_1.10_crashes/)
+ * is a clean failure naming the file; the one that segfaults without a
+ * sanitizer is reported as HDF5's crash. */
+START_TEST(hdf5_crashes_are_contained)
+{
+    const char *root = getenv("SNOW_SOURCE_ROOT");
+    ck_assert_msg(root != NULL, "SNOW_SOURCE_ROOT is not set (tests/meson.build)");
+    char dir[4096], path[4096 + 260];
+    snprintf(dir, sizeof dir, "%s/fuzz/hdf5_1.10_crashes", root);
+    DIR *d = opendir(dir);
+    ck_assert_ptr_nonnull(d);
+    int files = 0;
+    for (struct dirent *e; (e = readdir(d)) != NULL;) {
+        if (e->d_name[0] == '.') continue;
+        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+        expect_contained_fail(path, NULL, SNOW_ERR_FORMAT, SNOW_ERR_LIMIT, "");
+        ++files;
+    }
+    closedir(d);
+    ck_assert_int_ge(files, 6);
+    unsigned maj, min, rel;
+    H5get_libversion(&maj, &min, &rel);
+    if (maj == 1 && min == 10) {
+        snprintf(path, sizeof path, "%s/H5HG_read_bad_heap_index.h5", dir);
+        /* Under ASan its handler reports the SIGSEGV and exits instead. */
+        char needle[128];
+        snprintf(needle, sizeof needle, "HDF5 %u.%u.%u crashed while reading it (%s", maj, min, rel,
+                 SNOW_TEST_ASAN ? "the contained load aborted" : "signal 11, SIGSEGV)");
+        expect_contained_fail(path, NULL, SNOW_ERR_FORMAT, SNOW_ERR_FORMAT, needle);
+    }
+}
+END_TEST
+
 Suite *make_suite(void)
 {
     Suite *s = suite_create("io");
@@ -1308,6 +1446,9 @@ Suite *make_suite(void)
     tcase_add_test(tc, bad_values_are_refused_at_load);
     tcase_add_test(tc, history_names_never_collide);
     tcase_add_test(tc, replacing_outputs);
+    tcase_add_test(tc, contained_load_is_the_load);
+    tcase_add_test(tc, contained_load_rules);
+    tcase_add_test(tc, hdf5_crashes_are_contained);
     suite_add_tcase(s, tc);
     return s;
 }
