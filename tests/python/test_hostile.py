@@ -421,3 +421,66 @@ def test_fixed_fuzz_findings_exit_3(snowtool, path):
     proc = snowtool("info", path)
     assert proc.returncode == 3, (proc.returncode, proc.stderr)
     assert str(path) in proc.stderr
+
+
+# ---- crashes inside HDF5 1.10.8 itself: contained (docs/security.md, "Contained loads") ----
+
+HDF5_CRASHES = sorted((Path(__file__).resolve().parents[2] / "fuzz" / "hdf5_1.10_crashes").iterdir())
+HEAP_INDEX_CRASH = HDF5_CRASHES[0].parent / "H5HG_read_bad_heap_index.h5"
+
+# Loads each file given with Scene.load in a fresh interpreter (a signal there is Python dying) with
+# OpenMP workers and a second Python thread alive, so the child is forked from a multithreaded process.
+LOAD_ALL = r"""
+import sys, threading, numpy as np, libsnow
+s = libsnow.Scene.builtin("lantern", size=24, snow_depth=2)
+libsnow.melt(s, "sun", steps=1)  # starts the OpenMP pool
+stop = threading.Event()
+def spin():
+    while not stop.is_set():
+        np.sort(np.random.default_rng(0).random(20000))
+t = threading.Thread(target=spin); t.start()
+contained = sys.argv[1] == "contained"
+for p in sys.argv[2:]:
+    try:
+        libsnow.Scene.load(p, contained=contained)
+        print("LOADED", p)
+    except libsnow.SnowError as e:
+        print(type(e).__name__, e)
+stop.set(); t.join()
+"""
+
+
+def load_in_python(*paths, contained=True):
+    return subprocess.run([sys.executable, "-c", LOAD_ALL, "contained" if contained else "plain", *map(str, paths)],
+                          capture_output=True, text=True, timeout=300, env={**os.environ, "OMP_NUM_THREADS": "2"})
+
+
+@pytest.mark.parametrize("path", HDF5_CRASHES, ids=[p.name for p in HDF5_CRASHES])
+def test_hdf5_crash_exits_3_from_snowtool(snowtool, path):
+    proc = snowtool("info", path)
+    assert proc.returncode == 3, (proc.returncode, proc.stderr)
+    assert f"snowtool info: {path}: " in proc.stderr
+
+
+def test_hdf5_crashes_raise_the_file_error_in_python(tmp_path):
+    good = tmp_path / "good.h5"
+    write_scene(good)
+    proc = load_in_python(good, *HDF5_CRASHES, good)
+    assert proc.returncode == 0, (proc.returncode, proc.stdout, proc.stderr)
+    lines = proc.stdout.splitlines()
+    assert lines[0] == f"LOADED {good}" and lines[-1] == f"LOADED {good}", proc.stdout
+    assert len(lines) == len(HDF5_CRASHES) + 2, proc.stdout
+    for path, line in zip(HDF5_CRASHES, lines[1:-1]):
+        assert line.startswith(("SnowFormatError", "SnowLimitError")) and f" {path}: " in line, line
+
+
+def test_the_heap_index_crash_is_real_and_contained():
+    # Without containment this input kills the process inside HDF5 1.10.8 (H5HG_read); with it, the
+    # same process gets the file error naming HDF5's crash.
+    plain = load_in_python(HEAP_INDEX_CRASH, contained=False)
+    if plain.returncode == 0:
+        pytest.skip(f"this HDF5 reads {HEAP_INDEX_CRASH.name} without crashing: {plain.stdout.strip()}")
+    assert plain.returncode == -11, (plain.returncode, plain.stderr)
+    proc = load_in_python(HEAP_INDEX_CRASH)
+    assert proc.returncode == 0, (proc.returncode, proc.stderr)
+    assert "crashed while reading it (signal 11, SIGSEGV)" in proc.stdout, proc.stdout
