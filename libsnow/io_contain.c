@@ -2,8 +2,10 @@
  * (Debian 12: 1.10.8) can crash inside its own decoders on a crafted file
  * before libsnow sees a value (fuzz/hdf5_1.10_crashes/). So the file is
  * first loaded by a fork()ed child under memory, CPU and wall-clock limits;
- * the child reports its status and message through a pipe and _exit()s.
- * Only when the child loaded the file does this process load it too.
+ * the child reports its status and message, or the loaded grid
+ * (io_contain_wire.c), through a pipe and _exit()s. This process never runs
+ * HDF5 on the file: a memory error HDF5 makes without crashing stays in
+ * the child too.
  *
  * The child must work in a copy of a possibly multithreaded process (Python,
  * OpenMP pools): it only calls snow_grid_load (stat, stdio, malloc, HDF5 —
@@ -22,13 +24,9 @@
 #include <sys/stat.h>
 #include <sys/types.h>
 
-#include "io_common.h"
+#include "io_contain.h"
 
-#if defined(_WIN32)
-#define SNOW_CONTAIN_FORK 0
-#else
-#define SNOW_CONTAIN_FORK 1
-#include <poll.h>
+#if SNOW_CONTAIN_FORK
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -106,19 +104,6 @@ static void set_limit(int resource, rlim_t value)
     (void)setrlimit(resource, &r);
 }
 
-static int write_all(int fd, const void *data, size_t size)
-{
-    const char *p = data;
-    while (size > 0) {
-        ssize_t w = write(fd, p, size);
-        if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) return -1;
-        p += w;
-        size -= (size_t)w;
-    }
-    return 0;
-}
-
 /* The child: limits, the load, the record, _exit. Never returns. */
 static void child_main(int fd, const char *path, const snow_load_def *def, long long as_limit,
                        double seconds)
@@ -129,43 +114,14 @@ static void child_main(int fd, const char *path, const snow_load_def *def, long 
     if (as_limit > 0) set_limit(RLIMIT_AS, (rlim_t)as_limit);
     snow_grid *g = NULL;
     snow_status rc = snow_grid_load(path, def, &g);
-    /* g is not freed: _exit returns every page at once. */
     const char *msg = rc == SNOW_OK ? "" : snow_last_error();
     size_t n = strlen(msg);
     if (n > MESSAGE_MAX) n = MESSAGE_MAX;
     record rec = {RECORD_MAGIC, (int32_t)rc, (uint32_t)n};
-    int bad = write_all(fd, &rec, sizeof rec) != 0 || write_all(fd, msg, n) != 0;
+    int bad = snow_wire_write(fd, &rec, sizeof rec) != 0 || snow_wire_write(fd, msg, n) != 0
+              || (rc == SNOW_OK && snow_wire_send_grid(fd, g) != 0);
+    /* g is not freed: _exit returns every page at once. */
     _exit(bad ? 1 : 0);
-}
-
-static double now_seconds(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-/* Reads the child's record until EOF or the deadline. Returns the bytes read
- * into buf, or -1 when the deadline passed first. */
-static long read_until(int fd, char *buf, size_t size, double deadline)
-{
-    size_t got = 0;
-    for (;;) {
-        double left = deadline - now_seconds();
-        if (left <= 0) return -1;
-        struct pollfd p = {fd, POLLIN, 0};
-        int ready = poll(&p, 1, left > 1e6 ? 1000000000 : (int)ceil(left * 1000.0));
-        if (ready < 0 && errno == EINTR) continue;
-        if (ready < 0) return (long)got; /* cannot wait: judge what came */
-        if (ready == 0) return -1;
-        char scratch[256];
-        char *into = got < size ? buf + got : scratch;
-        size_t room = got < size ? size - got : sizeof scratch;
-        ssize_t r = read(fd, into, room);
-        if (r < 0 && errno == EINTR) continue;
-        if (r <= 0) return (long)got; /* EOF: the child exited or died */
-        if (into == buf + got) got += (size_t)r;
-    }
 }
 
 /* Waits for the child; *status_out gets waitpid's status, 0 when the host
@@ -218,9 +174,10 @@ static snow_status child_died(int wstatus, double seconds, long long as_budget)
                      "without a result); the file is damaged or hostile (docs/security.md)", maj, min, rel);
 }
 
-/* Runs the child and turns its end into a status; SNOW_OK: it loaded. */
-static snow_status contained_check(const char *path, const snow_load_def *def, double seconds,
-                                   long long budget)
+/* Runs the child and turns what it sent, or how it ended, into a status;
+ * SNOW_OK: *out is the grid it loaded. */
+static snow_status contained_load(const char *path, const snow_load_def *def, double seconds,
+                                  long long budget, snow_grid **out)
 {
     long long mapped = mapped_bytes();
     long long as_limit = mapped < 0 ? 0 : mapped + budget;
@@ -239,30 +196,42 @@ static snow_status contained_check(const char *path, const snow_load_def *def, d
         close(fds[0]);
         return snow_fail(SNOW_ERR_NOMEM, "cannot start the contained load: fork: %s", strerror(fork_errno));
     }
-    char buf[sizeof(record) + MESSAGE_MAX + 1];
-    long got = read_until(fds[0], buf, sizeof buf - 1, now_seconds() + seconds);
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    snow_wire w = {fds[0], (double)t.tv_sec + 1e-9 * (double)t.tv_nsec + seconds, 0};
+    record rec;
+    char msg[MESSAGE_MAX + 1];
+    snow_status rc = SNOW_ERR_IO;
+    int record_ok = 0; /* a whole record came */
+    if (snow_wire_read(&w, &rec, sizeof rec) == 0 && rec.magic == RECORD_MAGIC && rec.length <= MESSAGE_MAX
+        && snow_wire_read(&w, msg, rec.length) == 0) {
+        record_ok = 1;
+        msg[rec.length] = '\0';
+        rc = rec.status == SNOW_OK ? snow_wire_receive_grid(&w, def, out) : (snow_status)rec.status;
+    }
+    /* receive's SNOW_ERR_IO: the pipe ended early; its other failures are this process's own
+     * (out of memory for the copy), and the child, still writing, is stopped. */
+    int grid_ok = record_ok && rec.status == SNOW_OK;
+    int own_failure = grid_ok && rc != SNOW_OK && rc != SNOW_ERR_IO;
     close(fds[0]);
-    int timed_out = got < 0;
-    if (timed_out) kill(pid, SIGKILL);
+    if (w.timed_out || own_failure) kill(pid, SIGKILL);
     int wstatus;
     reap(pid, &wstatus);
-    if (timed_out)
+    if (own_failure) return rc;
+    int clean_exit = wstatus == 0 || (WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0);
+    if (rc == SNOW_OK && clean_exit) return SNOW_OK;
+    if (rc == SNOW_OK) { /* a child that sent a grid, then died (a report at exit): a crash all the same */
+        snow_grid_free(*out);
+        *out = NULL;
+    }
+    if (w.timed_out)
         return snow_fail(SNOW_ERR_LIMIT, "reading it took more than %.3g s (snow_contain_def.max_seconds); "
                          "the file is damaged or hostile, or larger than the limit allows", seconds);
-    record rec;
-    if (got >= (long)sizeof rec) memcpy(&rec, buf, sizeof rec);
-    int complete = got >= (long)sizeof rec && rec.magic == RECORD_MAGIC && rec.length <= MESSAGE_MAX &&
-                   (size_t)got == sizeof rec + rec.length;
-    /* A complete record from a child that then died (a report at exit) still counts as a crash. */
-    if (!complete || (wstatus != 0 && !(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0)))
-        return child_died(wstatus, seconds, budget);
-    if (rec.status == SNOW_OK) return SNOW_OK;
-    buf[sizeof rec + rec.length] = '\0';
-    const char *msg = buf + sizeof rec;
-    if (rec.status == SNOW_ERR_NOMEM && as_limit > 0)
+    if (!record_ok || grid_ok || !clean_exit) return child_died(wstatus, seconds, budget);
+    if (rc == SNOW_ERR_NOMEM && as_limit > 0)
         return snow_fail(SNOW_ERR_LIMIT, "%s (in the contained load, limited to %lld MiB: "
                          "snow_contain_def.max_bytes)", msg, budget / 1048576);
-    return snow_fail((snow_status)rec.status, "%s", msg);
+    return snow_fail(rc, "%s", msg);
 }
 
 #endif
@@ -295,13 +264,12 @@ snow_status snow_grid_load_contained(const char *path, const snow_load_def *def,
     if (stat(path, &st) == 0 && S_ISREG(st.st_mode)) {
         double seconds = c.max_seconds > 0 ? c.max_seconds : auto_seconds((long long)st.st_size);
         long long budget = c.max_bytes > 0 ? (long long)c.max_bytes : auto_bytes((long long)st.st_size, &d);
-        snow_status rc = contained_check(path, &d, seconds, budget);
-        if (rc != SNOW_OK) {
-            /* The child's own messages already start with the path. */
-            if (strncmp(snow_last_error(), path, strlen(path)) != 0) snow_error_prefix("%s", path);
-            return rc;
-        }
+        snow_status rc = contained_load(path, &d, seconds, budget, out);
+        /* The child's own messages already start with the path. */
+        if (rc != SNOW_OK && strncmp(snow_last_error(), path, strlen(path)) != 0) snow_error_prefix("%s", path);
+        return rc;
     }
 #endif
+    /* Not a regular file (snow_grid_load says what it is instead), or no fork here. */
     return snow_grid_load(path, &d, out);
 }

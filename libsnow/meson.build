@@ -8,7 +8,7 @@ libsnow_sources = files(
   'surface.c', 'mesh_tess.c', 'mesh_core.c', 'mesh_load.c', 'mesh_voxel.c', 'mesh_scene.c',
   'io_common.c',
   'io_heap.c',
-  'io_contain.c',
+  'io_contain.c', 'io_contain_wire.c',
   'io_atomic.c',
   'io_read.c',
   'io_write.c',

@@ -338,6 +338,12 @@ START_TEST(round_trip_is_exact)
     assert_no_open_ids();
     snow_grid *back = load_ok(path);
     assert_same_grid(g, back);
+    /* A contained load copies the child's grid through a pipe: every array kind and history
+     * value kind (io_contain_wire.c) must arrive bit for bit. */
+    snow_grid *copied = NULL;
+    ck_assert_int_eq(snow_grid_load_contained(path, NULL, NULL, &copied), SNOW_OK);
+    assert_same_grid(g, copied);
+    snow_grid_free(copied);
 
     /* Saving what was loaded gives the same scene again. */
     ck_assert_int_eq(snow_grid_save(back, path), SNOW_OK);
