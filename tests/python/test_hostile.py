@@ -484,3 +484,35 @@ def test_the_heap_index_crash_is_real_and_contained():
     proc = load_in_python(HEAP_INDEX_CRASH)
     assert proc.returncode == 0, (proc.returncode, proc.stderr)
     assert "crashed while reading it (signal 11, SIGSEGV)" in proc.stdout, proc.stdout
+
+
+CONCURRENT = r"""
+import sys, threading, libsnow
+good, bad = sys.argv[1], sys.argv[2]
+want = libsnow.Scene.load(good, contained=False)
+results = []
+def worker(path, n):
+    for _ in range(n):
+        try:
+            results.append((path, libsnow.Scene.load(path) == want))
+        except libsnow.SnowFormatError as e:
+            results.append((path, str(e)))
+threads = [threading.Thread(target=worker, args=(p, 6)) for p in (good, good, bad)]
+for t in threads: t.start()
+for t in threads: t.join()
+print(sum(r is True for p, r in results if p == good), sum("crashed while reading it" in str(r) for p, r in results if p == bad))
+"""
+
+
+def test_contained_loads_from_several_threads_at_once(tmp_path):
+    # The parent never enters HDF5 during a contained load, so loads forked from several threads at
+    # once neither deadlock nor mix their results.
+    good = tmp_path / "good.h5"
+    write_scene(good)
+    proc = subprocess.run([sys.executable, "-c", CONCURRENT, str(good), str(HEAP_INDEX_CRASH)], capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, (proc.returncode, proc.stderr)
+    loaded, crashed = map(int, proc.stdout.split())
+    assert loaded == 12
+    if load_in_python(HEAP_INDEX_CRASH, contained=False).returncode == -11:
+        assert crashed == 6
