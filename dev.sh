@@ -124,20 +124,20 @@ run_tests() {
   "$venv/bin/python" -m pytest -q tests/python
 }
 
-# The fuzz target on every seed and fixed reproducer in fuzz/corpus, each run
-# once under ASan/UBSan (fuzz/README.md). No mutations here: against Debian's
-# HDF5 1.10.8 a mutation run finds crashes inside HDF5 itself sooner or later
-# (fuzz/hdf5_1.10_crashes/), which would make the suite fail by chance; the
-# mutation runs are made outside the suite (fuzz/README.md).
+# The fuzz target on every seed and fixed reproducer in fuzz/corpus and every
+# input that crashes HDF5 1.10.8 itself (fuzz/hdf5_1.10_crashes/: contained,
+# their ASan reports come from the child), each run once under ASan/UBSan
+# (fuzz/README.md). No mutations here: the mutation runs take an hour and are
+# made outside the suite (fuzz/README.md).
 fuzz_smoke() {
-  log "fuzz corpus replay: snow_grid_load under libFuzzer + ASan/UBSan"
+  log "fuzz corpus replay: the contained load under libFuzzer + ASan/UBSan"
   fuzz/build.sh >/dev/null
   local work
   work=$(mktemp -d)
   SNOW_FUZZ_DIR=$work ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 \
-    fuzz/build/fuzz_load -timeout=20 -rss_limit_mb=1500 -malloc_limit_mb=1500 fuzz/corpus/* 2>"$work/log" \
+    fuzz/build/fuzz_load -timeout=20 -rss_limit_mb=1500 -malloc_limit_mb=1500 fuzz/corpus/* fuzz/hdf5_1.10_crashes/* 2>"$work/log" \
     || { tail -40 "$work/log" >&2; echo "fuzz corpus replay failed (log in $work/log)" >&2; return 1; }
-  echo "fuzz corpus replay: $(ls fuzz/corpus | wc -l) inputs, no crash" >&2
+  echo "fuzz corpus replay: $(ls fuzz/corpus/* fuzz/hdf5_1.10_crashes/* | wc -l) inputs, no crash" >&2
   rm -rf "$work"
 }
 
