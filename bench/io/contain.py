@@ -2,9 +2,11 @@
 child process, on 128^3 and 256^3 lantern scenes with temperature and deposit steps.
 
 Each size: a warm-up load, then `--pairs` alternating (plain, contained) pairs in this one process;
-the ratio compares medians measured in the same run. Writes bench/results/io_contain.csv.
+the ratio compares medians measured in the same run. `--ballast-gib G` also repeats each size
+while this process holds G GiB of touched memory (fork copies the page tables of all of it).
+Writes bench/results/io_contain.csv.
 
-    nice -n 10 .venv/bin/python bench/io/contain.py [--pairs 5] [--sizes 128,256]
+    nice -n 10 .venv/bin/python bench/io/contain.py [--pairs 5] [--sizes 128,256] [--ballast-gib 2]
 """
 import argparse
 import csv
@@ -46,22 +48,27 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--pairs", type=int, default=5)
     ap.add_argument("--sizes", default="128,256")
+    ap.add_argument("--ballast-gib", type=float, default=0.0)
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "io_contain.csv"))
     args = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as folder:
-        for n in map(int, args.sizes.split(",")):
-            path = scene_file(folder, n)
-            timed(path, False)  # page cache and HDF5 warm
-            plain, contained = [], []
-            for _ in range(args.pairs):
-                plain.append(timed(path, False))
-                contained.append(timed(path, True))
-            p, c = statistics.median(plain), statistics.median(contained)
-            rows.append({"size": n, "file_mib": round(os.path.getsize(path) / 2**20, 2), "pairs": args.pairs,
-                         "plain_s": round(p, 4), "contained_s": round(c, 4), "ratio": round(c / p, 3),
-                         "extra_s": round(c - p, 4)})
-            print(rows[-1], flush=True)
+        paths = {n: scene_file(folder, n) for n in map(int, args.sizes.split(","))}
+        ballasts = [0.0] + ([args.ballast_gib] if args.ballast_gib > 0 else [])
+        for gib in ballasts:
+            ballast = np.ones(int(gib * 2**30) // 8) if gib > 0 else None  # touched: really resident
+            for n, path in paths.items():
+                timed(path, False)  # page cache and HDF5 warm
+                plain, contained = [], []
+                for _ in range(args.pairs):
+                    plain.append(timed(path, False))
+                    contained.append(timed(path, True))
+                p, c = statistics.median(plain), statistics.median(contained)
+                rows.append({"size": n, "file_mib": round(os.path.getsize(path) / 2**20, 2), "ballast_gib": gib,
+                             "pairs": args.pairs, "plain_s": round(p, 4), "contained_s": round(c, 4),
+                             "ratio": round(c / p, 3), "extra_s": round(c - p, 4)})
+                print(rows[-1], flush=True)
+            del ballast
     with open(args.out, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()

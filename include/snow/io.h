@@ -43,7 +43,9 @@ SNOW_API snow_load_def snow_load_def_default(void);
  * SNOW_ERR_IO: cannot open; SNOW_ERR_FORMAT: bad content; SNOW_ERR_LIMIT:
  * dimensions overflow or exceed max_voxels, extra arrays exceed
  * max_array_bytes, or a dataset declares far more than it stores. What a
- * file can and cannot make the loader do: docs/security.md. */
+ * file can and cannot make the loader do: docs/security.md. For a file you
+ * do not trust, snow_grid_load_contained (below): HDF5 1.10 can crash on
+ * one in this process. */
 SNOW_API snow_status snow_grid_load(const char *path, const snow_load_def *def,
                                     snow_grid **out);
 
