@@ -46,6 +46,8 @@ int snow_contain_available(void)
     return SNOW_CONTAIN_FORK;
 }
 
+#if SNOW_CONTAIN_FORK
+
 /* The automatic limits (docs/security.md). Time: generous for an honest
  * load (this machine decompresses >= 50 MiB/s), so only a hang reaches it. */
 enum { SECONDS_BASE = 60 };
@@ -69,8 +71,6 @@ static int64_t auto_bytes(long long file_size, const snow_load_def *d)
     double need = 3.0 * (by_def < by_file ? by_def : by_file) + 256.0 * MIB;
     return need > limit ? (int64_t)limit : (int64_t)need;
 }
-
-#if SNOW_CONTAIN_FORK
 
 /* What the child sends: a fixed header, then `length` message bytes. */
 enum { RECORD_MAGIC = 0x534e4f43 /* "SNOC" */, MESSAGE_MAX = 1024 };
