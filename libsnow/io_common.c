@@ -259,6 +259,21 @@ snow_status snow_h5_group_create(hid_t loc, const char *name, const char *what, 
 
 enum { ATTR_BYTES_MAX = 1 << 20 };
 
+/* The bytes of stored data HDF5 copies per value when it reads an attribute:
+ * the file type's size, or for a variable-length value its heap descriptor
+ * (4-byte length, collection address, 4-byte index); 0 if unknown. */
+static size_t stored_value_size(hid_t attr, hid_t type)
+{
+    if (H5Tis_variable_str(type) <= 0 && H5Tget_class(type) != H5T_VLEN) return H5Tget_size(type);
+    hid_t file = H5Iget_file_id(attr);
+    hid_t fcpl = file >= 0 ? H5Fget_create_plist(file) : -1;
+    size_t sizeof_addr = 0, sizeof_size = 0;
+    if (fcpl < 0 || H5Pget_sizes(fcpl, &sizeof_addr, &sizeof_size) < 0) sizeof_addr = 0;
+    snow_h5_close(fcpl);
+    snow_h5_close(file);
+    return sizeof_addr ? 8 + sizeof_addr : 0;
+}
+
 /* The type and number of values of an attribute, for the readers below. */
 static snow_status attr_shape(hid_t attr, const char *what, hid_t *type, int64_t *count)
 {
@@ -279,6 +294,19 @@ static snow_status attr_shape(hid_t attr, const char *what, hid_t *type, int64_t
     if (*count < 0 || bytes == 0 || (uint64_t)*count > ATTR_BYTES_MAX / bytes) {
         snow_status rc = snow_fail(SNOW_ERR_FORMAT, "%s: %lld values of %zu bytes is more than the %d bytes "
                                    "an attribute may hold", what, (long long)*count, bytes, ATTR_BYTES_MAX);
+        H5Tclose(*type);
+        *type = -1;
+        return rc;
+    }
+    /* H5Aread copies count x that many bytes out of the stored data without
+     * comparing it with what the object header held (HDF5 1.10.8 and 1.14.6:
+     * a heap overflow in H5A__read, fuzz/corpus/fixed_attr_short_storage_H5A__read_overflow.h5). */
+    const size_t per_value = stored_value_size(attr, *type);
+    const hsize_t stored = H5Aget_storage_size(attr);
+    if (per_value == 0 || stored < (hsize_t)*count * per_value) {
+        snow_status rc = snow_fail(SNOW_ERR_FORMAT, "%s: stores %llu bytes for %lld values of %zu bytes; "
+                                   "the attribute is damaged", what, (unsigned long long)stored,
+                                   (long long)*count, per_value);
         H5Tclose(*type);
         *type = -1;
         return rc;

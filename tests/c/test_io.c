@@ -1407,7 +1407,12 @@ START_TEST(hdf5_crashes_are_contained)
         ++files;
     }
     closedir(d);
-    ck_assert_int_ge(files, 6);
+    ck_assert_int_ge(files, 5);
+    /* One class is refused before HDF5 reads it, contained or not: an attribute storing fewer
+     * bytes than its values need (H5A__read would copy past them in 1.10.8 and 1.14.6). */
+    snprintf(path, sizeof path, "%s/fuzz/corpus/fixed_attr_short_storage_H5A__read_overflow.h5", root);
+    expect_load_fail(path, NULL, SNOW_ERR_FORMAT, "root attribute 'format': stores 4 bytes for 1 values of 16 bytes",
+                     NULL);
     unsigned maj, min, rel;
     H5get_libversion(&maj, &min, &rel);
     if (maj == 1 && min == 10) {
