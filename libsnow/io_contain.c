@@ -29,7 +29,6 @@
 #if SNOW_CONTAIN_FORK
 #include <sys/resource.h>
 #include <sys/wait.h>
-#include <time.h>
 #include <unistd.h>
 #endif
 
@@ -196,9 +195,7 @@ static snow_status contained_load(const char *path, const snow_load_def *def, do
         close(fds[0]);
         return snow_fail(SNOW_ERR_NOMEM, "cannot start the contained load: fork: %s", strerror(fork_errno));
     }
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    snow_wire w = {fds[0], (double)t.tv_sec + 1e-9 * (double)t.tv_nsec + seconds, 0};
+    snow_wire w = {fds[0], snow_wire_now() + seconds, 0};
     record rec;
     char msg[MESSAGE_MAX + 1];
     snow_status rc = SNOW_ERR_IO;

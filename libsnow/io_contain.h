@@ -25,6 +25,8 @@ int snow_wire_write(int fd, const void *data, size_t size);
 /* The grid the child loaded, all of it, then an end mark; -1 on a write error. */
 int snow_wire_send_grid(int fd, const snow_grid *g);
 
+/* CLOCK_MONOTONIC, seconds: for deadlines. */
+double snow_wire_now(void);
 /* Exactly `size` bytes or -1 (EOF or the deadline). */
 int snow_wire_read(snow_wire *w, void *data, size_t size);
 /* A new grid from snow_wire_send_grid's bytes, each count bounded by `def`

@@ -121,7 +121,7 @@ int snow_wire_send_grid(int fd, const snow_grid *g)
 
 /* ---- the parent's end ---- */
 
-static double now_seconds(void)
+double snow_wire_now(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
@@ -132,7 +132,7 @@ int snow_wire_read(snow_wire *w, void *data, size_t size)
 {
     char *p = data;
     while (size > 0) {
-        double left = w->deadline - now_seconds();
+        double left = w->deadline - snow_wire_now();
         if (left <= 0) {
             w->timed_out = 1;
             return -1;
