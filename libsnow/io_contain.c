@@ -201,7 +201,7 @@ static snow_status contained_load(const char *path, const snow_load_def *def, do
     snow_status rc = SNOW_ERR_IO;
     int record_ok = 0; /* a whole record came */
     if (snow_wire_read(&w, &rec, sizeof rec) == 0 && rec.magic == RECORD_MAGIC && rec.length <= MESSAGE_MAX
-        && snow_wire_read(&w, msg, rec.length) == 0) {
+        && rec.status >= SNOW_OK && rec.status <= SNOW_ERR_INTERNAL && snow_wire_read(&w, msg, rec.length) == 0) {
         record_ok = 1;
         msg[rec.length] = '\0';
         rc = rec.status == SNOW_OK ? snow_wire_receive_grid(&w, def, out) : (snow_status)rec.status;
