@@ -189,7 +189,7 @@ class Scene:
     def load(cls, path: PathLike, contained: bool = True) -> "Scene":
         """Reads a libsnow scene file (docs/format.md). `contained`: a child process reads it first, so
         a file that crashes HDF5 raises SnowFormatError instead of killing Python (docs/security.md,
-        "Contained loads"); False loads in this process only (about half the time, trusted files)."""
+        "Contained loads"); False loads in this process only: for trusted files, 1.2-1.7x faster."""
         out = ffi.new("snow_grid **")
         if contained:
             check(lib.snow_grid_load_contained(_fspath(path), ffi.NULL, ffi.NULL, out))
