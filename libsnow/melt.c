@@ -266,7 +266,9 @@ void snow_melt_free(snow_melt *m)
     free(m->slot_of);
     free(m->slots);
     free(m->ray_hit);
-    free(m->ray_weight);
+    free(m->ray_dist);
+    free(m->dirs);
+    melt_bounds_free(&m->bounds);
     free(m->free_slots);
     free(m->brick_changed);
     free(m->changed);

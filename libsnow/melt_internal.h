@@ -41,6 +41,12 @@ typedef struct melt_surface {
 typedef struct melt_bounds {
     int za;
     double lo[3], hi[3];
+    /* Per tile of 2^MELT_TILE_SHIFT x 2^MELT_TILE_SHIFT columns, one above its highest solid voxel
+     * (a rising ray at or above it crosses the tile without a hit), kept
+     * exact every step from the column tops col_top; NULL: no tiles. */
+    int32_t *tile_top, *col_top;
+    int tnx, tny;
+    uint8_t *occ; /* bit i & 7 of byte i >> 3: voxel i is not air (kept every step); NULL: read the bytes */
 } melt_bounds;
 
 /* Cached hemisphere samples of one surface voxel. */
@@ -48,10 +54,10 @@ typedef struct melt_slot {
     int64_t idx;       /* voxel it belongs to, -1 if free */
     double normal[3];  /* smoothed outward normal of the voxel (melt_normal) */
     uint8_t normal_ok; /* normal holds for the current geometry unless its window changed */
-    uint8_t rays_ok;   /* the cached rays were cast around `ray_normal` */
-    double ray_normal[3]; /* `normal` snapped to the direction lattice (melt_snap_normal): the hemisphere's axis */
+    uint8_t rays_ok;   /* the cached rays hold for the current geometry, from face `face` */
+    uint8_t face;      /* the open face (0..5: -x,+x,-y,+y,-z,+z) the cached rays start from */
     double sky;        /* mean over samples of cos(theta) for rays reaching the dome */
-    double obj_sum;    /* sum over object rays hitting OBJECT/GROUND of weight * U */
+    double obj_sum;    /* sum over object rays hitting OBJECT/GROUND of weight * U (not yet divided) */
     float obj_min;     /* coldest U among those hits (INFINITY: none); all count while T < obj_min */
 } melt_slot;
 
@@ -92,12 +98,13 @@ struct snow_melt {
     int64_t surf_count, surf_cap;
     int32_t *slot_of;         /* [count]: cache slot of a voxel, -1 none */
     melt_slot *slots;
-    int32_t *ray_hit;         /* [slot * samples + j]: hit voxel or MELT_RAY_* */
-    float *ray_weight;        /* [slot * samples + j]: cos(theta) (sky) or c/(c+l^2) cos(theta) (object) */
+    int32_t *ray_hit;         /* [slot * samples + j]: hit voxel, MELT_RAY_* or not traced (melt_rays.c) */
+    float *ray_dist;          /* [slot * samples + j]: ray length to the hit voxel's entry, voxels */
+    double *dirs;             /* [samples][3]: the cached rays' directions before each voxel's turn (melt_rays.c) */
     int32_t slot_count, slot_cap;
     int32_t *free_slots;
     int32_t free_count;
-    int samples;              /* rays per slot */
+    int samples;              /* rays per slot: fresh, max(sky_rays, object_rays); cached, 2 * def.samples over the sphere */
     uint32_t *brick_changed;  /* [bricks]: melt_step of the step that last changed a voxel in the brick */
     int bx, by, bz;           /* bricks of MELT_BRICK^3 voxels per axis */
 
@@ -128,16 +135,9 @@ struct snow_melt {
  * +-MELT_NORMAL_RADIUS), pointing into the air; straight up where it
  * vanishes. Depends only on the voxels of that cube (sides and bottom
  * mirrored, air above the top). */
-enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3, MELT_SNAP = 8 };
+enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3, MELT_TILE_SHIFT = 3 };
 #define MELT_NORMAL_SIGMA 2.0
 void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z, double n[3]);
-/* The axis of the hemisphere rays: n snapped to the nearest direction of a
- * cube-map lattice (dominant axis a, the other two components over |n_a| on
- * a grid of 1 / MELT_SNAP), at most 5.0 degrees off (the smoothed normal
- * itself is good to 4.2). The cached rays of a
- * voxel depend only on it, so the small turns of the smoothed normal when
- * snow melts in its window do not cast them again (docs/melt.md). */
-void melt_snap_normal(const double n[3], double s[3]);
 /* Exposure B (1..5) of a surface voxel with air 6-neighbours `mask` (bit k:
  * -x,+x,-y,+y,-z,+z) and smoothed normal `n`: where no axis has air on both
  * sides (what every plane looks like), the thesis's face count averaged over
@@ -159,6 +159,7 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3]);
 int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
                    const double dir[3], double *dist);
 void melt_bounds_init(snow_melt *m);
+void melt_bounds_free(melt_bounds *b);
 void melt_free_slot(snow_melt *m, int64_t idx);
 
 /* melt_def.c: the sun's inputs from the melt def's fields. */

@@ -80,21 +80,6 @@ void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z
     n[2] = -mz / len;
 }
 
-void melt_snap_normal(const double n[3], double s[3])
-{
-    int a = 0;
-    for (int k = 1; k < 3; ++k)
-        if (fabs(n[k]) > fabs(n[a])) a = k;
-    double inf = fabs(n[a]), len = 0.0;
-    for (int k = 0; k < 3; ++k) {
-        /* Rounding to grid points keeps an axis normal (flat snow) exact. */
-        s[k] = k == a ? (n[a] > 0 ? 1.0 : -1.0) : floor(n[k] / inf * MELT_SNAP + 0.5) / MELT_SNAP;
-        len += s[k] * s[k];
-    }
-    len = sqrt(len);
-    for (int k = 0; k < 3; ++k) s[k] /= len;
-}
-
 double melt_exposure(uint8_t mask, const double n[3])
 {
     int both = 0, one = 0;

@@ -2,16 +2,22 @@
  * ray, and hemisphere rays around its normal toward the sky dome and the
  * objects. Every ray is an exact Amanatides-Woo voxel traversal.
  *
- * The hemisphere rays of a voxel are a fixed, stratified set keyed by
- * (seed, voxel index, ray index): their result depends only on the geometry,
- * so it is cached per surface voxel and a ray is traced again only when its
- * blocker changed, when new snow appeared in its path's reach, or when the
- * voxel's smoothed normal (melt_normal.c: a function of its 9^3 window)
- * changed its snapped direction (melt_snap_normal), the axis and origin of
- * the hemisphere; the sun ray uses the smoothed normal itself. Everything
- * stays a function of the current geometry, so a resumed run (empty cache)
- * gives the same bits. With fresh_rays the
- * thesis's n + m unstratified random rays are drawn anew every step. */
+ * The sky and object rays of a voxel are a fixed set of 2 * samples
+ * directions over the whole sphere (z at the midpoints of 2 * samples
+ * strata, azimuths on a golden-angle spiral), fixed in the world and turned
+ * about z by an angle keyed by (seed, voxel index), from the centre of the
+ * open face its normal faces most. Those with a
+ * positive cosine to the voxel's smoothed normal n (melt_normal.c) count,
+ * weighted by that cosine: 2 / (2 samples) * sum over the sphere of
+ * max(0, n.d) f(d) is the uniform-hemisphere mean of cos * f with samples
+ * rays on average. A ray's outcome depends only on the geometry, not on n,
+ * so it is cached per surface voxel: a turn of the normal re-weights the
+ * cached hits and traces only the directions it brings into the hemisphere;
+ * a ray is traced again only when its blocker changed, when new snow
+ * appeared in its path's reach, or when its origin moved to another face. Everything stays a function of the current geometry, so a
+ * resumed run (empty cache) gives the same bits. With fresh_rays the
+ * thesis's n + m unstratified random rays around n are drawn anew every
+ * step. The sun ray starts from the smoothed normal's origin. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,6 +29,10 @@ static const uint64_t RAY_TAG = (uint64_t)0x4d454c54u << 32; /* "MELT" in the st
 /* The ray starts on the voxel's boundary along the normal, just inside. */
 static const double ORIGIN_OFFSET = 0.499;
 enum { FRESH_SHIFT = 20 }; /* counter = generation << 20 | ray (samples <= 4096) */
+/* The per-voxel key of the world-fixed set, beside the rays' counters. */
+static const uint64_t SET_COUNTER = (uint64_t)1 << 40;
+/* A cached ray not traced (its direction was never in the hemisphere). */
+enum { RAY_NONE = -3 };
 
 /* Neighbour k (-x,+x,-y,+y,-z,+z) of voxel (x,y,z) for neighbourhoods:
  * mirror at the sides and the bottom (the voxel itself), air above the top. */
@@ -38,6 +48,7 @@ static uint8_t neighbour(const snow_melt *m, const uint8_t *mat, int64_t idx, in
     }
 }
 
+/* The ray origin of voxel idx: on its boundary along n, just inside. */
 static void ray_origin(int64_t idx, const snow_melt *m, const double n[3], double o[3])
 {
     int x = (int)(idx % m->nx), y = (int)(idx / m->nx % m->ny), z = (int)(idx / m->plane);
@@ -49,14 +60,70 @@ static void ray_origin(int64_t idx, const snow_melt *m, const double n[3], doubl
     o[2] = z + 0.5 + ORIGIN_OFFSET * n[2] / inf;
 }
 
-/* Hemisphere ray j around n: uniform in solid angle (cos(theta) uniform),
- * stratified in cos(theta) unless fresh. Frame: Duff et al., JCGT 6(1) 2017. */
-static double ray_direction(const snow_melt *m, int64_t idx, int j, int count, const double n[3], double dir[3])
+/* The face the cached rays start from: of the voxel's open faces (air mask
+ * bit k: -x,+x,-y,+y,-z,+z), the one its normal n faces most. It changes
+ * only when the normal crosses between faces or a better face opens, not
+ * with every small turn of n, nor when a side opens on flat snow. */
+static int origin_face(uint8_t mask, const double n[3])
+{
+    int best = -1;
+    double most = -INFINITY;
+    for (int k = 0; k < 6; ++k) {
+        if (!(mask >> k & 1)) continue;
+        double c = k & 1 ? n[k >> 1] : -n[k >> 1];
+        if (c > most) { most = c; best = k; }
+    }
+    return best;
+}
+
+/* The origin of the cached rays: just inside the centre of face k. */
+static void face_origin(int64_t idx, const snow_melt *m, int k, double o[3])
+{
+    o[0] = (double)(idx % m->nx) + 0.5;
+    o[1] = (double)(idx / m->nx % m->ny) + 0.5;
+    o[2] = (double)(idx / m->plane) + 0.5;
+    o[k >> 1] += k & 1 ? ORIGIN_OFFSET : -ORIGIN_OFFSET;
+}
+
+/* The directions of one voxel's rays and their cosines to its normal n. */
+typedef struct ray_frame {
+    const snow_melt *m;
+    int64_t idx;
+    const double *n;
+    double c, s;   /* cached set: cos and sin of the voxel's turn about z */
+    double nt[3];  /* n turned back by it: n . (turned d_j) = nt . d_j */
+} ray_frame;
+
+static void frame_init(ray_frame *f, const snow_melt *m, int64_t idx, const double n[3])
+{
+    f->m = m;
+    f->idx = idx;
+    f->n = n;
+    if (m->def.fresh_rays) return;
+    double u[2];
+    snow_rng_uniform2(m->def.seed, RAY_TAG ^ (uint64_t)idx, SET_COUNTER, u);
+    f->c = cos(2.0 * PI * u[0]);
+    f->s = sin(2.0 * PI * u[0]);
+    f->nt[0] = f->c * n[0] + f->s * n[1];
+    f->nt[1] = f->c * n[1] - f->s * n[0];
+    f->nt[2] = n[2];
+}
+
+/* The cosine of cached direction j to the frame's normal. */
+static inline double frame_cos(const ray_frame *f, int j)
+{
+    const double *d = f->m->dirs + 3 * j;
+    return f->nt[0] * d[0] + f->nt[1] * d[1] + f->nt[2] * d[2];
+}
+
+/* Hemisphere ray j around n for fresh_rays: uniform in solid angle
+ * (cos(theta) uniform). Frame: Duff et al., JCGT 6(1) 2017. */
+static double fresh_direction(const snow_melt *m, int64_t idx, int j, const double n[3], double dir[3])
 {
     double u[2];
-    uint64_t gen = m->def.fresh_rays ? (uint64_t)m->melt_step + 1 : 0;
+    uint64_t gen = (uint64_t)m->melt_step + 1;
     snow_rng_uniform2(m->def.seed, RAY_TAG ^ (uint64_t)idx, gen << FRESH_SHIFT | (uint64_t)j, u);
-    double ct = m->def.fresh_rays ? u[0] : (j + u[0]) / count;
+    double ct = u[0];
     double st = sqrt(1.0 - ct * ct), phi = 2.0 * PI * u[1];
     double sign = n[2] >= 0 ? 1.0 : -1.0;
     double a = -1.0 / (sign + n[2]), b = n[0] * n[1] * a;
@@ -64,6 +131,18 @@ static double ray_direction(const snow_melt *m, int64_t idx, int j, int count, c
     const double t2[3] = {b, sign + n[1] * n[1] * a, -n[1]};
     for (int k = 0; k < 3; ++k) dir[k] = st * cos(phi) * t1[k] + st * sin(phi) * t2[k] + ct * n[k];
     return ct;
+}
+
+/* Direction j of the frame's voxel and its cosine to n. */
+static double frame_direction(const ray_frame *f, int j, double dir[3])
+{
+    const snow_melt *m = f->m;
+    if (m->def.fresh_rays) return fresh_direction(m, f->idx, j, f->n, dir);
+    const double *d = m->dirs + 3 * j;
+    dir[0] = d[0] * f->c - d[1] * f->s;
+    dir[1] = d[1] * f->c + d[0] * f->s;
+    dir[2] = d[2];
+    return frame_cos(f, j);
 }
 
 /* The parameter t at which the ray o + t dir leaves the box [lo, hi);
@@ -84,29 +163,62 @@ static double box_exit(const double o[3], const double dir[3], const double lo[3
     return t0 <= t1 ? t1 : -1.0;
 }
 
+/* One above the highest solid voxel of column c (0: none). */
+static int32_t column_top(const snow_melt *m, int64_t c)
+{
+    const uint8_t *mat = m->grid->material;
+    for (int z = m->nz - 1; z >= 0; --z)
+        if (mat[z * m->plane + c] != SNOW_AIR) return z + 1;
+    return 0;
+}
+
+/* The highest column top of tile (tx, ty). */
+static void tile_update(snow_melt *m, int tx, int ty)
+{
+    melt_bounds *b = &m->bounds;
+    int x0 = tx << MELT_TILE_SHIFT, y0 = ty << MELT_TILE_SHIFT;
+    int x1 = x0 + (1 << MELT_TILE_SHIFT), y1 = y0 + (1 << MELT_TILE_SHIFT);
+    if (x1 > m->nx) x1 = m->nx;
+    if (y1 > m->ny) y1 = m->ny;
+    int32_t t = 0;
+    for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x)
+            if (b->col_top[(int64_t)y * m->nx + x] > t) t = b->col_top[(int64_t)y * m->nx + x];
+    b->tile_top[ty * b->tnx + tx] = t;
+}
+
 void melt_bounds_init(snow_melt *m)
 {
     /* za: the median column top, so that the box holds only what rises
      * above the general level (a lantern or a post above its snow field). */
-    const uint8_t *mat = m->grid->material;
     int64_t *hist = calloc((size_t)m->nz + 1, sizeof *hist);
-    int *top = malloc((size_t)m->plane * sizeof *top);
     melt_bounds *b = &m->bounds;
-    if (hist == NULL || top == NULL) {
-        /* No skipping: za above the grid. */
+    b->tnx = ((m->nx - 1) >> MELT_TILE_SHIFT) + 1;
+    b->tny = ((m->ny - 1) >> MELT_TILE_SHIFT) + 1;
+    int32_t *top = malloc((size_t)m->plane * sizeof *top);
+    b->tile_top = malloc((size_t)b->tnx * b->tny * sizeof *b->tile_top);
+    if (hist == NULL || top == NULL || b->tile_top == NULL) {
+        /* No skipping: za above the grid, no tiles. */
         b->za = m->nz;
         for (int a = 0; a < 3; ++a) { b->lo[a] = 0; b->hi[a] = 0; }
         free(hist);
         free(top);
+        free(b->tile_top);
+        b->tile_top = NULL;
         return;
     }
+    b->col_top = top;
+    /* The bit grid (none without memory: the traversal reads the bytes). */
+    b->occ = calloc((size_t)(m->count >> 3) + 1, 1);
+    if (b->occ != NULL)
+        for (int64_t i = 0; i < m->count; ++i)
+            if (m->grid->material[i] != SNOW_AIR) b->occ[i >> 3] |= (uint8_t)(1u << (i & 7));
     for (int64_t c = 0; c < m->plane; ++c) {
-        int h = 0;
-        for (int z = m->nz - 1; z >= 0; --z)
-            if (mat[z * m->plane + c] != SNOW_AIR) { h = z + 1; break; }
-        top[c] = h;
-        hist[h] += 1;
+        top[c] = column_top(m, c);
+        hist[top[c]] += 1;
     }
+    for (int ty = 0; ty < b->tny; ++ty)
+        for (int tx = 0; tx < b->tnx; ++tx) tile_update(m, tx, ty);
     int64_t seen = 0;
     int za = 0;
     while (za < m->nz && (seen += hist[za]) * 2 < m->plane) ++za;
@@ -127,7 +239,42 @@ void melt_bounds_init(snow_melt *m)
         b->hi[a] = hi[a] > lo[a] ? hi[a] : lo[a];
     }
     free(hist);
-    free(top);
+}
+
+void melt_bounds_free(melt_bounds *b)
+{
+    free(b->col_top);
+    free(b->tile_top);
+    free(b->occ);
+}
+
+/* Column tops and tile tops after the changes of the previous step (snow
+ * only melts or falls, but a fall can raise a column's top). */
+static void bounds_update(snow_melt *m)
+{
+    melt_bounds *b = &m->bounds;
+    if (b->tile_top == NULL) return;
+    int64_t count = m->changed_count;
+    /* Bits and columns first, then the tiles holding them. */
+    for (int64_t i = 0; i < count; ++i) {
+        int64_t idx = m->changed_list[i], c = idx % m->plane;
+        b->col_top[c] = column_top(m, c);
+        if (b->occ == NULL) continue;
+        uint8_t bit = (uint8_t)(1u << (idx & 7));
+        if (m->grid->material[idx] != SNOW_AIR) b->occ[idx >> 3] |= bit;
+        else b->occ[idx >> 3] &= (uint8_t)~bit;
+    }
+    for (int64_t i = 0; i < count; ++i) {
+        int64_t c = m->changed_list[i] % m->plane;
+        tile_update(m, (int)(c % m->nx) >> MELT_TILE_SHIFT, (int)(c / m->nx) >> MELT_TILE_SHIFT);
+    }
+}
+
+/* Voxel idx is not air: from the bit grid (8 times smaller, so more of it
+ * stays in cache) where there is one. */
+static inline int solid(const uint8_t *mat, const uint8_t *occ, int64_t idx)
+{
+    return occ != NULL ? occ[idx >> 3] >> (idx & 7) & 1 : mat[idx] != SNOW_AIR;
 }
 
 int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
@@ -161,8 +308,45 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
     /* A rising ray escapes once above za and out of the box: t >= t_escape there. */
     const double t_escape = step[2] >= 0 ? box_out : INFINITY;
     const int za = b->za;
-    double t;
+    /* A rising ray at or above a tile's top stays above everything in it. */
+    const int32_t *tiles = step[2] > 0 ? b->tile_top : NULL;
+    const int tnx = b->tnx;
+    const uint8_t *occ = b->occ;
+    enum { TS = MELT_TILE_SHIFT, TILE = 1 << MELT_TILE_SHIFT };
+    double t = 0.0;
     for (;;) {
+        if (tiles != NULL && z >= tiles[(y >> TS) * tnx + (x >> TS)]) {
+            /* Jump to where the ray leaves the tile's columns. */
+            int x0 = x >> TS << TS, y0 = y >> TS << TS;
+            double ex = step[0] > 0 ? (x0 + TILE - o[0]) / dir[0] : step[0] < 0 ? (x0 - o[0]) / dir[0] : INFINITY;
+            double ey = step[1] > 0 ? (y0 + TILE - o[1]) / dir[1] : step[1] < 0 ? (y0 - o[1]) / dir[1] : INFINITY;
+            t = ex <= ey ? ex : ey;
+            int zn = (int)floor(o[2] + t * dir[2]);
+            z = zn > z ? zn : z;
+            if (z >= nz) {
+                *dist = t;
+                return MELT_RAY_SKY;
+            }
+            if (ex <= ey) {
+                x = step[0] > 0 ? x0 + TILE : x0 - 1;
+                int yn = (int)floor(o[1] + t * dir[1]);
+                y = yn < y0 ? y0 : yn > y0 + TILE - 1 ? y0 + TILE - 1 : yn;
+            } else {
+                y = step[1] > 0 ? y0 + TILE : y0 - 1;
+                int xn = (int)floor(o[0] + t * dir[0]);
+                x = xn < x0 ? x0 : xn > x0 + TILE - 1 ? x0 + TILE - 1 : xn;
+            }
+            if ((unsigned)x >= (unsigned)nx || (unsigned)y >= (unsigned)ny || (z >= za && t >= t_escape)) break;
+            tx = step[0] ? (x + (step[0] > 0) - o[0]) / dir[0] : INFINITY;
+            ty = step[1] ? (y + (step[1] > 0) - o[1]) / dir[1] : INFINITY;
+            tz = (z + 1 - o[2]) / dir[2];
+            idx = ((int64_t)z * ny + y) * nx + x;
+            if (solid(mat, occ, idx)) {
+                *dist = t;
+                return idx;
+            }
+            continue;
+        }
         if (tx < ty && tx < tz) {
             t = tx;
             x += step[0];
@@ -186,7 +370,7 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
             if (z >= za && t >= t_escape) break;
             idx += sz;
         }
-        if (mat[idx] != SNOW_AIR) {
+        if (solid(mat, occ, idx)) {
             *dist = t;
             return idx;
         }
@@ -224,8 +408,8 @@ static snow_status grow_slots(snow_melt *m, int32_t need)
     if (s) m->slots = s;
     int32_t *h = realloc(m->ray_hit, (size_t)cap * m->samples * sizeof *h);
     if (h) m->ray_hit = h;
-    float *w = realloc(m->ray_weight, (size_t)cap * m->samples * sizeof *w);
-    if (w) m->ray_weight = w;
+    float *w = realloc(m->ray_dist, (size_t)cap * m->samples * sizeof *w);
+    if (w) m->ray_dist = w;
     int32_t *f = realloc(m->free_slots, (size_t)cap * sizeof *f);
     if (f) m->free_slots = f;
     SNOW_RETURN_IF(!s || !h || !w || !f, SNOW_ERR_NOMEM, "melt: out of memory for %d ray cache slots", cap);
@@ -254,6 +438,7 @@ static snow_status take_slot(snow_melt *m, int64_t idx, int32_t *out)
     m->slots[s].idx = idx;
     m->slots[s].normal_ok = 0; /* no normal yet: compute it and cast everything */
     m->slots[s].rays_ok = 0;
+    m->slots[s].face = 0;
     m->slot_of[idx] = s;
     *out = s;
     return SNOW_OK;
@@ -262,7 +447,19 @@ static snow_status take_slot(snow_melt *m, int64_t idx, int32_t *out)
 snow_status melt_rays_init(snow_melt *m)
 {
     m->samples = m->def.fresh_rays ? (m->def.sky_rays > m->def.object_rays ? m->def.sky_rays : m->def.object_rays)
-                                   : m->def.samples;
+                                   : 2 * m->def.samples;
+    if (!m->def.fresh_rays) {
+        /* z at the midpoints of samples strata of [-1, 1], azimuths on the golden-angle spiral. */
+        m->dirs = malloc((size_t)m->samples * 3 * sizeof *m->dirs);
+        SNOW_RETURN_IF(m->dirs == NULL, SNOW_ERR_NOMEM, "melt: out of memory for the ray directions");
+        const double golden = PI * (3.0 - sqrt(5.0));
+        for (int j = 0; j < m->samples; ++j) {
+            double z = -1.0 + (2.0 * j + 1.0) / m->samples, r = sqrt(1.0 - z * z);
+            m->dirs[3 * j] = r * cos(golden * j);
+            m->dirs[3 * j + 1] = r * sin(golden * j);
+            m->dirs[3 * j + 2] = z;
+        }
+    }
     m->slot_of = malloc((size_t)m->count * sizeof *m->slot_of);
     SNOW_RETURN_IF(m->slot_of == NULL, SNOW_ERR_NOMEM, "melt: out of memory for the ray cache index");
     for (int64_t i = 0; i < m->count; ++i) m->slot_of[i] = -1;
@@ -327,55 +524,83 @@ static snow_status find_surface(snow_melt *m, float *min_t)
     return SNOW_OK;
 }
 
-/* Traces the hemisphere rays of one surface voxel that need it; returns
- * the number traced. */
-static int64_t refresh_slot(snow_melt *m, melt_surface *sv, const double n[3], const double o[3])
+/* The cached rays' divisors: the thesis's n and m fresh rays, or samples
+ * (half the sphere's directions: the hemisphere's share). */
+static double sky_divisor(const snow_melt *m) { return m->def.fresh_rays ? m->def.sky_rays : m->def.samples; }
+static double object_divisor(const snow_melt *m) { return m->def.fresh_rays ? m->def.object_rays : m->def.samples; }
+
+/* Sum over the voxel's rays that hit an object or the ground warmer than
+ * `above` of weight * U, weight = c / (c + l^2) cos(theta) (eq. 9); the
+ * coldest such U in *coldest. */
+static double object_sum(const snow_melt *m, const ray_frame *f, const int32_t *hit, const float *dist, double above,
+                         float *coldest)
 {
-    melt_slot *slot = &m->slots[sv->slot];
+    const uint8_t *mat = m->grid->material;
+    const float *temp = m->grid->temperature;
+    int n_obj = m->def.fresh_rays ? m->def.object_rays : m->samples;
+    double sum = 0.0;
+    *coldest = INFINITY;
+    for (int j = 0; j < n_obj; ++j) {
+        int32_t h = hit[j];
+        if (h < 0 || mat[h] == SNOW_SNOW || !(temp[h] > above)) continue;
+        double dir[3], ct = m->def.fresh_rays ? frame_direction(f, j, dir) : frame_cos(f, j);
+        if (ct <= 0) continue;
+        double l = dist[j];
+        sum += m->def.c / (m->def.c + l * l) * ct * temp[h];
+        if (temp[h] < *coldest) *coldest = temp[h];
+    }
+    return sum;
+}
+
+/* Brings the cached rays of one surface voxel up to date with the current
+ * geometry and its normal n (`turned`: n changed since the last step), and
+ * its sky and object sums with them; returns the number of rays traced. */
+static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slot, const double n[3], int turned)
+{
     const uint8_t *mat = m->grid->material;
     int count = m->samples;
     int32_t *hit = m->ray_hit + (size_t)sv->slot * count;
-    float *w = m->ray_weight + (size_t)sv->slot * count;
-    int all = m->def.fresh_rays || m->def.full_work || !slot->rays_ok;
-    /* Nothing changed in the last step: every cached ray still holds. */
-    if (!all && m->changed_count == 0 && !m->filled_any) return 0;
+    float *dist = m->ray_dist + (size_t)sv->slot * count;
+    /* A new origin (another face) or nothing cached: everything in the hemisphere. */
+    int face = origin_face(sv->air_mask, n);
+    int all = m->def.fresh_rays || m->def.full_work || !slot->rays_ok || slot->face != face;
+    if (!all && !turned && m->changed_count == 0 && !m->filled_any) return 0;
+    double o[3];
+    face_origin(sv->idx, m, face, o);
+    ray_frame f;
+    frame_init(&f, m, sv->idx, n);
     uint32_t now = (uint32_t)m->melt_step; /* stamp of the changes made by the previous step */
     int64_t traced = 0;
     for (int j = 0; j < count; ++j) {
-        int stale = all || (hit[j] >= 0 && m->changed[hit[j]] == now);
-        if (!stale && !m->filled_any) continue;
+        int32_t h = hit[j];
+        int stale = all || (h >= 0 && m->changed[h] == now);
+        /* Untraced directions come into the hemisphere only when n turns. */
+        if (!stale && (h == RAY_NONE ? !turned : !m->filled_any)) continue;
         double dir[3];
-        double ct = ray_direction(m, sv->idx, j, count, n, dir);
-        if (!stale && !ray_meets_box(o, dir, m->filled_box)) continue;
-        double l;
-        int64_t h = melt_trace(mat, m->nx, m->ny, m->nz, &m->bounds, o, dir, &l);
-        ++traced;
-        hit[j] = (int32_t)h;
-        if (h == MELT_RAY_SKY) w[j] = (float)ct;
-        else if (h >= 0 && mat[h] != SNOW_SNOW) w[j] = (float)(m->def.c / (m->def.c + l * l) * ct);
-        else w[j] = 0.0f;
-    }
-    if (traced > 0 || all) {
-        int n_sky = m->def.fresh_rays ? m->def.sky_rays : count;
-        double sum = 0.0;
-        for (int j = 0; j < n_sky; ++j)
-            if (hit[j] == MELT_RAY_SKY) sum += w[j];
-        slot->sky = sum / n_sky;
-        slot->rays_ok = 1;
-        /* Objects keep their temperatures, so this sum holds until a ray changes. */
-        int n_obj = m->def.fresh_rays ? m->def.object_rays : count;
-        const float *temp = m->grid->temperature;
-        double obj = 0.0;
-        float coldest = INFINITY;
-        for (int j = 0; j < n_obj; ++j) {
-            int64_t h = hit[j];
-            if (h < 0 || mat[h] == SNOW_SNOW) continue;
-            obj += (double)w[j] * temp[h];
-            if (temp[h] < coldest) coldest = temp[h];
+        double ct = frame_direction(&f, j, dir);
+        if (!stale && h != RAY_NONE && !ray_meets_box(o, dir, m->filled_box)) continue;
+        if (ct <= 0) {
+            hit[j] = RAY_NONE; /* outside the hemisphere: traced if n turns toward it */
+            continue;
         }
-        slot->obj_sum = obj;
-        slot->obj_min = coldest;
+        double l;
+        hit[j] = (int32_t)melt_trace(mat, m->nx, m->ny, m->nz, &m->bounds, o, dir, &l);
+        dist[j] = (float)l;
+        ++traced;
     }
+    if (traced == 0 && !all && !turned) return 0; /* the sums still hold */
+    int n_sky = m->def.fresh_rays ? m->def.sky_rays : count;
+    double sky = 0.0;
+    for (int j = 0; j < n_sky; ++j) {
+        if (hit[j] != MELT_RAY_SKY) continue;
+        double dir[3], ct = m->def.fresh_rays ? frame_direction(&f, j, dir) : frame_cos(&f, j);
+        if (ct > 0) sky += ct;
+    }
+    slot->sky = sky / sky_divisor(m);
+    /* Objects keep their temperatures, so this sum holds until a ray changes. */
+    slot->obj_sum = object_sum(m, &f, hit, dist, -INFINITY, &slot->obj_min);
+    slot->rays_ok = 1;
+    slot->face = (uint8_t)face;
     return traced;
 }
 
@@ -410,27 +635,24 @@ static int window_changed(const snow_melt *m, int x, int y, int z)
 }
 
 /* The smoothed normal of a surface voxel, recomputed only where its window
- * changed; a new normal invalidates the cached rays. */
-static void update_normal(snow_melt *m, const melt_surface *sv, melt_slot *slot)
+ * changed; returns whether it turned (or is new). */
+static int update_normal(snow_melt *m, const melt_surface *sv, melt_slot *slot)
 {
     int x = (int)(sv->idx % m->nx), y = (int)(sv->idx / m->nx % m->ny), z = (int)(sv->idx / m->plane);
-    if (slot->normal_ok && !m->def.full_work && (m->changed_count == 0 || !window_changed(m, x, y, z))) return;
+    if (slot->normal_ok && !m->def.full_work && (m->changed_count == 0 || !window_changed(m, x, y, z))) return 0;
     double n[3];
     melt_normal(m->grid->material, m->nx, m->ny, m->nz, x, y, z, n);
-    double r[3];
-    melt_snap_normal(n, r);
-    if (!slot->normal_ok || r[0] != slot->ray_normal[0] || r[1] != slot->ray_normal[1] || r[2] != slot->ray_normal[2]) {
-        for (int a = 0; a < 3; ++a) slot->ray_normal[a] = r[a];
-        slot->rays_ok = 0;
-    }
+    int turned = !slot->normal_ok || n[0] != slot->normal[0] || n[1] != slot->normal[1] || n[2] != slot->normal[2];
     for (int a = 0; a < 3; ++a) slot->normal[a] = n[a];
     slot->normal_ok = 1;
+    return turned;
 }
 
 snow_status melt_rays_update(snow_melt *m, const double sun[3])
 {
     float min_t;
     SNOW_FORWARD(find_surface(m, &min_t));
+    bounds_update(m);
     mark_changed_bricks(m);
     const snow_melt_def *d = &m->def;
     const uint8_t *mat = m->grid->material;
@@ -438,7 +660,6 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
     int need_objects = d->objects && (d->full_work || m->object_max_t > min_t);
     int need_hemisphere = d->sky || need_objects;
     int sun_up = d->sun && sun[2] > 0;
-    int n_obj = d->fresh_rays ? d->object_rays : m->samples;
     double h_face = d->air ? d->air_transfer * m->d : 0.0;
     double nu = (d->sun || d->sky) ? d->nu : 0.0, xi = d->objects ? d->xi : 0.0;
     int64_t rays = 0;
@@ -447,18 +668,14 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
     for (int64_t i = 0; i < count; ++i) {
         melt_surface *sv = &m->surf[i];
         melt_slot *slot = &m->slots[sv->slot];
-        update_normal(m, sv, slot);
+        int turned = update_normal(m, sv, slot);
         const double *n = slot->normal;
         double o[3];
         ray_origin(sv->idx, m, n, o);
         double b = melt_exposure(sv->air_mask, n);
         sv->b = b;
         double t = temp[sv->idx];
-        if (need_hemisphere) {
-            double ro[3];
-            ray_origin(sv->idx, m, slot->ray_normal, ro);
-            rays += refresh_slot(m, sv, slot->ray_normal, ro);
-        }
+        if (need_hemisphere) rays += refresh_slot(m, sv, slot, n, turned);
         else slot->rays_ok = 0; /* changes go unseen now: recast when next needed */
         /* Eq. 8 with the sky's weight fixed by n (SPEC section 5). */
         double seen = 0.0;
@@ -470,20 +687,18 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
                 if (melt_trace(mat, m->nx, m->ny, m->nz, &m->bounds, o, sun, &l) == MELT_RAY_SKY) seen += d->t_sun * ct;
             }
         }
-        if (d->sky) seen += d->sky_rays * d->t_sky * m->slots[sv->slot].sky;
+        if (d->sky) seen += d->sky_rays * d->t_sky * slot->sky;
         sv->t_s = b * seen / (d->sky_rays + 1);
         /* Eq. 9 as a mean; an object counts when it is warmer than the voxel. */
         double tb = 0.0;
-        if (need_objects && t < m->slots[sv->slot].obj_min) {
-            tb = b * m->slots[sv->slot].obj_sum / n_obj;  /* every object hit is warmer: the cached sum */
+        if (need_objects && t < slot->obj_min) {
+            tb = b * slot->obj_sum / object_divisor(m); /* every object hit is warmer: the cached sum */
         } else if (need_objects) {
-            const int32_t *hit = m->ray_hit + (size_t)sv->slot * m->samples;
-            const float *w = m->ray_weight + (size_t)sv->slot * m->samples;
-            for (int j = 0; j < n_obj; ++j) {
-                int64_t h = hit[j];
-                if (h >= 0 && mat[h] != SNOW_SNOW && temp[h] > t) tb += (double)w[j] * temp[h];
-            }
-            tb = b * tb / n_obj;
+            ray_frame f;
+            frame_init(&f, m, sv->idx, n);
+            float coldest;
+            const size_t at = (size_t)sv->slot * m->samples;
+            tb = b * object_sum(m, &f, m->ray_hit + at, m->ray_dist + at, t, &coldest) / object_divisor(m);
         }
         sv->t_b = tb;
         /* Eq. 10 and 11 as one relaxation toward t_eq at rate k_relax. */

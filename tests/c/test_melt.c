@@ -277,7 +277,7 @@ START_TEST(traversal_is_exact)
         double ct = 2 * v[1] - 1, st = sqrt(1 - ct * ct), phi = 2 * PI * u[0] * 7.3;
         double dir[3] = {st * cos(phi), st * sin(phi), ct};
         double dist;
-        melt_bounds b = {9, {0, 0, 9}, {0, 0, 9}};
+        melt_bounds b = {9, {0, 0, 9}, {0, 0, 9}, NULL, NULL, 0, 0, NULL};
         int64_t hit = melt_trace(g->material, 12, 10, 9, &b, o, dir, &dist);
         int64_t start = (int64_t)snow_index(g, (int)o[0], (int)o[1], (int)o[2]), ref = MELT_RAY_SKY;
         for (double t = 0; t < 40; t += 1e-4) {
@@ -292,24 +292,30 @@ START_TEST(traversal_is_exact)
     /* Fine stepping can only miss a corner cut shorter than its step. */
     ck_assert_msg(mismatches <= 1, "%d of 400 rays differ from fine stepping", mismatches);
     snow_grid_free(g);
-    /* The early exit above the scene's bounds changes no hit. */
+    /* The early exit above the scene's bounds and the jumps over tiles below
+     * a rising ray change no hit: half the rays start low over a field with
+     * pits (uneven tile tops). */
     g = test_scene_new("lantern", 40, 2);
+    for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 40; ++x)
+            for (int z = 3; z < 6 && (x * 7 + y * 3) % 5 == 0; ++z)
+                if (g->material[snow_index(g, x, y, z)] == SNOW_SNOW) g->material[snow_index(g, x, y, z)] = SNOW_AIR;
     snow_melt_def d = snow_melt_def_default();
     snow_melt *m = NULL;
     ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
     ck_assert(m->bounds.za < 10 && m->bounds.hi[2] > 30 && m->bounds.hi[0] - m->bounds.lo[0] < 30);
-    melt_bounds none = {40, {0, 0, 40}, {0, 0, 40}};
+    melt_bounds none = {40, {0, 0, 40}, {0, 0, 40}, NULL, NULL, 0, 0, NULL};
     for (int r = 0; r < 4000; ++r) {
         double u[2], v[2];
         snow_rng_uniform2(5, 2, (uint64_t)r, u);
         snow_rng_uniform2(5, 3, (uint64_t)r, v);
-        double o[3] = {40 * u[0], 40 * u[1], 3 + 36 * v[0]};
-        double ct = 2 * v[1] - 1, st = sqrt(1 - ct * ct), phi = 2 * PI * u[1] * 5.1;
+        double o[3] = {40 * u[0], 40 * u[1], r % 2 ? 3 + 36 * v[0] : 4 + 2 * v[0]};
+        double ct = r % 2 ? 2 * v[1] - 1 : 0.3 * v[1], st = sqrt(1 - ct * ct), phi = 2 * PI * u[1] * 5.1;
         double dir[3] = {st * cos(phi), st * sin(phi), ct}, d1, d2;
         int64_t a = melt_trace(g->material, 40, 40, 40, &m->bounds, o, dir, &d1);
         int64_t b = melt_trace(g->material, 40, 40, 40, &none, o, dir, &d2);
         ck_assert_int_eq(a, b);
-        if (a >= 0) ck_assert(d1 == d2);
+        if (a >= 0) ck_assert_double_eq_tol(d1, d2, 1e-9 * d2); /* after a jump: computed, not summed */
     }
     snow_melt_free(m);
     snow_grid_free(g);

@@ -195,35 +195,6 @@ START_TEST(normal_of_a_lone_voxel_is_up)
 }
 END_TEST
 
-/* The hemisphere axis: within 5.03 degrees of the normal (the lattice's
- * worst case, half a 1/8 cell on both axes at a face centre), axis normals
- * kept exactly, and a snapped normal snaps to itself. */
-START_TEST(snapped_normal_stays_close_and_axis_normals_exact)
-{
-    double worst = 0.0;
-    for (int i = 0; i < 20000; ++i) {
-        /* A deterministic spread over the sphere (golden-angle spiral). */
-        double z = 1.0 - (2.0 * i + 1.0) / 20000.0, r = sqrt(1.0 - z * z), phi = 2.399963229728653 * i;
-        double n[3] = {r * cos(phi), r * sin(phi), z}, s[3], s2[3];
-        melt_snap_normal(n, s);
-        double c = n[0] * s[0] + n[1] * s[1] + n[2] * s[2];
-        double deg = acos(c > 1.0 ? 1.0 : c) * 180.0 / 3.14159265358979323846;
-        if (deg > worst) worst = deg;
-        ck_assert_double_eq_tol(s[0] * s[0] + s[1] * s[1] + s[2] * s[2], 1.0, 1e-12);
-        melt_snap_normal(s, s2);
-        for (int a = 0; a < 3; ++a) ck_assert_double_eq(s2[a], s[a]);
-    }
-    ck_assert_double_le(worst, 5.03);
-    ck_assert_double_ge(worst, 4.5); /* the lattice is 1/8, not finer */
-    for (int a = 0; a < 6; ++a) {
-        double n[3] = {0, 0, 0}, s[3];
-        n[a / 2] = a % 2 ? 1.0 : -1.0;
-        melt_snap_normal(n, s);
-        for (int k = 0; k < 3; ++k) ck_assert_double_eq(s[k], n[k]);
-    }
-}
-END_TEST
-
 /* ---- Interrupted runs (docs/melt.md, "Interrupted runs"). */
 
 static int stop_at(void *user, const char *stage, int64_t done, int64_t total)
@@ -294,7 +265,6 @@ Suite *make_suite(void)
     tcase_add_test(tc, sun_leaves_steep_slopes_facing_away_in_shade);
     tcase_add_test(tc, exposure_keeps_the_face_count);
     tcase_add_test(tc, normal_of_a_lone_voxel_is_up);
-    tcase_add_test(tc, snapped_normal_stays_close_and_axis_normals_exact);
     tcase_add_test(tc, interrupted_run_resumes_exactly);
     suite_add_tcase(s, tc);
     return s;
