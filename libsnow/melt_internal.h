@@ -58,7 +58,8 @@ typedef struct melt_slot {
     uint8_t face;      /* the open face (0..5: -x,+x,-y,+y,-z,+z) the cached rays start from */
     double sky;        /* mean over samples of cos(theta) for rays reaching the dome */
     double obj_sum;    /* sum over object rays hitting OBJECT/GROUND of weight * U (not yet divided) */
-    float obj_min;     /* coldest U among those hits (INFINITY: none); all count while T < obj_min */
+    float obj_min;     /* coldest U among those hits (INFINITY: none, -INFINITY: no sum); all count while T < obj_min */
+    int32_t voxel_hits; /* cached rays that hit a voxel (the ones that can go stale) */
 } melt_slot;
 
 struct snow_melt {

@@ -146,8 +146,9 @@ static double frame_direction(const ray_frame *f, int j, double dir[3])
 }
 
 /* The parameter t at which the ray o + t dir leaves the box [lo, hi);
- * -1 if it misses it. */
-static double box_exit(const double o[3], const double dir[3], const double lo[3], const double hi[3])
+ * -1 if it misses it (inv: 1 / dir, where dir is not 0). */
+static double box_exit(const double o[3], const double dir[3], const double inv[3], const double lo[3],
+                       const double hi[3])
 {
     double t0 = -INFINITY, t1 = INFINITY;
     for (int a = 0; a < 3; ++a) {
@@ -155,7 +156,7 @@ static double box_exit(const double o[3], const double dir[3], const double lo[3
             if (o[a] < lo[a] || o[a] >= hi[a]) { t0 = 1; t1 = -1; break; }
             continue;
         }
-        double ta = (lo[a] - o[a]) / dir[a], tb = (hi[a] - o[a]) / dir[a];
+        double ta = (lo[a] - o[a]) * inv[a], tb = (hi[a] - o[a]) * inv[a];
         if (ta > tb) { double s = ta; ta = tb; tb = s; }
         if (ta > t0) t0 = ta;
         if (tb < t1) t1 = tb;
@@ -280,19 +281,22 @@ static inline int solid(const uint8_t *mat, const uint8_t *occ, int64_t idx)
 int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
                    const double dir[3], double *dist)
 {
-    double box_out = box_exit(o, dir, b->lo, b->hi);
+    /* One division per axis; the crossings multiply by its inverse. */
+    double inv[3];
+    for (int a = 0; a < 3; ++a) inv[a] = dir[a] != 0 ? 1.0 / dir[a] : INFINITY;
+    double box_out = box_exit(o, dir, inv, b->lo, b->hi);
     int v[3], step[3];
     double t_max[3], t_delta[3];
     for (int a = 0; a < 3; ++a) {
         v[a] = (int)floor(o[a]);
         if (dir[a] > 0) {
             step[a] = 1;
-            t_delta[a] = 1.0 / dir[a];
-            t_max[a] = (v[a] + 1 - o[a]) / dir[a];
+            t_delta[a] = inv[a];
+            t_max[a] = (v[a] + 1 - o[a]) * inv[a];
         } else if (dir[a] < 0) {
             step[a] = -1;
-            t_delta[a] = -1.0 / dir[a];
-            t_max[a] = (v[a] - o[a]) / dir[a];
+            t_delta[a] = -inv[a];
+            t_max[a] = (v[a] - o[a]) * inv[a];
         } else {
             step[a] = 0;
             t_delta[a] = t_max[a] = INFINITY;
@@ -318,8 +322,8 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
         if (tiles != NULL && z >= tiles[(y >> TS) * tnx + (x >> TS)]) {
             /* Jump to where the ray leaves the tile's columns. */
             int x0 = x >> TS << TS, y0 = y >> TS << TS;
-            double ex = step[0] > 0 ? (x0 + TILE - o[0]) / dir[0] : step[0] < 0 ? (x0 - o[0]) / dir[0] : INFINITY;
-            double ey = step[1] > 0 ? (y0 + TILE - o[1]) / dir[1] : step[1] < 0 ? (y0 - o[1]) / dir[1] : INFINITY;
+            double ex = step[0] > 0 ? (x0 + TILE - o[0]) * inv[0] : step[0] < 0 ? (x0 - o[0]) * inv[0] : INFINITY;
+            double ey = step[1] > 0 ? (y0 + TILE - o[1]) * inv[1] : step[1] < 0 ? (y0 - o[1]) * inv[1] : INFINITY;
             t = ex <= ey ? ex : ey;
             int zn = (int)floor(o[2] + t * dir[2]);
             z = zn > z ? zn : z;
@@ -337,9 +341,9 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
                 x = xn < x0 ? x0 : xn > x0 + TILE - 1 ? x0 + TILE - 1 : xn;
             }
             if ((unsigned)x >= (unsigned)nx || (unsigned)y >= (unsigned)ny || (z >= za && t >= t_escape)) break;
-            tx = step[0] ? (x + (step[0] > 0) - o[0]) / dir[0] : INFINITY;
-            ty = step[1] ? (y + (step[1] > 0) - o[1]) / dir[1] : INFINITY;
-            tz = (z + 1 - o[2]) / dir[2];
+            tx = step[0] ? (x + (step[0] > 0) - o[0]) * inv[0] : INFINITY;
+            ty = step[1] ? (y + (step[1] > 0) - o[1]) * inv[1] : INFINITY;
+            tz = (z + 1 - o[2]) * inv[2];
             idx = ((int64_t)z * ny + y) * nx + x;
             if (solid(mat, occ, idx)) {
                 *dist = t;
@@ -555,7 +559,8 @@ static double object_sum(const snow_melt *m, const ray_frame *f, const int32_t *
 /* Brings the cached rays of one surface voxel up to date with the current
  * geometry and its normal n (`turned`: n changed since the last step), and
  * its sky and object sums with them; returns the number of rays traced. */
-static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slot, const double n[3], int turned)
+static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slot, const double n[3], int turned,
+                            int need_objects)
 {
     const uint8_t *mat = m->grid->material;
     int count = m->samples;
@@ -564,7 +569,8 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     /* A new origin (another face) or nothing cached: everything in the hemisphere. */
     int face = origin_face(sv->air_mask, n);
     int all = m->def.fresh_rays || m->def.full_work || !slot->rays_ok || slot->face != face;
-    if (!all && !turned && m->changed_count == 0 && !m->filled_any) return 0;
+    /* Only a ray that hit a voxel can go stale. */
+    if (!all && !turned && (m->changed_count == 0 || slot->voxel_hits == 0) && !m->filled_any) return 0;
     double o[3];
     face_origin(sv->idx, m, face, o);
     ray_frame f;
@@ -591,14 +597,20 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     if (traced == 0 && !all && !turned) return 0; /* the sums still hold */
     int n_sky = m->def.fresh_rays ? m->def.sky_rays : count;
     double sky = 0.0;
+    int32_t voxel_hits = 0;
+    for (int j = 0; j < count; ++j) voxel_hits += hit[j] >= 0;
+    slot->voxel_hits = voxel_hits;
     for (int j = 0; j < n_sky; ++j) {
         if (hit[j] != MELT_RAY_SKY) continue;
         double dir[3], ct = m->def.fresh_rays ? frame_direction(&f, j, dir) : frame_cos(&f, j);
         if (ct > 0) sky += ct;
     }
     slot->sky = sky / sky_divisor(m);
-    /* Objects keep their temperatures, so this sum holds until a ray changes. */
-    slot->obj_sum = object_sum(m, &f, hit, dist, -INFINITY, &slot->obj_min);
+    /* Objects keep their temperatures, so this sum holds until a ray changes;
+     * without object rays this step none (obj_min -inf: summed when used). */
+    slot->obj_sum = 0.0;
+    slot->obj_min = -INFINITY;
+    if (need_objects) slot->obj_sum = object_sum(m, &f, hit, dist, -INFINITY, &slot->obj_min);
     slot->rays_ok = 1;
     slot->face = (uint8_t)face;
     return traced;
@@ -675,7 +687,7 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
         double b = melt_exposure(sv->air_mask, n);
         sv->b = b;
         double t = temp[sv->idx];
-        if (need_hemisphere) rays += refresh_slot(m, sv, slot, n, turned);
+        if (need_hemisphere) rays += refresh_slot(m, sv, slot, n, turned, need_objects);
         else slot->rays_ok = 0; /* changes go unseen now: recast when next needed */
         /* Eq. 8 with the sky's weight fixed by n (SPEC section 5). */
         double seen = 0.0;
