@@ -533,27 +533,44 @@ static snow_status find_surface(snow_melt *m, float *min_t)
 static double sky_divisor(const snow_melt *m) { return m->def.fresh_rays ? m->def.sky_rays : m->def.samples; }
 static double object_divisor(const snow_melt *m) { return m->def.fresh_rays ? m->def.object_rays : m->def.samples; }
 
-/* Sum over the voxel's rays that hit an object or the ground warmer than
- * `above` of weight * U, weight = c / (c + l^2) cos(theta) (eq. 9); the
- * coldest such U in *coldest. */
-static double object_sum(const snow_melt *m, const ray_frame *f, const int32_t *hit, const float *dist, double above,
-                         float *coldest)
+/* The sums of eq. 8 and 9 over a voxel's rays: in *sky (NULL: not
+ * wanted) cos(theta) of those that reach the dome; in *obj (NULL: not
+ * wanted) weight * U of those that hit an object or the ground warmer than
+ * `above`, weight = c / (c + l^2) cos(theta), and the coldest such U in
+ * *coldest. Returns how many hit a voxel (rays that can go stale). */
+static int32_t ray_sums(const snow_melt *m, const ray_frame *f, const int32_t *hit, const float *dist, double above,
+                        double *sky, double *obj, float *coldest)
 {
     const uint8_t *mat = m->grid->material;
     const float *temp = m->grid->temperature;
-    int n_obj = m->def.fresh_rays ? m->def.object_rays : m->samples;
-    double sum = 0.0;
-    *coldest = INFINITY;
-    for (int j = 0; j < n_obj; ++j) {
+    const int fresh = m->def.fresh_rays;
+    int count = m->samples, n_sky = fresh ? m->def.sky_rays : count, n_obj = fresh ? m->def.object_rays : count;
+    double s = 0.0, sum = 0.0, dir[3];
+    float cold = INFINITY;
+    int32_t voxels = 0;
+    for (int j = 0; j < count; ++j) {
         int32_t h = hit[j];
-        if (h < 0 || mat[h] == SNOW_SNOW || !(temp[h] > above)) continue;
-        double dir[3], ct = m->def.fresh_rays ? frame_direction(f, j, dir) : frame_cos(f, j);
+        if (h == MELT_RAY_SKY) {
+            if (sky == NULL || j >= n_sky) continue;
+            double ct = fresh ? frame_direction(f, j, dir) : frame_cos(f, j);
+            if (ct > 0) s += ct;
+            continue;
+        }
+        if (h < 0) continue;
+        ++voxels;
+        if (obj == NULL || j >= n_obj || mat[h] == SNOW_SNOW || !(temp[h] > above)) continue;
+        double ct = fresh ? frame_direction(f, j, dir) : frame_cos(f, j);
         if (ct <= 0) continue;
         double l = dist[j];
         sum += m->def.c / (m->def.c + l * l) * ct * temp[h];
-        if (temp[h] < *coldest) *coldest = temp[h];
+        if (temp[h] < cold) cold = temp[h];
     }
-    return sum;
+    if (sky != NULL) *sky = s;
+    if (obj != NULL) {
+        *obj = sum;
+        *coldest = cold;
+    }
+    return voxels;
 }
 
 /* Brings the cached rays of one surface voxel up to date with the current
@@ -595,22 +612,14 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
         ++traced;
     }
     if (traced == 0 && !all && !turned) return 0; /* the sums still hold */
-    int n_sky = m->def.fresh_rays ? m->def.sky_rays : count;
-    double sky = 0.0;
-    int32_t voxel_hits = 0;
-    for (int j = 0; j < count; ++j) voxel_hits += hit[j] >= 0;
-    slot->voxel_hits = voxel_hits;
-    for (int j = 0; j < n_sky; ++j) {
-        if (hit[j] != MELT_RAY_SKY) continue;
-        double dir[3], ct = m->def.fresh_rays ? frame_direction(&f, j, dir) : frame_cos(&f, j);
-        if (ct > 0) sky += ct;
-    }
-    slot->sky = sky / sky_divisor(m);
-    /* Objects keep their temperatures, so this sum holds until a ray changes;
-     * without object rays this step none (obj_min -inf: summed when used). */
+    /* Objects keep their temperatures, so their sum holds until a ray
+     * changes; without object rays this step none (obj_min -inf: summed
+     * when used). */
+    double sky;
     slot->obj_sum = 0.0;
     slot->obj_min = -INFINITY;
-    if (need_objects) slot->obj_sum = object_sum(m, &f, hit, dist, -INFINITY, &slot->obj_min);
+    slot->voxel_hits = ray_sums(m, &f, hit, dist, -INFINITY, &sky, need_objects ? &slot->obj_sum : NULL, &slot->obj_min);
+    slot->sky = sky / sky_divisor(m);
     slot->rays_ok = 1;
     slot->face = (uint8_t)face;
     return traced;
@@ -710,7 +719,8 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
             frame_init(&f, m, sv->idx, n);
             float coldest;
             const size_t at = (size_t)sv->slot * m->samples;
-            tb = b * object_sum(m, &f, m->ray_hit + at, m->ray_dist + at, t, &coldest) / object_divisor(m);
+            ray_sums(m, &f, m->ray_hit + at, m->ray_dist + at, t, NULL, &tb, &coldest);
+            tb = b * tb / object_divisor(m);
         }
         sv->t_b = tb;
         /* Eq. 10 and 11 as one relaxation toward t_eq at rate k_relax. */

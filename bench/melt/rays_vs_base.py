@@ -28,7 +28,8 @@ def melt(tool, src, steps, out):
     env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "2")}
     p = subprocess.run([str(tool), "melt", str(src), str(out), "--preset", "sun", "--steps", str(steps)],
                        capture_output=True, text=True, env=env, check=True)
-    m, c = LINE.search(p.stderr), COUNTS.search(p.stderr)
+    out = p.stdout + p.stderr  # the summary moved to stdout after 4c01183
+    m, c = LINE.search(out), COUNTS.search(out)
     return float(m.group(2)), float(m.group(3)), int(m.group(4)), int(c.group(2))
 
 
