@@ -126,6 +126,7 @@ snow_status snow_melt_create(snow_grid *grid, const snow_melt_def *def, snow_mel
         return rc;
     }
     melt_bounds_init(m);
+    if (m->bounds.occ != NULL && (m->rows = malloc(sizeof *m->rows)) != NULL) melt_rows_init(m->rows, m->bounds.occ);
     m->object_max_t = -INFINITY;
     for (int64_t i = 0; i < m->count; ++i) {
         uint8_t k = grid->material[i];
@@ -268,6 +269,7 @@ void snow_melt_free(snow_melt *m)
     free(m->ray_hit);
     free(m->ray_dist);
     free(m->dirs);
+    free(m->rows);
     melt_bounds_free(&m->bounds);
     free(m->free_slots);
     free(m->brick_changed);

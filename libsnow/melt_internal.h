@@ -102,6 +102,7 @@ struct snow_melt {
     int32_t *ray_hit;         /* [slot * samples + j]: hit voxel, MELT_RAY_* or not traced (melt_rays.c) */
     float *ray_dist;          /* [slot * samples + j]: ray length to the hit voxel's entry, voxels */
     double *dirs;             /* [samples][3]: the cached rays' directions before each voxel's turn (melt_rays.c) */
+    struct melt_rows *rows;   /* the normal's row table over bounds.occ; NULL: none (no bit grid) */
     int32_t slot_count, slot_cap;
     int32_t *free_slots;
     int32_t free_count;
@@ -138,7 +139,16 @@ struct snow_melt {
  * mirrored, air above the top). */
 enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3, MELT_TILE_SHIFT = 3 };
 #define MELT_NORMAL_SIGMA 2.0
-void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z, double n[3]);
+/* Row sums of the window for every pattern of 2R + 1 solid flags, read
+ * from the occupancy bit grid `occ` (melt_bounds.occ): the same normal,
+ * bit for bit, as from the bytes, a table look-up per row. */
+typedef struct melt_rows {
+    const uint8_t *occ;
+    double s0[1 << (2 * MELT_NORMAL_RADIUS + 1)], s1[1 << (2 * MELT_NORMAL_RADIUS + 1)];
+} melt_rows;
+void melt_rows_init(melt_rows *r, const uint8_t *occ);
+/* rows: NULL reads the bytes `mat`. */
+void melt_normal(const uint8_t *mat, const melt_rows *rows, int nx, int ny, int nz, int x, int y, int z, double n[3]);
 /* Exposure B (1..5) of a surface voxel with air 6-neighbours `mask` (bit k:
  * -x,+x,-y,+y,-z,+z) and smoothed normal `n`: where no axis has air on both
  * sides (what every plane looks like), the thesis's face count averaged over

@@ -18,7 +18,33 @@ static const double W[2 * MELT_NORMAL_RADIUS + 1] = {
 
 static int clampi(int v, int hi) { return v < 0 ? 0 : v > hi ? hi : v; }
 
-void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z, double n[3])
+/* The row sums of one window row of solid flags b[0..2R] (the same
+ * expressions in the same order as melt_normal's loop, so a table gives
+ * the same bits). */
+static void row_sums(const int b[2 * MELT_NORMAL_RADIUS + 1], double *s0, double *s1)
+{
+    enum { R = MELT_NORMAL_RADIUS };
+    double a0 = W[R] * b[R], a1 = 0.0;
+    for (int i = 1; i <= R; ++i) {
+        a0 += W[R + i] * (b[R + i] + b[R - i]);
+        a1 += i * W[R + i] * (b[R + i] - b[R - i]);
+    }
+    *s0 = a0;
+    *s1 = a1;
+}
+
+void melt_rows_init(melt_rows *r, const uint8_t *occ)
+{
+    enum { R = MELT_NORMAL_RADIUS };
+    r->occ = occ;
+    for (int p = 0; p < 1 << (2 * R + 1); ++p) {
+        int b[2 * R + 1];
+        for (int i = 0; i <= 2 * R; ++i) b[i] = p >> i & 1;
+        row_sums(b, &r->s0[p], &r->s1[p]);
+    }
+}
+
+void melt_normal(const uint8_t *mat, const melt_rows *rows, int nx, int ny, int nz, int x, int y, int z, double n[3])
 {
     enum { R = MELT_NORMAL_RADIUS };
     /* Columns of the window, mirrored at the sides (the voxel itself, as the
@@ -26,6 +52,8 @@ void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z
     int xs[2 * R + 1];
     for (int i = -R; i <= R; ++i) xs[i + R] = clampi(x + i, nx - 1);
     const int interior = x >= R && x < nx - R;
+    /* Interior rows from the bit grid: the row's 2R + 1 bits index the table. */
+    const uint8_t *occ = rows != NULL && interior ? rows->occ : NULL;
     /* First moment of the solid in the window, sum w(v - c) occ(v) (v - c):
      * it points into the solid. The weight is separable, so per row the sums
      * of w and i w, per plane those of the rows; mirrored pairs are
@@ -38,20 +66,23 @@ void melt_normal(const uint8_t *mat, int nx, int ny, int nz, int x, int y, int z
         zz = zz < 0 ? 0 : zz;
         double s0[2 * R + 1], s1[2 * R + 1];
         for (int dy = -R; dy <= R; ++dy) {
-            const uint8_t *row = mat + ((int64_t)zz * ny + clampi(y + dy, ny - 1)) * nx;
+            int64_t start = ((int64_t)zz * ny + clampi(y + dy, ny - 1)) * nx;
+            if (occ != NULL) {
+                int64_t i0 = start + x - R;
+                uint32_t v = (uint32_t)occ[i0 >> 3] | (uint32_t)occ[(i0 >> 3) + 1] << 8;
+                uint32_t p = v >> (i0 & 7) & ((1u << (2 * R + 1)) - 1);
+                s0[dy + R] = rows->s0[p];
+                s1[dy + R] = rows->s1[p];
+                continue;
+            }
+            const uint8_t *row = mat + start;
             int b[2 * R + 1];
             if (interior) {
                 for (int i = 0; i <= 2 * R; ++i) b[i] = row[x - R + i] != SNOW_AIR;
             } else {
                 for (int i = 0; i <= 2 * R; ++i) b[i] = row[xs[i]] != SNOW_AIR;
             }
-            double a0 = W[R] * b[R], a1 = 0.0;
-            for (int i = 1; i <= R; ++i) {
-                a0 += W[R + i] * (b[R + i] + b[R - i]);
-                a1 += i * W[R + i] * (b[R + i] - b[R - i]);
-            }
-            s0[dy + R] = a0;
-            s1[dy + R] = a1;
+            row_sums(b, &s0[dy + R], &s1[dy + R]);
         }
         double q0 = W[R] * s0[R], qx = W[R] * s1[R], qy = 0.0;
         for (int i = 1; i <= R; ++i) {

@@ -662,7 +662,7 @@ static int update_normal(snow_melt *m, const melt_surface *sv, melt_slot *slot)
     int x = (int)(sv->idx % m->nx), y = (int)(sv->idx / m->nx % m->ny), z = (int)(sv->idx / m->plane);
     if (slot->normal_ok && !m->def.full_work && (m->changed_count == 0 || !window_changed(m, x, y, z))) return 0;
     double n[3];
-    melt_normal(m->grid->material, m->nx, m->ny, m->nz, x, y, z, n);
+    melt_normal(m->grid->material, m->rows, m->nx, m->ny, m->nz, x, y, z, n);
     int turned = !slot->normal_ok || n[0] != slot->normal[0] || n[1] != slot->normal[1] || n[2] != slot->normal[2];
     for (int a = 0; a < 3; ++a) slot->normal[a] = n[a];
     slot->normal_ok = 1;

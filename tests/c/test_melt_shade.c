@@ -6,6 +6,7 @@
  * exactly. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "check_suite.h"
@@ -169,9 +170,9 @@ START_TEST(exposure_keeps_the_face_count)
         for (int y = 6; y < 18; ++y)
             for (int x = 6; x < 18; ++x) g->material[snow_index(g, x, y, z)] = SNOW_SNOW;
     double n[3];
-    melt_normal(g->material, 24, 24, 24, 17, 12, 11, n);
+    melt_normal(g->material, NULL, 24, 24, 24, 17, 12, 11, n);
     double b_edge = melt_exposure(1 << 1 | 1 << 5, n);
-    melt_normal(g->material, 24, 24, 24, 17, 17, 11, n);
+    melt_normal(g->material, NULL, 24, 24, 24, 17, 17, 11, n);
     double b_corner = melt_exposure(1 << 1 | 1 << 3 | 1 << 5, n);
     ck_assert_msg(fabs(b_edge - 2.0) < 0.1 && fabs(b_corner - 3.0) < 0.2, "edge B %g, corner B %g", b_edge, b_corner);
     snow_grid_free(g);
@@ -183,14 +184,44 @@ START_TEST(normal_of_a_lone_voxel_is_up)
     snow_grid *g = test_grid_new(12, 12, 12, 0.02);
     g->material[snow_index(g, 6, 6, 6)] = SNOW_SNOW;
     double n[3];
-    melt_normal(g->material, 12, 12, 12, 6, 6, 6, n);
+    melt_normal(g->material, NULL, 12, 12, 12, 6, 6, 6, n);
     ck_assert(n[0] == 0.0 && n[1] == 0.0 && n[2] == 1.0);
     /* A one-voxel step in x: the normal leans toward -x only. */
     for (int y = 0; y < 12; ++y)
         for (int x = 0; x < 12; ++x)
             for (int z = 0; z <= (x < 6 ? 4 : 5); ++z) g->material[snow_index(g, x, y, z)] = SNOW_SNOW;
-    melt_normal(g->material, 12, 12, 12, 5, 6, 4, n);
+    melt_normal(g->material, NULL, 12, 12, 12, 5, 6, 4, n);
     ck_assert(n[0] < 0 && n[1] == 0.0 && n[2] > 0);
+    snow_grid_free(g);
+}
+END_TEST
+
+/* The row table over the bit grid gives the byte loop's normal bit for bit. */
+START_TEST(normal_from_the_bit_grid_is_the_same)
+{
+    enum { N = 21 };
+    snow_grid *g = test_grid_new(N, N, N, 0.02);
+    uint8_t occ[N * N * N / 8 + 2] = {0};
+    for (int64_t i = 0; i < g->count; ++i) {
+        uint32_t w[4];
+        snow_rng_u32x4(11, 4, (uint64_t)i, w);
+        int z = (int)(i / (N * N));
+        /* Denser toward the bottom: every row pattern from empty to full. */
+        g->material[i] = w[0] % N >= (uint32_t)z ? SNOW_SNOW : w[1] % 7 == 0 ? SNOW_OBJECT : SNOW_AIR;
+        if (g->material[i] != SNOW_AIR) occ[i >> 3] |= (uint8_t)(1u << (i & 7));
+    }
+    melt_rows *rows = malloc(sizeof *rows);
+    ck_assert_ptr_nonnull(rows);
+    melt_rows_init(rows, occ);
+    for (int z = 0; z < N; ++z)
+        for (int y = 0; y < N; ++y)
+            for (int x = 0; x < N; ++x) {
+                double a[3], b[3];
+                melt_normal(g->material, NULL, N, N, N, x, y, z, a);
+                melt_normal(g->material, rows, N, N, N, x, y, z, b);
+                ck_assert_msg(a[0] == b[0] && a[1] == b[1] && a[2] == b[2], "normal at (%d, %d, %d) differs", x, y, z);
+            }
+    free(rows);
     snow_grid_free(g);
 }
 END_TEST
@@ -265,6 +296,7 @@ Suite *make_suite(void)
     tcase_add_test(tc, sun_leaves_steep_slopes_facing_away_in_shade);
     tcase_add_test(tc, exposure_keeps_the_face_count);
     tcase_add_test(tc, normal_of_a_lone_voxel_is_up);
+    tcase_add_test(tc, normal_from_the_bit_grid_is_the_same);
     tcase_add_test(tc, interrupted_run_resumes_exactly);
     suite_add_tcase(s, tc);
     return s;
