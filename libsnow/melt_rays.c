@@ -345,7 +345,8 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
             ty = step[1] ? (y + (step[1] > 0) - o[1]) * inv[1] : INFINITY;
             tz = (z + 1 - o[2]) * inv[2];
             idx = ((int64_t)z * ny + y) * nx + x;
-            if (solid(mat, occ, idx)) {
+            /* At or above the next tile's top it is air too: jump again without the load. */
+            if (z < tiles[(y >> TS) * tnx + (x >> TS)] && solid(mat, occ, idx)) {
                 *dist = t;
                 return idx;
             }
