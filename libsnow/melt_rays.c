@@ -325,7 +325,13 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
             double ex = step[0] > 0 ? (x0 + TILE - o[0]) * inv[0] : step[0] < 0 ? (x0 - o[0]) * inv[0] : INFINITY;
             double ey = step[1] > 0 ? (y0 + TILE - o[1]) * inv[1] : step[1] < 0 ? (y0 - o[1]) * inv[1] : INFINITY;
             t = ex <= ey ? ex : ey;
-            int zn = (int)floor(o[2] + t * dir[2]);
+            /* Straight up (no side to leave by), or above the grid when it leaves: the dome. */
+            double zf = o[2] + t * dir[2];
+            if (!(zf < nz)) {
+                *dist = t < INFINITY ? t : (nz - o[2]) * inv[2];
+                return MELT_RAY_SKY;
+            }
+            int zn = (int)floor(zf);
             z = zn > z ? zn : z;
             if (z >= nz) {
                 *dist = t;

@@ -317,6 +317,12 @@ START_TEST(traversal_is_exact)
         ck_assert_int_eq(a, b);
         if (a >= 0) ck_assert_double_eq_tol(d1, d2, 1e-9 * d2); /* after a jump: computed, not summed */
     }
+    /* Straight up over the field (no side to leave a tile by) and under the lantern's roof. */
+    const double up[3] = {0, 0, 1}, field[3] = {1.5, 1.5, 6.5}, eaves[3] = {20.5, 13.5, 6.5};
+    double d1;
+    ck_assert_int_eq(melt_trace(g->material, 40, 40, 40, &m->bounds, field, up, &d1), MELT_RAY_SKY);
+    int64_t roof = melt_trace(g->material, 40, 40, 40, &none, eaves, up, &d1);
+    ck_assert_int_eq(melt_trace(g->material, 40, 40, 40, &m->bounds, eaves, up, &d1), roof);
     snow_melt_free(m);
     snow_grid_free(g);
 }
