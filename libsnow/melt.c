@@ -10,6 +10,7 @@
 
 static const char *CLOCK_PATH = "melt/clock";            /* f64 [2]: melt seconds, melt steps */
 static const char *FRACTION_PATH = "melt/melt_fraction"; /* f32 [nz,ny,nx]: latent heat taken / (L m) */
+static const char *SUN_PATH = "melt/sun";                /* f64 [2]: sun azimuth, elevation at the clock, degrees */
 
 void melt_mark_changed(snow_melt *m, int64_t idx)
 {
@@ -195,6 +196,12 @@ snow_status snow_melt_sync(snow_melt *m)
     const double clock[2] = {m->elapsed, (double)m->melt_step};
     const int64_t two = 2;
     SNOW_FORWARD(snow_grid_set_array(m->grid, CLOCK_PATH, SNOW_DTYPE_F64, 1, &two, clock));
+    /* The sun at the clock, so that a state saved between steps (snowtool
+     * melt --states) is lit by its own sun, not the last run's (docs/format.md). */
+    snow_sun sun;
+    SNOW_FORWARD(snow_sun_position(&m->sun, m->elapsed, &sun));
+    const double angles[2] = {sun.azimuth, sun.elevation};
+    SNOW_FORWARD(snow_grid_set_array(m->grid, SUN_PATH, SNOW_DTYPE_F64, 1, &two, angles));
     SNOW_FORWARD(melt_heat_sync(m));
     if (m->melt_fraction != NULL) {
         const int64_t shape[3] = {m->nz, m->ny, m->nx};

@@ -252,9 +252,26 @@ static double melt_seconds(const snow_grid *grid, const snow_history_entry *e)
     return snow_grid_time(grid);
 }
 
+/* /melt/sun: the melt stage's sun at its clock, rewritten after every step,
+ * so a state saved between steps carries its own sun (docs/format.md). Taken
+ * only as f64 [2] of finite angles in the render def's ranges. */
+static int melt_sun_array(const snow_grid *grid, double *azimuth, double *elevation)
+{
+    snow_dtype dtype;
+    int ndim;
+    int64_t shape[4];
+    const double *sun = snow_grid_array(grid, "melt/sun", &dtype, &ndim, shape);
+    if (sun == NULL || dtype != SNOW_DTYPE_F64 || ndim != 1 || shape[0] != 2) return 0;
+    if (!(fabs(sun[0]) <= 360.0 && fabs(sun[1]) <= 90.0)) return 0; /* also false for NaN */
+    *azimuth = sun[0];
+    *elevation = sun[1];
+    return 1;
+}
+
 int snow_render_sun_from_history(const snow_grid *grid, double *azimuth, double *elevation)
 {
     if (grid == NULL || azimuth == NULL || elevation == NULL) return 0;
+    if (melt_sun_array(grid, azimuth, elevation)) return 1;
     for (int i = snow_grid_history_count(grid) - 1; i >= 0; --i) {
         const snow_history_entry *e = snow_grid_history_entry(grid, i);
         int at = snow_history_find(e, "stage");

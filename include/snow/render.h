@@ -108,8 +108,9 @@ SNOW_API snow_status snow_render_set_quality(snow_render_def *def, snow_render_q
 SNOW_API snow_status snow_render_view(const snow_grid *grid, snow_render_view_kind view,
                                       snow_render_def *def);
 
-/* The sun of the scene's melt clock, from the last "melt" history entry:
- * keys sun_azimuth and sun_elevation (degrees) if present, else latitude,
+/* The sun of the scene's melt clock: the /melt/sun array (f64 [2]:
+ * azimuth, elevation in degrees, written by the melt stage after every
+ * step) if valid, else from the last "melt" history entry: keys sun_azimuth and sun_elevation (degrees) if present, else latitude,
  * day and start_hour with the melt seconds (/melt/clock[0], else the
  * entry's melt_time_s, else the grid clock), through the melt stage's
  * snow_sun_direction. Returns 1 and sets the two angles if the entry has
