@@ -1,11 +1,52 @@
-/* snowtool export IN.h5 OUT.{ply,obj,glb,stl,vdb,png,tif} [flags]
+/* snowtool export IN.h5 OUT.{ply,obj,glb,stl,vdb,png,tif,xmf} [flags]
+ * snowtool export IN_DIR OUT.xmf
  * The snow as a mesh, a volume or a height map for other 3D tools
- * (docs/export.md); the format comes from OUT's extension. */
+ * (docs/export.md); the format comes from OUT's extension. An .xmf is an
+ * XDMF sidecar for ParaView: of one scene file, or the temporal collection
+ * of a folder of them (melt --states). */
+#include <sys/stat.h>
 #include <stdio.h>
 #include <string.h>
+#include <strings.h>
 
 #include "cli.h"
+#include "cli_states.h"
 #include "commands.h"
+
+static int is_xmf(const char *path)
+{
+    size_t n = strlen(path);
+    return n > 4 && strcasecmp(path + n - 4, ".xmf") == 0;
+}
+
+/* OUT.xmf: the sidecar of one scene file, or the temporal collection of
+ * the .h5 files of a folder, sorted by their time. */
+static int export_xdmf(const char *in, const char *out, int quiet)
+{
+    int rc = cli_check_output_for("export", out, in);
+    if (rc != EXIT_OK) return rc;
+    struct stat st;
+    snow_status status;
+    int count = 1;
+    if (stat(in, &st) == 0 && S_ISDIR(st.st_mode)) {
+        char **states = cli_list_states(in, &count);
+        if (count == 0) {
+            fprintf(stderr, "snowtool export: %s: no .h5 files in that folder\n", in);
+            cli_free_states(states, count);
+            return EXIT_BAD_INPUT;
+        }
+        status = snow_write_xdmf_series((const char *const *)states, count, out);
+        cli_free_states(states, count);
+    } else {
+        snow_grid *grid = NULL;
+        if ((rc = cli_load("export", in, &grid)) != EXIT_OK) return rc;
+        status = snow_write_xdmf(grid, in, out);
+        snow_grid_free(grid);
+    }
+    if (status != SNOW_OK) return cli_report("export", status);
+    if (!quiet) printf("%s: XDMF of %d scene file%s\n", out, count, count == 1 ? "" : "s");
+    return EXIT_OK;
+}
 
 int cmd_export(int argc, char **argv)
 {
@@ -26,8 +67,9 @@ int cmd_export(int argc, char **argv)
         {"--metres-per-unit", CLI_DOUBLE, &def.metres_per_unit, 0, 1000, "M",
          "16-bit PNG height map: depth of one unit, m (0 = the deepest snow is 65535)"},
     };
-    const cli_command cmd = {"export", "IN.h5 OUT.{ply,obj,glb,stl,vdb,png,tif} [flags]",
-                             "Writes the snow as a mesh, an OpenVDB volume or a height map of snow depth.", 2, 2, flags,
+    const cli_command cmd = {"export", "IN.h5 OUT.{ply,obj,glb,stl,vdb,png,tif,xmf} [flags]  |  IN_DIR OUT.xmf",
+                             "Writes the snow as a mesh, an OpenVDB volume or a height map of snow depth; "
+                             "OUT.xmf: an XDMF file for ParaView (of IN_DIR: the states as a time series).", 2, 2, flags,
                              (int)(sizeof flags / sizeof flags[0]), 0};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
@@ -45,10 +87,18 @@ int cmd_export(int argc, char **argv)
         fprintf(stderr, "snowtool export: --up '%s' is not one of z, y\n", up);
         return EXIT_USAGE;
     }
+    if (is_xmf(out)) {
+        if (objects || def.faces || no_attributes || def.up != SNOW_UP_DEFAULT || def.metres_per_unit != 0 ||
+            def.smoothing != snow_export_def_default().smoothing) {
+            fprintf(stderr, "snowtool export: '%s': an XDMF file takes none of the mesh and height map flags\n", out);
+            return EXIT_USAGE;
+        }
+        return export_xdmf(in, out, common.quiet);
+    }
     snow_export_format format = snow_export_format_of(out);
     if (format == SNOW_EXPORT_AUTO) {
         fprintf(stderr, "snowtool export: cannot tell the format of '%s': the extension must be one of "
-                        ".ply .obj .glb .stl .vdb .png .tif .tiff\n", out);
+                        ".ply .obj .glb .stl .vdb .png .tif .tiff .xmf\n", out);
         return EXIT_USAGE;
     }
     if (format == SNOW_EXPORT_VDB && !snow_export_has_vdb()) {

@@ -5,7 +5,6 @@
  * falling /flakes over it with the flake renderer (SPEC section 6,
  * snow_flake_render_grid) unless --no-flakes; the parameters go into the
  * PNG's Comment chunk. */
-#include <dirent.h>
 #include <errno.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -17,6 +16,7 @@
 #include <strings.h>
 
 #include "cli.h"
+#include "cli_states.h"
 #include "commands.h"
 
 enum { COMMENT_MAX = 4096 };
@@ -60,40 +60,6 @@ static snow_status draw_flakes(const snow_grid *grid, const snow_render_def *def
                      snow_flake_type_name(used.type));
     if (n > 0 && (size_t)n < size - at) snow_flake_describe(&used, comment + at + n, size - at - (size_t)n);
     return SNOW_OK;
-}
-
-static int compare_names(const void *a, const void *b)
-{
-    return strcmp(*(char *const *)a, *(char *const *)b);
-}
-
-/* The .h5 files of `dir`, sorted; NULL with *count = 0 if none. */
-static char **list_frames(const char *dir, int *count)
-{
-    *count = 0;
-    DIR *d = opendir(dir);
-    if (d == NULL) return NULL;
-    char **names = NULL;
-    int cap = 0;
-    struct dirent *e;
-    while ((e = readdir(d)) != NULL) {
-        size_t n = strlen(e->d_name);
-        if (n < 4 || strcmp(e->d_name + n - 3, ".h5") != 0) continue;
-        if (*count == cap) {
-            cap = cap ? 2 * cap : 64;
-            char **grown = realloc(names, (size_t)cap * sizeof *names);
-            if (grown == NULL) break;
-            names = grown;
-        }
-        size_t len = strlen(dir) + n + 2;
-        names[*count] = malloc(len);
-        if (names[*count] == NULL) break;
-        snprintf(names[*count], len, "%s/%s", dir, e->d_name);
-        ++*count;
-    }
-    closedir(d);
-    if (*count > 0) qsort(names, (size_t)*count, sizeof *names, compare_names);
-    return names;
 }
 
 /* Renders one scene file to one PNG; `camera_fixed` keeps the camera of the
@@ -220,7 +186,7 @@ static int run_sequence(const char *in_dir, const char *out_dir, snow_render_def
                         const cli_common *common)
 {
     int count = 0;
-    char **frames = list_frames(in_dir, &count);
+    char **frames = cli_list_states(in_dir, &count);
     if (count == 0) {
         fprintf(stderr, "snowtool render: --sequence %s: no .h5 files in that folder\n", in_dir);
         free(frames);
@@ -232,8 +198,7 @@ static int run_sequence(const char *in_dir, const char *out_dir, snow_render_def
         snprintf(out, sizeof out, "%s/frame_%04d.png", out_dir, i);
         rc = render_one(frames[i], out, def, opt, &camera_fixed, common);
     }
-    for (int i = 0; i < count; ++i) free(frames[i]);
-    free(frames);
+    cli_free_states(frames, count);
     if (rc == EXIT_OK && opt->movie) rc = encode_movie(out_dir, opt->movie, common->quiet);
     return rc;
 }

@@ -1,4 +1,4 @@
-snowtool_sources = files('snowtool.c', 'cli.c', 'cmd_scene.c', 'cmd_info.c', 'cmd_accumulate.c', 'cmd_fall.c', 'cmd_fall_frames.c', 'cmd_render.c', 'cmd_melt.c', 'cmd_export.c')
+snowtool_sources = files('snowtool.c', 'cli.c', 'cli_states.c', 'cmd_scene.c', 'cmd_info.c', 'cmd_accumulate.c', 'cmd_fall.c', 'cmd_fall_frames.c', 'cmd_render.c', 'cmd_melt.c', 'cmd_export.c')
 
 if get_option('wheel')
   # Inside the package, where meson-python points its rpath at the

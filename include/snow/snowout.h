@@ -95,6 +95,14 @@ SNOW_API snow_status snow_height_map(const snow_grid *grid, const snow_export_de
 SNOW_API snow_status snow_export(const snow_grid *grid, const char *path, const snow_export_def *def,
                                  double *metres_per_unit);
 
+/* An XDMF temporal collection `xmf_path` of the scene files `h5_paths`
+ * (e.g. the states of snowtool melt --states), so ParaView and VisIt play
+ * them: one uniform grid per file like snow_write_xdmf's sidecar (paths
+ * relative to the .xmf's folder), at the file's time, ordered by time.
+ * Every file is loaded and validated (one at a time); two at the same time
+ * are SNOW_ERR_FORMAT. Written atomically. */
+SNOW_API snow_status snow_write_xdmf_series(const char *const *h5_paths, int count, const char *xmf_path);
+
 /* 1 if this build writes OpenVDB files, 0 if not (built without OpenVDB);
  * likewise for the meshoptimizer decimation. */
 SNOW_API int snow_export_has_vdb(void);

@@ -23,7 +23,7 @@ from . import accumulate, fall, melt, render
 from .fall import FallResult, Snowfall, fall_animation, fall_preset
 from .render import render_image, render_montage
 from .flake import Texel, render_flakes, render_scene_flakes
-from .export import export, height_map, object_mesh, snow_mesh
+from .export import export, height_map, object_mesh, snow_mesh, xdmf_series
 
 __version__ = _ffi.string(_lib.snow_version()).decode()
 
@@ -56,7 +56,7 @@ __all__ = [
     "fall", "fall_animation", "fall_preset", "Snowfall", "FallResult",
     "render", "render_image", "render_montage",
     "Texel", "render_flakes", "render_scene_flakes",
-    "export", "snow_mesh", "object_mesh", "height_map",
+    "export", "snow_mesh", "object_mesh", "height_map", "xdmf_series",
     "SnowError", "SnowValueError", "SnowFormatError", "SnowLimitError", "SnowUnstableError",
     "SnowIOError", "SnowMemoryError", "SnowStateError", "SnowInternalError", "SnowWarning",
 ]

@@ -98,3 +98,13 @@ def export(scene, path, *, objects=False, faces=_D.faces, up=None, smoothing=_D.
 def has_vdb():
     """True if this libsnow writes OpenVDB files."""
     return bool(lib.snow_export_has_vdb())
+
+
+def xdmf_series(h5_paths, xmf_path):
+    """Writes the XDMF temporal collection `xmf_path` of the scene files
+    `h5_paths` (e.g. the states of ``snowtool melt --states``), ordered by
+    their time, so ParaView plays them (snow_write_xdmf_series; the same as
+    ``snowtool export DIR OUT.xmf``)."""
+    paths = [ffi.new("char[]", _fspath(p)) for p in h5_paths]
+    array = ffi.new("const char *[]", paths) if paths else ffi.NULL
+    check(lib.snow_write_xdmf_series(array, len(paths), _fspath(xmf_path)))

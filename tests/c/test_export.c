@@ -202,6 +202,47 @@ START_TEST(formats_by_extension_and_clear_failures)
 }
 END_TEST
 
+/* The whole text of a small file (caller frees). */
+static char *slurp(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    ck_assert_ptr_nonnull(f);
+    char *text = calloc(1, 1 << 16);
+    ck_assert_ptr_nonnull(text);
+    fread(text, 1, (1 << 16) - 1, f);
+    fclose(f);
+    return text;
+}
+
+START_TEST(xdmf_series_in_time_order)
+{
+    snow_grid *g = covered_block();
+    ck_assert_int_eq(snow_grid_set_clock(g, 20.0, 2), SNOW_OK);
+    ck_assert_int_eq(snow_grid_save(g, SNOW_TEST_PATH("series_b.h5")), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_clock(g, 10.0, 1), SNOW_OK);
+    ck_assert_int_eq(snow_grid_save(g, SNOW_TEST_PATH("series_a.h5")), SNOW_OK);
+    snow_grid_free(g);
+    const char *paths[] = {SNOW_TEST_PATH("series_b.h5"), SNOW_TEST_PATH("series_a.h5")};
+    ck_assert_int_eq(snow_write_xdmf_series(paths, 2, SNOW_TEST_PATH("series.xmf")), SNOW_OK);
+    char *text = slurp(SNOW_TEST_PATH("series.xmf"));
+    const char *a = strstr(text, "<Time Value=\"10\"/>"), *b = strstr(text, "<Time Value=\"20\"/>");
+    ck_assert(strstr(text, "CollectionType=\"Temporal\"") != NULL && a != NULL && b != NULL && a < b);
+    ck_assert(strstr(text, "series_a.h5:/voxels/material") < strstr(text, "series_b.h5:/voxels/material"));
+    free(text);
+    /* Two states at one time, no files, a missing file: errors, nothing written. */
+    const char *twice[] = {paths[1], paths[1]};
+    ck_assert_int_eq(snow_write_xdmf_series(twice, 2, SNOW_TEST_PATH("series2.xmf")), SNOW_ERR_FORMAT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "both at time 10"));
+    ck_assert_int_eq(snow_write_xdmf_series(paths, 0, SNOW_TEST_PATH("series2.xmf")), SNOW_ERR_ARGUMENT);
+    const char *missing[] = {paths[0], SNOW_TEST_PATH("no_such.h5")};
+    ck_assert_int_eq(snow_write_xdmf_series(missing, 2, SNOW_TEST_PATH("series2.xmf")), SNOW_ERR_IO);
+    ck_assert_int_ne(access(SNOW_TEST_PATH("series2.xmf"), F_OK), 0);
+    unlink(SNOW_TEST_PATH("series.xmf"));
+    unlink(paths[0]);
+    unlink(paths[1]);
+}
+END_TEST
+
 Suite *make_suite(void)
 {
     Suite *s = suite_create("export");
@@ -211,6 +252,7 @@ Suite *make_suite(void)
     tcase_add_test(t, snow_mesh_is_closed_and_meets_the_walls);
     tcase_add_test(t, same_mesh_and_height_map_for_any_thread_count);
     tcase_add_test(t, formats_by_extension_and_clear_failures);
+    tcase_add_test(t, xdmf_series_in_time_order);
     suite_add_tcase(s, t);
     return s;
 }
