@@ -11,6 +11,8 @@
 #include <sys/types.h>
 #include <unistd.h>
 
+#include <hdf5_hl.h> /* H5DS: dimension scales */
+
 #include "io_common.h"
 
 /* Target size of one chunk: big enough for deflate, small enough for the
@@ -99,9 +101,10 @@ static herr_t set_filters(hid_t dcpl)
 }
 
 /* Writes `data` as dataset `name` below `loc`: chunked and compressed when it
- * has elements, contiguous (no chunks can be zero-sized) when it has none. */
-static snow_status write_dataset(hid_t loc, const char *name, const char *what, hid_t file_type,
-                                 hid_t mem_type, int rank, const hsize_t *dims, const void *data)
+ * has elements and `chunked`, else contiguous (no chunks can be zero-sized;
+ * a few hundred bytes are smaller without a chunk index). */
+static snow_status write_dataset_as(hid_t loc, const char *name, const char *what, hid_t file_type, hid_t mem_type,
+                                    int rank, const hsize_t *dims, const void *data, int chunked)
 {
     hsize_t count = 1, chunk[4];
     for (int k = 0; k < rank; ++k) count *= dims[k];
@@ -111,7 +114,7 @@ static snow_status write_dataset(hid_t loc, const char *name, const char *what, 
         rc = snow_h5_fail(SNOW_ERR_IO, "%s: cannot make its dataspace", what);
         goto done;
     }
-    if (count > 0) {
+    if (count > 0 && chunked) {
         chunk_shape(rank, dims, H5Tget_size(mem_type), chunk);
         if (H5Pset_chunk(dcpl, rank, chunk) < 0 || set_filters(dcpl) < 0) {
             rc = snow_h5_fail(SNOW_ERR_IO, "%s: cannot set chunks and compression", what);
@@ -133,6 +136,12 @@ done:
     snow_h5_close(dcpl);
     snow_h5_close(space);
     return rc;
+}
+
+static snow_status write_dataset(hid_t loc, const char *name, const char *what, hid_t file_type,
+                                 hid_t mem_type, int rank, const hsize_t *dims, const void *data)
+{
+    return write_dataset_as(loc, name, what, file_type, mem_type, rank, dims, data, 1);
 }
 
 static snow_status close_group(hid_t group, const char *what, snow_status rc)
@@ -157,6 +166,86 @@ static snow_status write_root_attrs(hid_t root, const snow_grid *g)
     return snow_h5_attr_write_int(root, "step", g->step, "root attribute 'step'");
 }
 
+/* ---- coordinates: CF attributes and dimension scales on the voxels ---- */
+
+/* The u8 array attribute `name` = values[0..count-1] on `loc`. */
+static snow_status write_u8s(hid_t loc, const char *name, int count, const uint8_t *values, const char *what)
+{
+    const hsize_t dims[1] = {(hsize_t)count};
+    hid_t space = H5Screate_simple(1, dims, NULL), attr = -1;
+    snow_status rc = SNOW_OK;
+    if (space < 0 || (attr = H5Acreate2(loc, name, H5T_STD_U8LE, space, H5P_DEFAULT, H5P_DEFAULT)) < 0 ||
+        H5Awrite(attr, H5T_NATIVE_UINT8, values) < 0)
+        rc = snow_h5_fail(SNOW_ERR_IO, "%s: cannot write attribute '%s'", what, name);
+    snow_h5_close(attr);
+    snow_h5_close(space);
+    return rc;
+}
+
+/* What each voxel dataset says of itself (CF conventions 1.11: units in
+ * UDUNITS spelling, flag_values/flag_meanings for the material codes). */
+static snow_status describe_voxels(hid_t ds, const char *name, const char *what)
+{
+    if (strcmp(name, "material") == 0) {
+        static const uint8_t codes[SNOW_MATERIAL_COUNT] = {SNOW_AIR, SNOW_SNOW, SNOW_OBJECT, SNOW_GROUND};
+        SNOW_FORWARD(snow_h5_attr_write_string(ds, "long_name", "material code", what));
+        SNOW_FORWARD(write_u8s(ds, "flag_values", SNOW_MATERIAL_COUNT, codes, what));
+        return snow_h5_attr_write_string(ds, "flag_meanings", "air snow object ground", what);
+    }
+    if (strcmp(name, "temperature") == 0) {
+        SNOW_FORWARD(snow_h5_attr_write_string(ds, "long_name", "temperature", what));
+        return snow_h5_attr_write_string(ds, "units", "degree_Celsius", what);
+    }
+    return snow_h5_attr_write_string(ds, "long_name", "accumulation step the snow voxel was laid in (0 = none)", what);
+}
+
+/* /voxels/z, y, x: the voxel centres in scene metres, made HDF5 dimension
+ * scales and attached to dimensions 0, 1, 2 of every voxel dataset, so that
+ * netCDF-4 readers (xarray through h5netcdf) see named dimensions with
+ * coordinates instead of phony ones (docs/format.md, "Coordinates"). */
+static snow_status write_coordinates(hid_t voxels, const snow_grid *g, const char *const *names, int count)
+{
+    static const char *const axes[3] = {"z", "y", "x"}, *const upper[3] = {"Z", "Y", "X"};
+    static const char *const long_names[3] = {"height of the voxel centre (up)",
+                                              "northing of the voxel centre", "easting of the voxel centre"};
+    const int n[3] = {g->nz, g->ny, g->nx};
+    hid_t scale[3] = {-1, -1, -1};
+    snow_status rc = SNOW_OK;
+    char what[64];
+    for (int k = 0; k < 3 && rc == SNOW_OK; ++k) {
+        snprintf(what, sizeof what, "/voxels/%s", axes[k]);
+        double *centre = malloc((size_t)n[k] * sizeof *centre);
+        if (centre == NULL) {
+            rc = snow_fail(SNOW_ERR_NOMEM, "%s: out of memory", what);
+            break;
+        }
+        for (int i = 0; i < n[k]; ++i) centre[i] = g->origin[2 - k] + (i + 0.5) * g->voxel_size;
+        const hsize_t dims[1] = {(hsize_t)n[k]};
+        rc = write_dataset_as(voxels, axes[k], what, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, dims, centre, 0);
+        free(centre);
+        if (rc == SNOW_OK && (scale[k] = H5Dopen2(voxels, axes[k], H5P_DEFAULT)) < 0)
+            rc = snow_h5_fail(SNOW_ERR_IO, "%s: cannot open the dataset", what);
+        if (rc == SNOW_OK) rc = snow_h5_attr_write_string(scale[k], "units", "m", what);
+        if (rc == SNOW_OK) rc = snow_h5_attr_write_string(scale[k], "axis", upper[k], what);
+        if (rc == SNOW_OK) rc = snow_h5_attr_write_string(scale[k], "long_name", long_names[k], what);
+        if (rc == SNOW_OK && k == 0) rc = snow_h5_attr_write_string(scale[k], "positive", "up", what);
+        if (rc == SNOW_OK && H5DSset_scale(scale[k], axes[k]) < 0)
+            rc = snow_h5_fail(SNOW_ERR_IO, "%s: cannot make it a dimension scale", what);
+    }
+    for (int i = 0; i < count && rc == SNOW_OK; ++i) {
+        snprintf(what, sizeof what, "/voxels/%s", names[i]);
+        hid_t ds = H5Dopen2(voxels, names[i], H5P_DEFAULT);
+        if (ds < 0) rc = snow_h5_fail(SNOW_ERR_IO, "%s: cannot open the dataset", what);
+        for (unsigned k = 0; k < 3 && rc == SNOW_OK; ++k)
+            if (H5DSattach_scale(ds, scale[k], k) < 0)
+                rc = snow_h5_fail(SNOW_ERR_IO, "%s: cannot attach dimension scale %s", what, axes[k]);
+        if (rc == SNOW_OK) rc = describe_voxels(ds, names[i], what);
+        snow_h5_close(ds);
+    }
+    for (int k = 0; k < 3; ++k) snow_h5_close(scale[k]);
+    return rc;
+}
+
 static snow_status write_voxels(hid_t root, const snow_grid *g)
 {
     hid_t voxels;
@@ -170,6 +259,11 @@ static snow_status write_voxels(hid_t root, const snow_grid *g)
     if (rc == SNOW_OK && g->deposit_step != NULL)
         rc = write_dataset(voxels, "deposit_step", "/voxels/deposit_step", H5T_STD_U32LE,
                            H5T_NATIVE_UINT32, 3, dims, g->deposit_step);
+    const char *names[3] = {"material", NULL, NULL};
+    int count = 1;
+    if (g->temperature != NULL) names[count++] = "temperature";
+    if (g->deposit_step != NULL) names[count++] = "deposit_step";
+    if (rc == SNOW_OK) rc = write_coordinates(voxels, g, names, count);
     return close_group(voxels, "/voxels", rc);
 }
 
