@@ -44,8 +44,17 @@ static int mirror(int i, int n, int open_high)
     return i < 0 ? 0 : (i >= n ? n - 1 : i);
 }
 
+/* Lines blurred together: TILE neighbours across the line, one 64-byte
+ * cache line of floats for the y and z axes (their lines are strided). */
+enum { BLUR_TILE = 16 };
+
 /* In-place separable blur of a [nz][ny][nx] volume: `passes` of [1 2 1]/4
- * along each axis (a binomial kernel of 2 passes + 1 taps). */
+ * along each axis (a binomial kernel of 2 passes + 1 taps). Lines go in
+ * tiles of BLUR_TILE neighbours, so the strided axes read whole cache lines,
+ * and a pass touches only the span that can be non-zero (the tile's
+ * non-zero span grown by one voxel a pass): outside it every value is and
+ * stays 0, and inside the arithmetic is the same per element, so the result
+ * is bitwise that of blurring every whole line, for any thread count. */
 static snow_status blur(const snow_render_ctx *c, float *vol, int passes, int threads)
 {
     if (passes < 1) return SNOW_OK;
@@ -55,40 +64,65 @@ static snow_status blur(const snow_render_ctx *c, float *vol, int passes, int th
     if (n[2] > longest) longest = n[2];
     for (int axis = 0; axis < 3; ++axis) {
         const int u = axis == 0 ? 1 : 0, w = axis == 2 ? 1 : 2;
-        const int nu = n[u], nw = n[w], na = n[axis];
-        const size_t lines = (size_t)nu * (size_t)nw;
+        const int nu = n[u], nw = n[w], na = n[axis], open_high = axis == 2;
+        const int tiles_u = (nu + BLUR_TILE - 1) / BLUR_TILE;
+        const size_t tiles = (size_t)tiles_u * (size_t)nw;
         int failed = 0;
 #pragma omp parallel num_threads(threads)
         {
-            float *line = malloc(2 * (size_t)longest * sizeof(float));
-            if (line == NULL) {
+            float *buf = malloc(2 * (size_t)longest * BLUR_TILE * sizeof(float));
+            if (buf == NULL) {
 #pragma omp atomic write
                 failed = 1;
             }
 #pragma omp for schedule(static)
-            for (long long l = 0; l < (long long)lines; ++l) {
-                if (line == NULL) continue;
-                float *a = line, *b = line + longest;
-                size_t base = (size_t)(l % nu) * stride[u] + (size_t)(l / nu) * stride[w];
-                int any = 0;
+            for (long long l = 0; l < (long long)tiles; ++l) {
+                if (buf == NULL) continue;
+                float *a = buf, *b = buf + (size_t)longest * BLUR_TILE;
+                const int u0 = (int)(l % tiles_u) * BLUR_TILE;
+                const int width = nu - u0 < BLUR_TILE ? nu - u0 : BLUR_TILE;
+                const size_t base = (size_t)u0 * stride[u] + (size_t)(l / tiles_u) * stride[w];
+                int lo = na, hi = -1;
                 for (int i = 0; i < na; ++i) {
-                    a[i] = vol[base + (size_t)i * stride[axis]];
-                    any |= a[i] != 0.0f;
-                }
-                /* A line of zeros (open air) blurs to zeros: skip it. */
-                if (!any) continue;
-                for (int p = 0; p < passes; ++p) {
-                    for (int i = 0; i < na; ++i) {
-                        int jl = mirror(i - 1, na, axis == 2), jh = mirror(i + 1, na, axis == 2);
-                        b[i] = 0.5f * a[i] + 0.25f * ((jl >= 0 ? a[jl] : 0.0f) + (jh >= 0 ? a[jh] : 0.0f));
+                    const float *src = vol + base + (size_t)i * stride[axis];
+                    float *row = a + (size_t)i * BLUR_TILE;
+                    int any = 0;
+                    for (int t = 0; t < width; ++t) {
+                        row[t] = src[(size_t)t * stride[u]];
+                        any |= row[t] != 0.0f;
                     }
-                    float *t = a;
-                    a = b;
-                    b = t;
+                    for (int t = width; t < BLUR_TILE; ++t) row[t] = 0.0f;
+                    if (any) {
+                        if (lo == na) lo = i;
+                        hi = i;
+                    }
                 }
-                for (int i = 0; i < na; ++i) vol[base + (size_t)i * stride[axis]] = a[i];
+                /* Lines of zeros (open air) blur to zeros: skip them. */
+                if (hi < 0) continue;
+                memset(b, 0, (size_t)na * BLUR_TILE * sizeof(float));
+                for (int p = 1; p <= passes; ++p) {
+                    const int from = lo - p > 0 ? lo - p : 0, to = hi + p < na - 1 ? hi + p : na - 1;
+                    for (int i = from; i <= to; ++i) {
+                        int jl = mirror(i - 1, na, open_high), jh = mirror(i + 1, na, open_high);
+                        const float *al = jl >= 0 ? a + (size_t)jl * BLUR_TILE : NULL;
+                        const float *ah = jh >= 0 ? a + (size_t)jh * BLUR_TILE : NULL;
+                        const float *ai = a + (size_t)i * BLUR_TILE;
+                        float *bi = b + (size_t)i * BLUR_TILE;
+                        for (int t = 0; t < BLUR_TILE; ++t)
+                            bi[t] = 0.5f * ai[t] + 0.25f * ((al ? al[t] : 0.0f) + (ah ? ah[t] : 0.0f));
+                    }
+                    float *swap = a;
+                    a = b;
+                    b = swap;
+                }
+                const int from = lo - passes > 0 ? lo - passes : 0, to = hi + passes < na - 1 ? hi + passes : na - 1;
+                for (int i = from; i <= to; ++i) {
+                    float *dst = vol + base + (size_t)i * stride[axis];
+                    const float *row = a + (size_t)i * BLUR_TILE;
+                    for (int t = 0; t < width; ++t) dst[(size_t)t * stride[u]] = row[t];
+                }
             }
-            free(line);
+            free(buf);
         }
         SNOW_RETURN_IF(failed, SNOW_ERR_NOMEM, "render: out of memory for the blur");
     }

@@ -10,6 +10,7 @@
 
 #include "check_suite.h"
 #include "export_internal.h"
+#include "render_internal.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -202,6 +203,68 @@ START_TEST(formats_by_extension_and_clear_failures)
 }
 END_TEST
 
+/* The blur by definition, one whole line at a time: `passes` of [1 2 1]/4,
+ * mirrored at the faces, open (0) above the top (render_field.c). */
+static void reference_blur(float *v, int nx, int ny, int nz, int passes)
+{
+    const int n[3] = {nx, ny, nz};
+    const size_t stride[3] = {1, (size_t)nx, (size_t)nx * (size_t)ny};
+    float a[64], b[64];
+    for (int axis = 0; axis < 3; ++axis) {
+        const int u = axis == 0 ? 1 : 0, w = axis == 2 ? 1 : 2, na = n[axis];
+        for (int q = 0; q < n[w]; ++q)
+            for (int p = 0; p < n[u]; ++p) {
+                size_t base = (size_t)p * stride[u] + (size_t)q * stride[w];
+                for (int i = 0; i < na; ++i) a[i] = v[base + (size_t)i * stride[axis]];
+                for (int k = 0; k < passes; ++k) {
+                    for (int i = 0; i < na; ++i) {
+                        float lo = i > 0 ? a[i - 1] : a[0];
+                        float hi = i + 1 < na ? a[i + 1] : (axis == 2 ? 0.0f : a[na - 1]);
+                        b[i] = 0.5f * a[i] + 0.25f * (lo + hi);
+                    }
+                    memcpy(a, b, (size_t)na * sizeof(float));
+                }
+                for (int i = 0; i < na; ++i) v[base + (size_t)i * stride[axis]] = a[i];
+            }
+    }
+}
+
+START_TEST(tiled_blur_equals_the_line_blur_bitwise)
+{
+    /* Sizes that are not multiples of the tile; snow touching every face,
+     * isolated voxels and empty lines; any thread count. */
+    const int nx = 37, ny = 21, nz = 19;
+    snow_grid *g = test_grid_new(nx, ny, nz, 0.1);
+    uint8_t *mat = snow_grid_material(g);
+    uint32_t seed = 12345;
+    for (int i = 0; i < nx * ny * nz; ++i) {
+        seed = seed * 1664525u + 1013904223u;
+        int r = (int)(seed >> 24);
+        mat[i] = r < 20 ? SNOW_SNOW : (r < 26 ? SNOW_OBJECT : SNOW_AIR);
+    }
+    for (int i = 0; i < nx * ny; ++i) mat[(size_t)(nz - 1) * nx * ny + i] = i % 3 ? SNOW_AIR : SNOW_SNOW;
+    for (int i = 0; i < nx * ny * 3; ++i) mat[nx * ny * 7 + i] = SNOW_AIR; /* empty layers */
+    const size_t count = (size_t)nx * ny * nz;
+    float *ref = malloc(count * sizeof(float)), *got = malloc(count * sizeof(float));
+    ck_assert(ref != NULL && got != NULL);
+    const struct { render_indicator what; double smoothing; int passes; } cases[] = {
+        {RENDER_SNOW, 1.25, 3}, {RENDER_SNOW, 2.0, 8}, {RENDER_SOLID, 1.25, 2}};
+    for (int c = 0; c < 3; ++c) {
+        for (size_t i = 0; i < count; ++i)
+            ref[i] = cases[c].what == RENDER_SOLID ? (mat[i] == SNOW_OBJECT || mat[i] == SNOW_GROUND)
+                                                   : (mat[i] == SNOW_SNOW);
+        reference_blur(ref, nx, ny, nz, cases[c].passes);
+        for (int threads = 1; threads <= 3; threads += 2) {
+            ck_assert_int_eq(render_blurred_indicator(g, cases[c].what, cases[c].smoothing, threads, got), SNOW_OK);
+            ck_assert_msg(memcmp(ref, got, count * sizeof(float)) == 0, "case %d, %d threads: differs", c, threads);
+        }
+    }
+    free(ref);
+    free(got);
+    snow_grid_free(g);
+}
+END_TEST
+
 /* The whole text of a small file (caller frees). */
 static char *slurp(const char *path)
 {
@@ -253,6 +316,7 @@ Suite *make_suite(void)
     tcase_add_test(t, same_mesh_and_height_map_for_any_thread_count);
     tcase_add_test(t, formats_by_extension_and_clear_failures);
     tcase_add_test(t, xdmf_series_in_time_order);
+    tcase_add_test(t, tiled_blur_equals_the_line_blur_bitwise);
     suite_add_tcase(s, t);
     return s;
 }
