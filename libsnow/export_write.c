@@ -36,6 +36,50 @@ static int write_f32s(FILE *f, const float *v, size_t n)
     return 1;
 }
 
+/* Bytes gathered into blocks of 64 KiB before fwrite: one call per
+ * vertex or face row cost as much as the mesh itself. */
+typedef struct sink {
+    FILE *f;
+    size_t n;
+    int ok;
+    unsigned char b[1 << 16];
+} sink;
+
+static unsigned char *sink_room(sink *s, size_t bytes)
+{
+    if (s->n + bytes > sizeof s->b) {
+        s->ok = s->ok && fwrite(s->b, 1, s->n, s->f) == s->n;
+        s->n = 0;
+    }
+    unsigned char *p = s->b + s->n;
+    s->n += bytes;
+    return p;
+}
+
+static void sink_f32s(sink *s, const float *v, size_t n)
+{
+    unsigned char *p = sink_room(s, 4 * n);
+    for (size_t i = 0; i < n; ++i) put_f32(p + 4 * i, v[i]);
+}
+
+static int sink_close(sink *s)
+{
+    int ok = s->ok && fwrite(s->b, 1, s->n, s->f) == s->n;
+    free(s);
+    return ok;
+}
+
+static sink *sink_open(FILE *f)
+{
+    sink *s = malloc(sizeof *s);
+    if (s != NULL) {
+        s->f = f;
+        s->n = 0;
+        s->ok = 1;
+    }
+    return s;
+}
+
 static int write_u32(FILE *f, uint32_t v)
 {
     unsigned char b[4];
@@ -68,6 +112,8 @@ static int write_ply(FILE *f, const snow_export_mesh *meshes, int count)
     if (age) fprintf(f, "property float age\n");
     fprintf(f, "element face %lld\nproperty list uchar int vertex_indices\nproperty uchar mesh\nend_header\n",
             (long long)nt);
+    sink *out = sink_open(f);
+    if (out == NULL) return 0;
     for (int m = 0; m < count; ++m) {
         const snow_export_mesh *s = &meshes[m];
         for (int64_t v = 0; v < s->vertex_count; ++v) {
@@ -78,22 +124,21 @@ static int write_ply(FILE *f, const snow_export_mesh *meshes, int count)
             /* Object vertices have no snow temperature: NaN. */
             if (temp) row[n++] = s->temperature ? s->temperature[v] : NAN;
             if (age) row[n++] = s->age ? s->age[v] : NAN;
-            if (!write_f32s(f, row, (size_t)n)) return 0;
+            sink_f32s(out, row, (size_t)n);
         }
     }
     int64_t base = 0;
     for (int m = 0; m < count; ++m) {
         const snow_export_mesh *s = &meshes[m];
         for (int64_t t = 0; t < s->triangle_count; ++t) {
-            unsigned char b[14];
+            unsigned char *b = sink_room(out, 14);
             b[0] = 3;
             for (int q = 0; q < 3; ++q) put_u32(b + 1 + 4 * q, (uint32_t)(s->triangles[3 * t + q] + base));
             b[13] = (unsigned char)m;
-            if (fwrite(b, 1, 14, f) != 14) return 0;
         }
         base += s->vertex_count;
     }
-    return 1;
+    return sink_close(out);
 }
 
 /* ---- OBJ ---- */
@@ -128,6 +173,8 @@ static int write_stl(FILE *f, const snow_export_mesh *meshes, int count)
     for (int m = 0; m < count; ++m) nt += meshes[m].triangle_count;
     if (nt > (int64_t)UINT32_MAX) return 0;
     if (fwrite(header, 1, 80, f) != 80 || !write_u32(f, (uint32_t)nt)) return 0;
+    sink *out = sink_open(f);
+    if (out == NULL) return 0;
     for (int m = 0; m < count; ++m) {
         const snow_export_mesh *s = &meshes[m];
         for (int64_t t = 0; t < s->triangle_count; ++t) {
@@ -144,11 +191,11 @@ static int write_stl(FILE *f, const snow_export_mesh *meshes, int count)
             float row[12];
             for (int c = 0; c < 3; ++c) row[c] = len > 0.0 ? (float)(n[c] / len) : 0.0f;
             for (int q = 0; q < 3; ++q) memcpy(row + 3 + 3 * q, p[q], 3 * sizeof(float));
-            unsigned char attr[2] = {0, 0};
-            if (!write_f32s(f, row, 12) || fwrite(attr, 1, 2, f) != 2) return 0;
+            sink_f32s(out, row, 12);
+            memset(sink_room(out, 2), 0, 2); /* attribute byte count */
         }
     }
-    return 1;
+    return sink_close(out);
 }
 
 /* ---- glTF 2.0 binary ---- */
