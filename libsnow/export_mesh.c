@@ -342,13 +342,17 @@ snow_status export_level_set(const snow_grid *grid, const float *field, double i
                 full &= r == m.nx;
             }
             if (lo == 0) continue;
+            int in[8], next = -2; /* next: the i whose low corners in[] holds (the last cube's high ones) */
             for (int i = -1; i < m.nx; ++i) {
                 if (full && i == 0) i = m.nx - 1;
-                int in[8], count = 0;
-                for (int c = 0; c < 8; ++c) {
-                    in[c] = value(&m, i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1)) > iso;
-                    count += in[c];
-                }
+                /* Corner c is (i + (c & 1), ...): the high-x corners of cube
+                 * i are the low-x corners of cube i + 1. */
+                for (int c = 0; c < 8; ++c)
+                    in[c] = !(c & 1) && next == i ? in[c + 1] /* read before c + 1 is overwritten */
+                                                  : value(&m, i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1)) > iso;
+                next = i + 1;
+                int count = 0;
+                for (int c = 0; c < 8; ++c) count += in[c];
                 if (count == 0 || count == 8) continue;
                 for (int t = 0; t < 6; ++t) {
                     int tin[4] = {in[KUHN[t][0]], in[KUHN[t][1]], in[KUHN[t][2]], in[KUHN[t][3]]};
