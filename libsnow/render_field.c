@@ -399,16 +399,38 @@ static void build_block_free(snow_render_ctx *c)
  * it if `contact`) into occ, opaque voxels into solid; either may be NULL. */
 static void fill_indicators(const snow_render_ctx *c, int contact, float *occ, float *solid, int threads)
 {
+    /* Rows (y, z) holding snow: an opaque voxel with no such row among its
+     * nine neighbouring rows touches no snow (the bulk of the ground). If
+     * the flags cannot be had, every voxel is tested. */
+    uint8_t *row_snow = contact && occ ? malloc((size_t)c->ny * (size_t)c->nz) : NULL;
+    if (row_snow != NULL) {
+#pragma omp parallel for schedule(static) num_threads(threads)
+        for (int r = 0; r < c->ny * c->nz; ++r) {
+            const uint8_t *m = c->material + (size_t)r * (size_t)c->nx;
+            uint8_t any = 0;
+            for (int x = 0; x < c->nx; ++x) any |= m[x] == SNOW_SNOW;
+            row_snow[r] = any;
+        }
+    }
 #pragma omp parallel for schedule(static) num_threads(threads)
     for (int z = 0; z < c->nz; ++z)
-        for (int y = 0; y < c->ny; ++y)
+        for (int y = 0; y < c->ny; ++y) {
+            int near = row_snow == NULL;
+            for (int dz = -1; dz <= 1 && !near; ++dz)
+                for (int dy = -1; dy <= 1 && !near; ++dy) {
+                    int j = y + dy, k = z + dz;
+                    near = j >= 0 && k >= 0 && j < c->ny && k < c->nz && row_snow[(size_t)k * (size_t)c->ny + (size_t)j];
+                }
             for (int x = 0; x < c->nx; ++x) {
                 size_t i = render_index(c, x, y, z);
                 uint8_t m = c->material[i];
                 if (occ)
-                    occ[i] = (m == SNOW_SNOW || (contact && is_opaque(m) && touches_snow(c, x, y, z))) ? 1.0f : 0.0f;
+                    occ[i] = (m == SNOW_SNOW || (contact && near && is_opaque(m) && touches_snow(c, x, y, z))) ? 1.0f
+                                                                                                                : 0.0f;
                 if (solid) solid[i] = is_opaque(m) ? 1.0f : 0.0f;
             }
+        }
+    free(row_snow);
 }
 
 /* Variance 1/2 per pass: sigma^2 = passes / 2. */
