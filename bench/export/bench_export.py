@@ -13,8 +13,8 @@ in this process, in the same run, from the file to a binary PLY:
 Surface agreement: each libsnow vertex's distance to the peer's level set,
 |f - 0.5| / |grad f| of the peer's blurred field (trilinear), in voxels,
 over all vertices: median, 99th percentile, and the share within half a
-voxel. Medians of `repeat` runs (wall time; the machine is shared, so read
-the ratio). Run with OMP_NUM_THREADS=1: the peer is single-threaded, and on
+voxel. Fastest of 5 interleaved rounds (wall time; the machine is shared:
+read the ratio). Run with OMP_NUM_THREADS=1: the peer is single-threaded, and on
 an oversubscribed machine OpenMP's barriers cost more than they give. Prints CSV and writes bench/results/export_<host>.csv.
 """
 import os
@@ -52,13 +52,19 @@ def peer(path, out):
     return mesh, occ
 
 
-def median_time(fn, repeat):
-    times, result = [], None
+def interleaved(fns, repeat):
+    """Runs the functions in turn, `repeat` rounds, so that a burst of load
+    from other jobs hits both sides alike; returns each one's fastest time
+    (the least disturbed run: on a shared machine the median is mostly the
+    neighbours' load) and its last result."""
+    times = [[] for _ in fns]
+    results = [None] * len(fns)
     for _ in range(repeat):
-        t = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t)
-    return float(np.median(times)), result
+        for k, fn in enumerate(fns):
+            t = time.perf_counter()
+            results[k] = fn()
+            times[k].append(time.perf_counter() - t)
+    return [float(min(t)) for t in times], results
 
 
 def distance_to_peer(vertices, occ, d, origin):
@@ -73,7 +79,7 @@ def distance_to_peer(vertices, occ, d, origin):
 def main(argv):
     quick = "--quick" in argv
     sizes = [64] if quick else [128, 256]
-    repeat = 1 if quick else 3
+    repeat = 1 if quick else 5
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -81,10 +87,10 @@ def main(argv):
             d = 2.56 / n
             src = tmp / f"lantern{n}.h5"
             libsnow.Scene.builtin("lantern", size=n, voxel_size=d, snow_depth=n // 32).save(src)
-            t_lib, _ = median_time(lambda: libsnow.export(libsnow.Scene.load(src), tmp / "a.ply"), repeat)
-            t_dec, _ = median_time(lambda: libsnow.export(libsnow.Scene.load(src), tmp / "b.ply", faces=20000),
-                                   repeat)
-            t_peer, (pmesh, occ) = median_time(lambda: peer(src, tmp / "p.ply"), repeat)
+            (t_lib, t_dec, t_peer), (_, _, (pmesh, occ)) = interleaved(
+                [lambda: libsnow.export(libsnow.Scene.load(src), tmp / "a.ply"),
+                 lambda: libsnow.export(libsnow.Scene.load(src), tmp / "b.ply", faces=20000),
+                 lambda: peer(src, tmp / "p.ply")], repeat)
             scene = libsnow.Scene.load(src)
             v, t, _ = libsnow.snow_mesh(scene)
             dist = distance_to_peer(v.astype(np.float64), occ, d, np.asarray(scene.origin))
