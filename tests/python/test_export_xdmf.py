@@ -84,7 +84,7 @@ def test_vtk_plays_a_states_folder_as_a_time_series(snowtool, tmp_path, monkeypa
     assert snow[0] > snow[-1]  # the melt plays: the 40 C sun takes snow away
 
 
-def test_a_series_is_ordered_by_time_and_refuses_two_states_at_one_time(snowtool, tmp_path):
+def test_a_series_is_ordered_by_time(snowtool, tmp_path):
     states = _melt_states(snowtool, tmp_path, steps=2)
     # Names in the wrong order: the collection still follows the clocks.
     late = tmp_path / "states" / "a_late.h5"
@@ -94,6 +94,10 @@ def test_a_series_is_ordered_by_time_and_refuses_two_states_at_one_time(snowtool
     assert grids.get("CollectionType") == "Temporal"
     assert [float(g.find("Time").get("Value")) for g in grids.findall("Grid")] == [600.0, 1200.0]
     assert [g.get("Name") for g in grids.findall("Grid")] == ["melt_00001", "a_late"]
+
+
+def test_a_series_refuses_bad_states_and_flags(snowtool, tmp_path):
+    states = _melt_states(snowtool, tmp_path, steps=2)
     with pytest.raises(libsnow.SnowFormatError, match="both at time 600"):
         libsnow.xdmf_series([states[0], states[0]], tmp_path / "t.xmf")
     proc = snowtool("export", tmp_path / "states", tmp_path / "u.xmf", "--up", "y", check=2)
