@@ -10,6 +10,7 @@
 
 #include "check_suite.h"
 #include "export_internal.h"
+#include "render_internal.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -269,6 +270,120 @@ START_TEST(a_written_file_replaces_the_old_one_whole)
 }
 END_TEST
 
+/* The blur by definition, one whole line at a time: `passes` of [1 2 1]/4,
+ * mirrored at the faces, open (0) above the top (render_field.c). */
+static void reference_blur(float *v, int nx, int ny, int nz, int passes)
+{
+    const int n[3] = {nx, ny, nz};
+    const size_t stride[3] = {1, (size_t)nx, (size_t)nx * (size_t)ny};
+    float a[64], b[64];
+    for (int axis = 0; axis < 3; ++axis) {
+        const int u = axis == 0 ? 1 : 0, w = axis == 2 ? 1 : 2, na = n[axis];
+        for (int q = 0; q < n[w]; ++q)
+            for (int p = 0; p < n[u]; ++p) {
+                size_t base = (size_t)p * stride[u] + (size_t)q * stride[w];
+                for (int i = 0; i < na; ++i) a[i] = v[base + (size_t)i * stride[axis]];
+                for (int k = 0; k < passes; ++k) {
+                    for (int i = 0; i < na; ++i) {
+                        float lo = i > 0 ? a[i - 1] : a[0];
+                        float hi = i + 1 < na ? a[i + 1] : (axis == 2 ? 0.0f : a[na - 1]);
+                        b[i] = 0.5f * a[i] + 0.25f * (lo + hi);
+                    }
+                    memcpy(a, b, (size_t)na * sizeof(float));
+                }
+                for (int i = 0; i < na; ++i) v[base + (size_t)i * stride[axis]] = a[i];
+            }
+    }
+}
+
+START_TEST(tiled_blur_equals_the_line_blur_bitwise)
+{
+    /* Sizes that are not multiples of the tile; snow touching every face,
+     * isolated voxels and empty lines; any thread count. */
+    const int nx = 37, ny = 21, nz = 19;
+    snow_grid *g = test_grid_new(nx, ny, nz, 0.1);
+    uint8_t *mat = snow_grid_material(g);
+    uint32_t seed = 12345;
+    for (int i = 0; i < nx * ny * nz; ++i) {
+        seed = seed * 1664525u + 1013904223u;
+        int r = (int)(seed >> 24);
+        mat[i] = r < 20 ? SNOW_SNOW : (r < 26 ? SNOW_OBJECT : SNOW_AIR);
+    }
+    for (int i = 0; i < nx * ny; ++i) mat[(size_t)(nz - 1) * nx * ny + i] = i % 3 ? SNOW_AIR : SNOW_SNOW;
+    for (int i = 0; i < nx * ny * 3; ++i) mat[nx * ny * 7 + i] = SNOW_AIR; /* empty layers */
+    const size_t count = (size_t)nx * ny * nz;
+    float *ref = malloc(count * sizeof(float)), *got = malloc(count * sizeof(float));
+    ck_assert(ref != NULL && got != NULL);
+    const struct { render_indicator what; double smoothing; int passes; } cases[] = {
+        {RENDER_SNOW, 1.25, 3}, {RENDER_SNOW, 2.0, 8}, {RENDER_SOLID, 1.25, 2}};
+    for (int c = 0; c < 3; ++c) {
+        for (size_t i = 0; i < count; ++i)
+            ref[i] = cases[c].what == RENDER_SOLID ? (mat[i] == SNOW_OBJECT || mat[i] == SNOW_GROUND)
+                                                   : (mat[i] == SNOW_SNOW);
+        reference_blur(ref, nx, ny, nz, cases[c].passes);
+        for (int threads = 1; threads <= 3; threads += 2) {
+            ck_assert_int_eq(render_blurred_indicator(g, cases[c].what, cases[c].smoothing, threads, got), SNOW_OK);
+            ck_assert_msg(memcmp(ref, got, count * sizeof(float)) == 0, "case %d, %d threads: differs", c, threads);
+        }
+    }
+    free(ref);
+    free(got);
+    snow_grid_free(g);
+}
+END_TEST
+
+/* The whole text of a small file (caller frees). */
+static char *slurp(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    ck_assert_ptr_nonnull(f);
+    char *text = calloc(1, 1 << 16);
+    ck_assert_ptr_nonnull(text);
+    fread(text, 1, (1 << 16) - 1, f);
+    fclose(f);
+    return text;
+}
+
+START_TEST(xdmf_series_in_time_order)
+{
+    snow_grid *g = covered_block();
+    ck_assert_int_eq(snow_grid_set_clock(g, 20.0, 2), SNOW_OK);
+    ck_assert_int_eq(snow_grid_save(g, SNOW_TEST_PATH("series_b.h5")), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_clock(g, 10.0, 1), SNOW_OK);
+    ck_assert_int_eq(snow_grid_save(g, SNOW_TEST_PATH("series_a.h5")), SNOW_OK);
+    snow_grid_free(g);
+    const char *paths[] = {SNOW_TEST_PATH("series_b.h5"), SNOW_TEST_PATH("series_a.h5")};
+    ck_assert_int_eq(snow_write_xdmf_series(paths, 2, SNOW_TEST_PATH("series.xmf")), SNOW_OK);
+    char *text = slurp(SNOW_TEST_PATH("series.xmf"));
+    const char *a = strstr(text, "<Time Value=\"10\"/>"), *b = strstr(text, "<Time Value=\"20\"/>");
+    ck_assert(strstr(text, "CollectionType=\"Temporal\"") != NULL && a != NULL && b != NULL && a < b);
+    ck_assert(strstr(text, "series_a.h5:/voxels/material") < strstr(text, "series_b.h5:/voxels/material"));
+    free(text);
+    unlink(SNOW_TEST_PATH("series.xmf"));
+    unlink(paths[0]);
+    unlink(paths[1]);
+}
+END_TEST
+
+START_TEST(xdmf_series_refuses_two_states_at_one_time)
+{
+    snow_grid *g = covered_block();
+    ck_assert_int_eq(snow_grid_set_clock(g, 10.0, 1), SNOW_OK);
+    ck_assert_int_eq(snow_grid_save(g, SNOW_TEST_PATH("series_c.h5")), SNOW_OK);
+    snow_grid_free(g);
+    const char *paths[] = {SNOW_TEST_PATH("series_c.h5"), SNOW_TEST_PATH("series_c.h5")};
+    /* Two states at one time, no files, a missing file: errors, nothing written. */
+    const char *twice[] = {paths[1], paths[1]};
+    ck_assert_int_eq(snow_write_xdmf_series(twice, 2, SNOW_TEST_PATH("series2.xmf")), SNOW_ERR_FORMAT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "both at time 10"));
+    ck_assert_int_eq(snow_write_xdmf_series(paths, 0, SNOW_TEST_PATH("series2.xmf")), SNOW_ERR_ARGUMENT);
+    const char *missing[] = {paths[0], SNOW_TEST_PATH("no_such.h5")};
+    ck_assert_int_eq(snow_write_xdmf_series(missing, 2, SNOW_TEST_PATH("series2.xmf")), SNOW_ERR_IO);
+    ck_assert_int_ne(access(SNOW_TEST_PATH("series2.xmf"), F_OK), 0);
+    unlink(paths[0]);
+}
+END_TEST
+
 Suite *make_suite(void)
 {
     Suite *s = suite_create("export");
@@ -285,6 +400,9 @@ Suite *make_suite(void)
     tcase_add_test(t, the_format_comes_from_the_extension);
     tcase_add_test(t, a_failed_export_names_the_problem_writing_nothing);
     tcase_add_test(t, a_written_file_replaces_the_old_one_whole);
+    tcase_add_test(t, xdmf_series_in_time_order);
+    tcase_add_test(t, xdmf_series_refuses_two_states_at_one_time);
+    tcase_add_test(t, tiled_blur_equals_the_line_blur_bitwise);
     suite_add_tcase(s, t);
     return s;
 }
