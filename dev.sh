@@ -80,7 +80,7 @@ main_job() {
   "$venv/bin/python" -m libsnow.fall_gif out/lantern.h5 out/fall_storm.gif --preset storm
   log "falling flakes (SPEC 6): the snowfall's flakes over the snow cover; calm and storm animations"
   "$tool" render out/lantern_fall.h5 out/lantern_fall_render.png --width 1280 --height 720 \
-    --flake-radius 0.006 --shutter 0.02
+    --flake-radius 0.006 --flake-shutter 0.02
   "$venv/bin/python" bench/render_flakes/animations.py out
   log "accumulation (SPEC 4): 200k virtual snow particles on the lantern"
   "$tool" accumulate out/lantern_fall.h5 out/lantern_acc.h5 --tc -10 --tg 2 --particles 200000 --seed 1
@@ -92,22 +92,22 @@ main_job() {
   log "melt (SPEC 5): the sun preset (thesis Table 1) on the accumulated lantern, 81 steps"
   "$tool" melt out/lantern_acc.h5 out/lantern_melt.h5 --preset sun --states out/melt_states
   log "render (SPEC 7): the snow cover before and after the melt, and the melt sequence"
-  "$tool" render out/lantern_acc.h5 out/lantern_acc_render.png --width 1280 --height 720 --quality final --no-flakes
-  "$tool" render out/lantern_melt.h5 out/lantern_melt_render.png --width 1280 --height 720 --quality final --no-flakes --sun 150,35
+  "$tool" render out/lantern_acc.h5 out/lantern_acc_render.png --width 1280 --height 720 --preset final --no-flakes
+  "$tool" render out/lantern_melt.h5 out/lantern_melt_render.png --width 1280 --height 720 --preset final --no-flakes --sun 150,35
   "$tool" render --sequence out/melt_states out/melt_png --width 480 --height 360 --no-flakes --quiet
   log "thesis Fig. 12 and Fig. 13: the sun and radiation presets on their own scenes"
   "$tool" scene lantern --size 128 --snow-depth 10 -o out/fig12_lantern.h5 --quiet
   "$tool" melt out/fig12_lantern.h5 out/fig12_sun.h5 --preset sun
   "$tool" scene cylinder --size 64 --snow-depth 10 -o out/fig13_cylinder.h5 --quiet
   "$tool" melt out/fig13_cylinder.h5 out/fig13_radiation.h5 --preset radiation
-  "$tool" render out/fig12_sun.h5 out/fig12_sun.png --width 960 --height 720 --quality final --sun 150,35 --quiet
-  "$tool" render out/fig13_radiation.h5 out/fig13_radiation.png --width 960 --height 720 --quality final --quiet
+  "$tool" render out/fig12_sun.h5 out/fig12_sun.png --width 960 --height 720 --preset final --sun 150,35 --quiet
+  "$tool" render out/fig13_radiation.h5 out/fig13_radiation.png --width 960 --height 720 --preset final --quiet
   log "a scene from a model file (docs/mesh.md): the garden of data/garden.glb through accumulation, melt, render"
   "$tool" scene --mesh data/garden.glb --size 96 --snow-depth 2 -o out/garden.h5
   "$tool" accumulate out/garden.h5 out/garden_acc.h5 --tc -10 --tg 2 --particles 100000 --seed 1
   "$tool" melt out/garden_acc.h5 out/garden_melt.h5 --preset sun
-  "$tool" render out/garden_acc.h5 out/garden_acc_render.png --width 1280 --height 720 --quality final --no-flakes --quiet
-  "$tool" render out/garden_melt.h5 out/garden_melt_render.png --width 1280 --height 720 --quality final --no-flakes --sun 150,35 --quiet
+  "$tool" render out/garden_acc.h5 out/garden_acc_render.png --width 1280 --height 720 --preset final --no-flakes --quiet
+  "$tool" render out/garden_melt.h5 out/garden_melt_render.png --width 1280 --height 720 --preset final --no-flakes --sun 150,35 --quiet
   log "done: pictures in out/"
 }
 

@@ -26,7 +26,7 @@ static int threads_of(const snow_export_def *def) { return def->threads > 0 ? de
 static snow_status check_grid(const snow_grid *grid, const snow_export_def *def)
 {
     SNOW_RETURN_IF(grid == NULL, SNOW_ERR_ARGUMENT, "export: grid is NULL");
-    return export_check_def(def);
+    return snow_export_def_validate(def);
 }
 
 /* The blurred indicator `what` in a new array (caller frees). */
@@ -251,7 +251,8 @@ snow_status snow_export(const snow_grid *grid, const char *path, const snow_expo
     if (metres_per_unit) *metres_per_unit = 0.0;
     SNOW_FORWARD(check_grid(grid, def));
     SNOW_RETURN_IF(path == NULL, SNOW_ERR_ARGUMENT, "export: path is NULL");
-    snow_export_format format = def->format != SNOW_EXPORT_AUTO ? def->format : snow_export_format_of(path);
+    snow_export_format format = snow_export_format_of(path);
+    if (def->format != SNOW_EXPORT_AUTO) format = (snow_export_format)def->format;
     SNOW_RETURN_IF(format == SNOW_EXPORT_AUTO, SNOW_ERR_ARGUMENT,
                    "export: cannot tell the format of '%s' (extensions: .ply .obj .glb .stl .vdb .png .tif)", path);
     SNOW_FORWARD(snow_check_output_path(path));

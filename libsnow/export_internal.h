@@ -9,7 +9,6 @@
 #include "snow/snowout.h"
 
 /* ---- export_def.c ---- */
-snow_status export_check_def(const snow_export_def *def);
 /* def->up resolved for `format`. */
 snow_export_up export_up(const snow_export_def *def, snow_export_format format);
 

@@ -9,55 +9,29 @@
 #include <string.h>
 
 #include "flake_internal.h"
+#include "param_internal.h"
+
+#define SNOW_PARAM_STRUCT snow_flake_grid_def
+static const snow_param_info grid_params[] = {SNOW_FLAKE_GRID_PARAMS(SNOW_PARAM_ROW)};
+SNOW_PARAM_ACCESSORS(flake_grid, grid_params)
+#undef SNOW_PARAM_STRUCT
 
 snow_flake_grid_def snow_flake_grid_def_default(void)
 {
-    const snow_flake_render_def r = snow_flake_render_def_default();
-    const snow_flake_texel_def t = snow_flake_texel_def_default();
     snow_flake_grid_def d;
     memset(&d, 0, sizeof d);
-    d.tc = -14.0; /* dendrites, the picture-book snowflake (Nakaya) */
-    d.tg = -5.0;  /* dry snow at the ground */
-    d.radius = r.radius;
-    d.radius_spread = r.radius_spread;
-    d.shutter = r.shutter;
-    d.spp = r.spp;
-    d.impostor = 1;
-    d.impostor_pixels = r.impostor_pixels;
-    d.resolution = t.resolution;
-    d.texel = NULL;
-    d.depth = NULL;
-    d.seed = r.seed;
-    d.threads = 0;
+    snow_param_table_defaults(grid_params, snow_flake_grid_param_count(), &d);
     d.cookie = SNOW_COOKIE;
     return d;
 }
 
-#define check_range(name, v, lo, hi) snow_check_range("flake grid", name, v, lo, hi, "")
-
-/* Range checks of the fields this file uses itself; the rest are checked
- * by the functions they are passed to (model, texel, render defs). */
-static snow_status check_grid_def(const snow_flake_grid_def *d)
+/* The fields this file uses itself; the rest are checked again by the
+ * functions they are passed to (model, texel, render defs). */
+snow_status snow_flake_grid_def_validate(const snow_flake_grid_def *d)
 {
     SNOW_CHECK_DEF(d, "snow_flake_grid_def");
-    SNOW_FORWARD(check_range("tc (degrees C)", d->tc, -100.0, 100.0));
-    SNOW_FORWARD(check_range("tg (degrees C)", d->tg, -100.0, 100.0));
-    SNOW_RETURN_IF(!(d->radius > 0.0 && d->radius <= 1.0), SNOW_ERR_ARGUMENT,
-                   "flake grid: radius = %g m is outside the allowed range (0, 1]", d->radius);
-    SNOW_FORWARD(check_range("radius_spread", d->radius_spread, 0.0, 0.9));
-    SNOW_FORWARD(check_range("shutter (s)", d->shutter, 0.0, 10.0));
-    SNOW_RETURN_IF(d->spp < 1 || d->spp > SNOW_FLAKE_SPP_MAX, SNOW_ERR_ARGUMENT,
-                   "flake grid: spp = %d is outside the allowed range 1..%d", d->spp, SNOW_FLAKE_SPP_MAX);
-    SNOW_RETURN_IF(d->impostor != 0 && d->impostor != 1, SNOW_ERR_ARGUMENT,
-                   "flake grid: impostor = %d must be 0 or 1", d->impostor);
-    SNOW_FORWARD(check_range("impostor_pixels", d->impostor_pixels, 0.0, 64.0));
-    SNOW_RETURN_IF(d->resolution < SNOW_FLAKE_RESOLUTION_MIN || d->resolution > SNOW_FLAKE_RESOLUTION_MAX ||
-                       d->resolution % 2 == 0,
-                   SNOW_ERR_ARGUMENT, "flake grid: resolution = %d must be odd and in %d..%d", d->resolution,
-                   SNOW_FLAKE_RESOLUTION_MIN, SNOW_FLAKE_RESOLUTION_MAX);
-    SNOW_RETURN_IF(d->threads < 0 || d->threads > 1024, SNOW_ERR_ARGUMENT,
-                   "flake grid: threads = %d is outside the allowed range 0..1024", d->threads);
-    return SNOW_OK;
+    SNOW_FORWARD(snow_param_table_check(grid_params, snow_flake_grid_param_count(), d, "flake grid"));
+    return flake_check_resolution(d->resolution, "flake grid");
 }
 
 static snow_status habit(const snow_flake_grid_def *d, snow_flake_model_def *model)
@@ -70,7 +44,7 @@ snow_status snow_flake_grid_texel(const snow_flake_grid_def *def, snow_flake_tex
 {
     SNOW_RETURN_IF(out == NULL, SNOW_ERR_ARGUMENT, "flake grid: texel output pointer is NULL");
     *out = NULL;
-    SNOW_FORWARD(check_grid_def(def));
+    SNOW_FORWARD(snow_flake_grid_def_validate(def));
     snow_flake_model_def model;
     SNOW_FORWARD(habit(def, &model));
     snow_flake_texel_def tdef = snow_flake_texel_def_default();
@@ -87,7 +61,7 @@ snow_status snow_flake_grid_render_def(const snow_render_def *rdef, const snow_f
                                        snow_flake_render_def *out)
 {
     SNOW_CHECK_DEF(rdef, "snow_render_def");
-    SNOW_FORWARD(check_grid_def(fdef));
+    SNOW_FORWARD(snow_flake_grid_def_validate(fdef));
     SNOW_RETURN_IF(out == NULL, SNOW_ERR_ARGUMENT, "flake grid: render def output pointer is NULL");
     snow_flake_render_def d = snow_flake_render_def_default();
     if (fdef->texel != NULL) {

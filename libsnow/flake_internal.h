@@ -163,9 +163,10 @@ void flake_march(flake_ray *r, const double o[3], double s0, double s1, double s
 snow_status flake_build_impostor(snow_flake_texel *t, int rays, int threads);
 snow_status flake_texel_alloc_impostor(snow_flake_texel *t);
 
-/* flake_def.c */
-snow_status flake_check_model(const snow_flake_model_def *def);
-snow_status flake_check_texel_def(const snow_flake_texel_def *def);
-snow_status flake_check_render_def(const snow_flake_render_def *def);
+/* flake_def.c: a texel resolution is odd (its table bounds it); the
+ * message names `who`. */
+snow_status flake_check_resolution(int resolution, const char *who);
+/* flake_render.c's name for the public check. */
+#define flake_check_render_def snow_flake_render_def_validate
 
 #endif

@@ -28,8 +28,8 @@ snow_status snow_flake_texel_create(const snow_flake_model_def *model, const sno
 {
     SNOW_RETURN_IF(out == NULL, SNOW_ERR_ARGUMENT, "flake: texel output pointer is NULL");
     *out = NULL;
-    SNOW_FORWARD(flake_check_model(model));
-    SNOW_FORWARD(flake_check_texel_def(def));
+    SNOW_FORWARD(snow_flake_model_def_validate(model));
+    SNOW_FORWARD(snow_flake_texel_def_validate(def));
     flake_geom g;
     SNOW_FORWARD(flake_geom_build(model, &g));
     snow_flake_texel *t = calloc(1, sizeof *t);

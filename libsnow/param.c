@@ -330,3 +330,27 @@ void snow_preset_list(const char *const *names, int count, char *buf, size_t siz
     for (int i = 0; i < count && used < size; ++i)
         used += (size_t)snprintf(buf + used, size - used, "%s%s", i ? ", " : "", names[i]);
 }
+
+/* 1 if `name` is a word of " a b c " (NULL: none). */
+static int listed(const char *skip, const char *name)
+{
+    if (skip == NULL) return 0;
+    size_t n = strlen(name);
+    for (const char *p = strstr(skip, name); p != NULL; p = strstr(p + 1, name))
+        if ((p == skip || p[-1] == ' ') && (p[n] == ' ' || p[n] == '\0')) return 1;
+    return 0;
+}
+
+int snow_param_table_describe(const snow_param_info *table, int count, const void *def, const char *prefix,
+                              const char *skip, char *buf, size_t size)
+{
+    int total = 0;
+    char value[256];
+    for (int i = 0; i < count; ++i) {
+        if (listed(skip, table[i].name)) continue;
+        snow_param_format_value(&table[i], def, value, sizeof value);
+        size_t at = (size_t)total < size ? (size_t)total : size;
+        total += snprintf(size > at ? buf + at : NULL, size - at, "%s%s=%s\n", prefix, table[i].name, value);
+    }
+    return total;
+}

@@ -88,6 +88,12 @@ snow_status snow_param_table_check(const snow_param_info *table, int count, cons
 snow_status snow_param_table_record(const snow_param_info *table, int count, const void *def,
                                     snow_history_entry *entry);
 
+/* Every row but those in `skip` (" a b ", or NULL) as "PREFIXname=value"
+ * lines (snow_param_format_value), for provenance text; returns the length
+ * it needed, like snprintf (buf may be NULL when size is 0). */
+int snow_param_table_describe(const snow_param_info *table, int count, const void *def, const char *prefix,
+                              const char *skip, char *buf, size_t size);
+
 /* A preset's name list: snow_<stage>_preset_count/_preset_name from an
  * array of names. */
 #define SNOW_PRESET_ACCESSORS(stage, names)                                                     \

@@ -1,5 +1,5 @@
-/* The renderer's public entry points: defaults and their checks, the
- * prepared context, the sun of the melt clock, and provenance text. */
+/* The renderer's public entry points: the prepared context, one picture,
+ * and the sun of the melt clock (the parameters: render_def.c). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,110 +13,6 @@ static const double DEG = 3.14159265358979323846 / 180.0;
 
 /* Lit snow maps to this tone-curve input at exposure 0. */
 static const double WHITE_INPUT = 1.1;
-
-snow_render_def snow_render_def_default(void)
-{
-    snow_render_def d;
-    memset(&d, 0, sizeof d);
-    /* The iso view of the default scene (a 128^3 lantern of 0.02 m voxels);
-     * snow_render_view frames any other grid. */
-    d.camera.position[0] = -0.52;
-    d.camera.position[1] = -0.52;
-    d.camera.position[2] = 2.35;
-    d.camera.look_at[0] = 1.28;
-    d.camera.look_at[1] = 1.28;
-    d.camera.look_at[2] = 0.72;
-    d.camera.fov = 35.0;
-    d.camera.width = 640;
-    d.camera.height = 480;
-    d.sun_azimuth = 130.0;
-    d.sun_elevation = 30.0;
-    d.sun_color[0] = 1.0;
-    d.sun_color[1] = 0.96;
-    d.sun_color[2] = 0.90;
-    d.sky_color[0] = 0.30;
-    d.sky_color[1] = 0.37;
-    d.sky_color[2] = 0.50;
-    d.sky_directions = 12;
-    d.optical_depth = 3.0;
-    d.albedo = 0.97;
-    d.g = 0.25;
-    d.octaves = 1;
-    d.octave_extinction = 0.5;
-    d.octave_contribution = 0.5;
-    d.octave_g = 0.5;
-    d.bulk_amplitude = 0.25;
-    d.bulk_period = 4.0;
-    d.grain_amplitude = 0.8;
-    d.grain_period = 0.5;
-    d.smoothing = 1.25;
-    d.object_albedo[0] = 0.30;
-    d.object_albedo[1] = 0.29;
-    d.object_albedo[2] = 0.27;
-    d.ground_albedo[0] = 0.09;
-    d.ground_albedo[1] = 0.075;
-    d.ground_albedo[2] = 0.06;
-    d.step = 0.5;
-    d.spp = 1;
-    d.exposure = 0.0;
-    d.empty_space_skipping = 1;
-    d.seed = 0;
-    d.threads = 0;
-    d.cookie = SNOW_COOKIE;
-    return d;
-}
-
-snow_status snow_render_set_quality(snow_render_def *def, snow_render_quality quality)
-{
-    SNOW_CHECK_DEF(def, "snow_render_def");
-    if (quality == SNOW_RENDER_DRAFT) {
-        def->step = 0.5;
-        def->spp = 1;
-    } else if (quality == SNOW_RENDER_FINAL) {
-        def->step = 0.25;
-        def->spp = 8;
-    } else {
-        return snow_fail(SNOW_ERR_ARGUMENT, "render: quality %d is not draft (0) or final (1)", (int)quality);
-    }
-    return SNOW_OK;
-}
-
-#define CHECK_RANGE(field, lo, hi, unit)                                                                    \
-    SNOW_RETURN_IF(!(def->field >= (lo) && def->field <= (hi)), SNOW_ERR_ARGUMENT,                       \
-                   "snow_render_def." #field " = %g is outside the allowed range %g..%g" unit,              \
-                   (double)def->field, (double)(lo), (double)(hi))
-
-static snow_status check_def(const snow_render_def *def)
-{
-    SNOW_CHECK_DEF(def, "snow_render_def");
-    CHECK_RANGE(sun_azimuth, -360.0, 360.0, " degrees");
-    CHECK_RANGE(sun_elevation, -90.0, 90.0, " degrees");
-    for (int k = 0; k < 3; ++k) {
-        CHECK_RANGE(sun_color[k], 0.0, 100.0, "");
-        CHECK_RANGE(sky_color[k], 0.0, 100.0, "");
-        CHECK_RANGE(object_albedo[k], 0.0, 1.0, "");
-        CHECK_RANGE(ground_albedo[k], 0.0, 1.0, "");
-    }
-    CHECK_RANGE(sky_directions, 1, SNOW_RENDER_SKY_DIRECTIONS_MAX, "");
-    CHECK_RANGE(optical_depth, 0.01, 50.0, " per voxel");
-    CHECK_RANGE(albedo, 0.0, 1.0, "");
-    CHECK_RANGE(g, -0.99, 0.99, "");
-    CHECK_RANGE(octaves, 1, SNOW_RENDER_OCTAVES_MAX, "");
-    CHECK_RANGE(octave_extinction, 0.0, 1.0, "");
-    CHECK_RANGE(octave_contribution, 0.0, 1.0, "");
-    CHECK_RANGE(octave_g, 0.0, 1.0, "");
-    CHECK_RANGE(bulk_amplitude, 0.0, 1.0, "");
-    CHECK_RANGE(bulk_period, 0.25, 64.0, " voxels");
-    CHECK_RANGE(grain_amplitude, 0.0, 4.0, "");
-    CHECK_RANGE(grain_period, 0.05, 16.0, " voxels");
-    CHECK_RANGE(smoothing, 0.0, 3.0, " voxels");
-    CHECK_RANGE(step, 0.01, 1.0, " voxels");
-    CHECK_RANGE(spp, 1, SNOW_RENDER_SPP_MAX, "");
-    CHECK_RANGE(exposure, -16.0, 16.0, " stops");
-    CHECK_RANGE(empty_space_skipping, 0, 1, "");
-    CHECK_RANGE(threads, 0, 1024, "");
-    return SNOW_OK;
-}
 
 void snow_render_free(snow_render_ctx *c)
 {
@@ -144,7 +40,7 @@ snow_status snow_render_prepare(const snow_grid *grid, const snow_render_def *de
     *out = NULL;
     SNOW_RETURN_IF(grid == NULL, SNOW_ERR_ARGUMENT, "snow_render_prepare: grid is NULL");
     SNOW_FORWARD(snow_grid_validate(grid)); /* a caller may have written any code into the arrays */
-    SNOW_FORWARD(check_def(def));
+    SNOW_FORWARD(snow_render_def_validate(def));
     snow_render_ctx *c = calloc(1, sizeof *c);
     SNOW_RETURN_IF(c == NULL, SNOW_ERR_NOMEM, "render: out of memory");
     c->def = *def;
@@ -200,7 +96,7 @@ snow_status snow_render_prepare(const snow_grid *grid, const snow_render_def *de
 snow_status snow_render_image(const snow_grid *grid, const snow_render_def *def, uint8_t *rgb)
 {
     SNOW_RETURN_IF(rgb == NULL, SNOW_ERR_ARGUMENT, "snow_render_image: rgb is NULL");
-    SNOW_FORWARD(check_def(def));
+    SNOW_FORWARD(snow_render_def_validate(def));
     SNOW_RETURN_IF(grid == NULL, SNOW_ERR_ARGUMENT, "snow_render_image: grid is NULL");
     /* Check the camera before the pre-pass, so a bad one fails at once:
      * a context holding only the geometry and the grid's materials. */
@@ -285,26 +181,4 @@ int snow_render_sun_from_history(const snow_grid *grid, double *azimuth, double 
         return 1;
     }
     return 0;
-}
-
-int snow_render_describe(const snow_render_def *d, char *buf, size_t size)
-{
-    const snow_render_camera *c = &d->camera;
-    return snprintf(buf, size,
-                    "camera_position=%.9g,%.9g,%.9g\ncamera_look_at=%.9g,%.9g,%.9g\nfov=%.9g\nwidth=%d\n"
-                    "height=%d\nsun_azimuth=%.9g\nsun_elevation=%.9g\nsun_color=%.9g,%.9g,%.9g\n"
-                    "sky_color=%.9g,%.9g,%.9g\nsky_directions=%d\noptical_depth=%.9g\nalbedo=%.9g\ng=%.9g\n"
-                    "octaves=%d\noctave_extinction=%.9g\noctave_contribution=%.9g\noctave_g=%.9g\n"
-                    "bulk_amplitude=%.9g\nbulk_period=%.9g\ngrain_amplitude=%.9g\ngrain_period=%.9g\n"
-                    "smoothing=%.9g\n"
-                    "object_albedo=%.9g,%.9g,%.9g\nground_albedo=%.9g,%.9g,%.9g\nstep=%.9g\nspp=%d\n"
-                    "exposure=%.9g\nempty_space_skipping=%d\nseed=%llu\nlibsnow_version=%s\n",
-                    c->position[0], c->position[1], c->position[2], c->look_at[0], c->look_at[1], c->look_at[2],
-                    c->fov, c->width, c->height, d->sun_azimuth, d->sun_elevation, d->sun_color[0],
-                    d->sun_color[1], d->sun_color[2], d->sky_color[0], d->sky_color[1], d->sky_color[2],
-                    d->sky_directions, d->optical_depth, d->albedo, d->g, d->octaves, d->octave_extinction,
-                    d->octave_contribution, d->octave_g, d->bulk_amplitude, d->bulk_period, d->grain_amplitude,
-                    d->grain_period, d->smoothing, d->object_albedo[0], d->object_albedo[1], d->object_albedo[2],
-                    d->ground_albedo[0], d->ground_albedo[1], d->ground_albedo[2], d->step, d->spp, d->exposure,
-                    d->empty_space_skipping, (unsigned long long)d->seed, snow_version());
 }

@@ -24,20 +24,7 @@ static void cross(const double a[3], const double b[3], double out[3])
 
 snow_status render_view_setup(const snow_render_ctx *c, const snow_render_camera *cam, render_view *v)
 {
-    SNOW_RETURN_IF(cam->width < 1 || cam->width > SNOW_RENDER_SIZE_MAX, SNOW_ERR_ARGUMENT,
-                   "render: camera width = %d pixels is outside the allowed range 1..%d", cam->width,
-                   SNOW_RENDER_SIZE_MAX);
-    SNOW_RETURN_IF(cam->height < 1 || cam->height > SNOW_RENDER_SIZE_MAX, SNOW_ERR_ARGUMENT,
-                   "render: camera height = %d pixels is outside the allowed range 1..%d", cam->height,
-                   SNOW_RENDER_SIZE_MAX);
-    SNOW_RETURN_IF(!(cam->fov >= 1.0 && cam->fov <= 170.0), SNOW_ERR_ARGUMENT,
-                   "render: camera fov = %g degrees is outside the allowed range 1..170", cam->fov);
-    for (int k = 0; k < 3; ++k) {
-        SNOW_RETURN_IF(!snow_is_finite(cam->position[k]), SNOW_ERR_ARGUMENT,
-                       "render: camera position[%d] is not finite", k);
-        SNOW_RETURN_IF(!snow_is_finite(cam->look_at[k]), SNOW_ERR_ARGUMENT,
-                       "render: camera look_at[%d] is not finite", k);
-    }
+    SNOW_FORWARD(snow_render_camera_def_validate(cam));
     double f[3];
     for (int k = 0; k < 3; ++k) f[k] = cam->look_at[k] - cam->position[k];
     double dist = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
@@ -137,8 +124,7 @@ snow_status snow_render_view(const snow_grid *grid, snow_render_view_kind view, 
     SNOW_CHECK_DEF(def, "snow_render_def");
     SNOW_RETURN_IF(view != SNOW_RENDER_VIEW_FRONT && view != SNOW_RENDER_VIEW_ISO && view != SNOW_RENDER_VIEW_TOP,
                    SNOW_ERR_ARGUMENT, "render: view %d is not one of front (0), iso (1), top (2)", (int)view);
-    SNOW_RETURN_IF(!(def->camera.fov >= 1.0 && def->camera.fov <= 170.0), SNOW_ERR_ARGUMENT,
-                   "render: camera fov = %g degrees is outside the allowed range 1..170", def->camera.fov);
+    SNOW_FORWARD(snow_render_camera_def_validate(&def->camera)); /* the fov frames the objects */
     double lo[3], hi[3], origin[3];
     frame_box(grid, lo, hi);
     snow_grid_origin(grid, origin);

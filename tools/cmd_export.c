@@ -10,41 +10,17 @@
 int cmd_export(int argc, char **argv)
 {
     snow_export_def def = snow_export_def_default();
-    const char *up = "default";
-    int objects = 0, no_attributes = 0;
-    double faces = 0;
-    const cli_flag flags[] = {
-        {"--faces", CLI_DOUBLE, &faces, 0, SNOW_EXPORT_FACES_MAX, "N",
-         "decimate the snow mesh to at most N triangles (0 = keep all; meshoptimizer)"},
-        {"--objects", CLI_SWITCH, &objects, 0, 0, NULL,
-         "also write the object surfaces (the scene's surface mesh, else the objects' voxels' level set)"},
-        {"--up", CLI_STRING, &up, 0, 0, "AXIS",
-         "up axis of the written coordinates: z or y (default: y for .glb and .obj, z otherwise)"},
-        {"--smoothing", CLI_DOUBLE, &def.smoothing, 0, 3, "VOXELS", "blur of the snow occupancy, sigma (the renderer's)"},
-        {"--no-attributes", CLI_SWITCH, &no_attributes, 0, 0, NULL,
-         "no per-vertex temperature and deposit age (.ply, .glb)"},
-        {"--metres-per-unit", CLI_DOUBLE, &def.metres_per_unit, 0, 1000, "M",
-         "16-bit PNG height map: depth of one unit, m (0 = the deepest snow is 65535)"},
-    };
+    /* format comes from OUT's extension, threads is --threads. */
+    const cli_params params = {snow_export_param_count, snow_export_param, &def, "", " format threads "};
     const cli_command cmd = {"export", "IN.h5 OUT.{ply,obj,glb,stl,vdb,png,tif} [flags]",
-                             "Writes the snow as a mesh, an OpenVDB volume or a height map of snow depth.", 2, 2, flags,
-                             (int)(sizeof flags / sizeof flags[0]), 0};
+                             "Writes the snow as a mesh, an OpenVDB volume or a height map of snow depth.", 2, 2, NULL,
+                             0, 0, &params, 1, NULL};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK || common.help) return rc;
+    /* faces 0 or >= 4, and meshoptimizer for it: the def's own checks. */
+    if (snow_export_def_validate(&def) != SNOW_OK) return cli_report("export", SNOW_ERR_ARGUMENT);
     const char *in = common.positional[0], *out = common.positional[1];
-    if (faces != (double)(int64_t)faces || (faces != 0 && faces < 4)) {
-        fprintf(stderr, "snowtool export: --faces %g must be a whole number, 0 or 4..%d\n", faces,
-                (int)SNOW_EXPORT_FACES_MAX);
-        return EXIT_USAGE;
-    }
-    def.faces = (int64_t)faces;
-    if (strcmp(up, "z") == 0) def.up = SNOW_UP_Z;
-    else if (strcmp(up, "y") == 0) def.up = SNOW_UP_Y;
-    else if (strcmp(up, "default") != 0) {
-        fprintf(stderr, "snowtool export: --up '%s' is not one of z, y\n", up);
-        return EXIT_USAGE;
-    }
     snow_export_format format = snow_export_format_of(out);
     if (format == SNOW_EXPORT_AUTO) {
         fprintf(stderr, "snowtool export: cannot tell the format of '%s': the extension must be one of "
@@ -55,18 +31,12 @@ int cmd_export(int argc, char **argv)
         fprintf(stderr, "snowtool export: '%s': this libsnow was built without OpenVDB\n", out);
         return EXIT_USAGE;
     }
-    if (def.faces && !snow_export_has_decimation()) {
-        fprintf(stderr, "snowtool export: --faces needs meshoptimizer, and this libsnow was built without it\n");
-        return EXIT_USAGE;
-    }
     int mesh = format <= SNOW_EXPORT_STL;
-    if (!mesh && (objects || def.faces)) {
+    if (!mesh && (def.objects || def.faces)) {
         fprintf(stderr, "snowtool export: --objects and --faces are for meshes (.ply .obj .glb .stl), not '%s'\n",
                 out);
         return EXIT_USAGE;
     }
-    def.objects = objects;
-    def.attributes = !no_attributes;
     def.threads = common.threads;
     cli_apply_threads(&common);
     rc = cli_check_output_for("export", out, in);

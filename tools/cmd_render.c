@@ -29,8 +29,8 @@ static int name_index(const char *value, const char *const *names, int count)
 }
 
 typedef struct options {
-    const char *camera, *look_at, *sun, *quality, *view, *sequence, *movie;
-    int spp, no_skip, no_flakes;
+    const char *camera, *look_at, *sun, *view, *sequence, *movie;
+    int no_flakes;
     snow_flake_grid_def flakes;
 } options;
 
@@ -238,38 +238,38 @@ static int run_sequence(const char *in_dir, const char *out_dir, snow_render_def
     return rc;
 }
 
+static snow_status apply_preset(void *def, const char *name) { return snow_render_preset(def, name); }
+
 int cmd_render(int argc, char **argv)
 {
     snow_render_def def = snow_render_def_default();
-    options opt = {NULL, NULL, NULL, "draft", "iso", NULL, NULL, 0, 0, 0, snow_flake_grid_def_default()};
+    options opt = {NULL, NULL, NULL, "iso", NULL, NULL, 0, snow_flake_grid_def_default()};
     const cli_flag flags[] = {
-        {"--width", CLI_INT, &def.camera.width, 1, SNOW_RENDER_SIZE_MAX, "N", "image width, pixels"},
-        {"--height", CLI_INT, &def.camera.height, 1, SNOW_RENDER_SIZE_MAX, "N", "image height, pixels"},
         {"--camera", CLI_STRING, &opt.camera, 0, 0, "X,Y,Z", "camera position, m (default: from --view)"},
         {"--look-at", CLI_STRING, &opt.look_at, 0, 0, "X,Y,Z", "point looked at, m (default: from --view)"},
-        {"--fov", CLI_DOUBLE, &def.camera.fov, 1, 170, "DEG", "vertical field of view, degrees"},
         {"--view", CLI_STRING, &opt.view, 0, 0, "NAME", "camera preset framing the objects: front, iso, top"},
         {"--sun", CLI_STRING, &opt.sun, 0, 0, "AZ,EL",
          "sun azimuth (clockwise from north) and elevation, degrees (default: the melt clock, else 130,30)"},
-        {"--quality", CLI_STRING, &opt.quality, 0, 0, "NAME", "draft (step 0.5, 1 spp) or final (step 0.25, 8 spp)"},
-        {"--spp", CLI_INT, &opt.spp, 1, SNOW_RENDER_SPP_MAX, "N", "samples per pixel (0 = from --quality)"},
-        {"--g", CLI_DOUBLE, &def.g, -0.99, 0.99, "G", "Henyey-Greenstein asymmetry"},
-        {"--octaves", CLI_INT, &def.octaves, 1, SNOW_RENDER_OCTAVES_MAX, "N", "multiple-scattering octaves"},
-        {"--exposure", CLI_DOUBLE, &def.exposure, -16, 16, "STOPS", "exposure above the automatic one"},
-        {"--no-skip", CLI_SWITCH, &opt.no_skip, 0, 0, NULL, "march empty space too (same picture, slower)"},
         {"--sequence", CLI_STRING, &opt.sequence, 0, 0, "IN_DIR",
          "render every .h5 of IN_DIR; the positional argument is then OUT_DIR"},
         {"--movie", CLI_STRING, &opt.movie, 0, 0, "OUT.mp4|OUT.gif",
          "with --sequence: also encode the frames (ffmpeg, 8 frames/s)"},
         {"--no-flakes", CLI_SWITCH, &opt.no_flakes, 0, 0, NULL, "do not draw the file's falling /flakes"},
-        {"--flake-tc", CLI_DOUBLE, &opt.flakes.tc, -100, 100, "C", "cloud temperature: flake habit (Nakaya diagram)"},
-        {"--flake-tg", CLI_DOUBLE, &opt.flakes.tg, -100, 100, "C", "ground air temperature (> 0: wet aggregates)"},
-        {"--flake-radius", CLI_DOUBLE, &opt.flakes.radius, 1e-4, 1, "M", "flake radius, m"},
-        {"--shutter", CLI_DOUBLE, &opt.flakes.shutter, 0, 10, "S", "flake motion blur: shutter time, s (0: none)"},
     };
-    const cli_command cmd = {"render", "IN.h5 OUT.png [flags]  |  --sequence IN_DIR OUT_DIR [flags]",
+    /* sun_azimuth and sun_elevation are --sun (absent: the melt clock),
+     * threads is --threads, position and look_at --view, --camera and --look-at;
+     * the falling flakes' def is --flake-NAME. */
+    const cli_params params[] = {
+        {snow_render_camera_param_count, snow_render_camera_param, &def.camera, "", " position look_at "},
+        {snow_render_param_count, snow_render_param, &def, "", " sun_azimuth sun_elevation threads "},
+        {snow_flake_grid_param_count, snow_flake_grid_param, &opt.flakes, "flake-", " threads "},
+    };
+    const cli_preset preset = {apply_preset, snow_render_preset_count, snow_render_preset_name, &def};
+    const cli_command cmd = {"render",
+                             "IN.h5 OUT.png [--preset draft|final] [flags]  |  --sequence IN_DIR OUT_DIR [flags]",
                              "Renders the snow cover of a scene (single-scattering volume rendering) to a PNG.",
-                             1, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0};
+                             1, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0, params,
+                             (int)(sizeof params / sizeof params[0]), &preset};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK || common.help) return rc;
@@ -281,7 +281,6 @@ int cmd_render(int argc, char **argv)
         return EXIT_USAGE;
     }
     static const char *const views[] = {"front", "iso", "top"};
-    static const char *const qualities[] = {"draft", "final"};
     if (opt.movie) {
         size_t n = strlen(opt.movie);
         if (!opt.sequence || n < 5 || (strcmp(opt.movie + n - 4, ".mp4") != 0 && strcmp(opt.movie + n - 4, ".gif") != 0)) {
@@ -294,11 +293,6 @@ int cmd_render(int argc, char **argv)
         fprintf(stderr, "snowtool render: --view '%s' is not one of front, iso, top\n", opt.view);
         return EXIT_USAGE;
     }
-    int quality = name_index(opt.quality, qualities, 2);
-    if (quality < 0) {
-        fprintf(stderr, "snowtool render: --quality '%s' is not one of draft, final\n", opt.quality);
-        return EXIT_USAGE;
-    }
     double v[3];
     if (opt.camera && !cli_parse_list(opt.camera, 3, v)) {
         fprintf(stderr, "snowtool render: --camera '%s' must be three finite numbers x,y,z (m)\n", opt.camera);
@@ -309,18 +303,18 @@ int cmd_render(int argc, char **argv)
         return EXIT_USAGE;
     }
     if (opt.sun) {
-        if (!cli_parse_list(opt.sun, 2, v) || v[0] < -360 || v[0] > 360 || v[1] < -90 || v[1] > 90) {
-            fprintf(stderr,
-                    "snowtool render: --sun '%s' must be azimuth,elevation in degrees (allowed -360..360, -90..90)\n",
-                    opt.sun);
+        if (!cli_parse_list(opt.sun, 2, v)) {
+            fprintf(stderr, "snowtool render: --sun '%s' must be two numbers azimuth,elevation in degrees\n", opt.sun);
             return EXIT_USAGE;
         }
         def.sun_azimuth = v[0];
         def.sun_elevation = v[1];
+        /* The bounds are the table's (sun_azimuth, sun_elevation). */
+        if (snow_render_def_validate(&def) != SNOW_OK) {
+            fprintf(stderr, "snowtool render: --sun: %s\n", snow_last_error());
+            return EXIT_USAGE;
+        }
     }
-    snow_render_set_quality(&def, (snow_render_quality)quality);
-    if (opt.spp > 0) def.spp = opt.spp;
-    def.empty_space_skipping = !opt.no_skip;
     def.threads = common.threads;
     cli_apply_threads(&common);
 

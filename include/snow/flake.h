@@ -26,6 +26,7 @@
 #include "snow/export.h"
 #include "snow/fall.h"
 #include "snow/grid.h"
+#include "snow/param.h"
 #include "snow/progress.h"
 #include "snow/render.h"
 #include "snow/status.h"
@@ -56,19 +57,31 @@ enum snow_flake_limits {
     SNOW_FLAKE_BRICK = 4              /* edge of a sparse brick of the improved texel, voxels */
 };
 
-/* ---- Flake models (geometry in the flake frame). */
+/* The names of snow_flake_type, in its order (CHOICE rows below). */
+#define SNOW_FLAKE_TYPE_CHOICES "plate|sector|dendrite|column|aggregate"
+
+/* ---- Flake models (geometry in the flake frame). Rows: X(TYPE, name,
+ * default, BOUNDS, lower, upper, unit, help), see snow/param.h. */
+#define SNOW_FLAKE_MODEL_PARAMS(X) \
+    X(CHOICE, type, SNOW_FLAKE_TYPE_DENDRITE, CC, 0, SNOW_FLAKE_TYPE_COUNT - 1, SNOW_FLAKE_TYPE_CHOICES, "crystal habit (snow_flake_type)") \
+    X(DOUBLE, thickness, 0.04, CC, 0.005, 0.5, "", "plate-like crystals: thickness / radius") \
+    X(DOUBLE, column_radius, 0.3, CC, 0.02, 1, "", "column: prism radius / half-length (< 0.15 reads as a needle)") \
+    X(DOUBLE, branch, 0.7, CC, 0, 1, "", "dendrite: side-branch length relative to the free arm") \
+    X(DOUBLE, arm_width, 0.04, CC, 0.01, 0.2, "", "dendrite and sector: arm half-width / radius") \
+    X(INT, crystals, 5, CC, 2, SNOW_FLAKE_CRYSTALS_MAX, "", "aggregate: crystals stuck together") \
+    X(SEED, seed, 1, CC, 0, 0, "", "aggregate: keys the crystals' places and orientations")
+
 typedef struct snow_flake_model_def {
-    int type;               /* snow_flake_type; default SNOW_FLAKE_TYPE_DENDRITE */
-    double thickness;       /* plate-like crystals: thickness / radius, 0.005..0.5; default 0.04 */
-    double column_radius;   /* column: prism radius / half-length, 0.02..1 (< 0.15 reads as a needle); default 0.3 */
-    double branch;          /* dendrite: side-branch length relative to the free arm, 0..1; default 0.7 */
-    double arm_width;       /* dendrite and sector: arm half-width / radius, 0.01..0.2; default 0.04 */
-    int crystals;           /* aggregate: crystals stuck together, 2..SNOW_FLAKE_CRYSTALS_MAX; default 5 */
-    uint64_t seed;          /* aggregate: keys the crystals' places and orientations, any value; default 1 */
+    SNOW_FLAKE_MODEL_PARAMS(SNOW_PARAM_FIELD)
     uint32_t cookie;        /* set by snow_flake_model_def_default; do not touch */
 } snow_flake_model_def;
 
 SNOW_API snow_flake_model_def snow_flake_model_def_default(void);
+/* Every field within its table's bounds. */
+SNOW_API snow_status snow_flake_model_def_validate(const snow_flake_model_def *def);
+/* Row `index` (0..snow_flake_model_param_count() - 1) of the table above. */
+SNOW_API int snow_flake_model_param_count(void);
+SNOW_API snow_status snow_flake_model_param(int index, snow_param_info *info);
 
 /* The Nakaya diagram along water saturation (docs/flake.md gives the
  * sources): sets def->type and the shape fields for a cloud temperature tc
@@ -79,19 +92,33 @@ SNOW_API snow_status snow_flake_model_for_temperature(double tc, double tg, snow
 SNOW_API const char *snow_flake_type_name(int type);   /* "plate", ...; NULL if unknown */
 SNOW_API int snow_flake_type_parse(const char *name);  /* -1 if unknown */
 
-/* ---- Texels: registration (full) and the improved (compressed) type. */
+/* Defaults shared by several flake tables. */
+#define SNOW_FLAKE_DEFAULT_RESOLUTION 31
+#define SNOW_FLAKE_DEFAULT_RADIUS 0.003
+#define SNOW_FLAKE_DEFAULT_RADIUS_SPREAD 0.3
+#define SNOW_FLAKE_DEFAULT_IMPOSTOR_PIXELS 2.0
+
+/* ---- Texels: registration (full) and the improved (compressed) type.
+ * Rows as above; the resolution is further odd. */
+#define SNOW_FLAKE_TEXEL_PARAMS(X) \
+    X(INT, resolution, SNOW_FLAKE_DEFAULT_RESOLUTION, CC, SNOW_FLAKE_RESOLUTION_MIN, SNOW_FLAKE_RESOLUTION_MAX, "voxels", "voxels per texel axis, odd") \
+    X(INT, bundle, 8, CC, 2, SNOW_FLAKE_BUNDLE_MAX, "", "parallel rays per bundle side (bundle^2 per voxel and direction)") \
+    X(DOUBLE, reflectance, 0.8, CC, 0, 1, "", "two-sided Lambert reflectance of the ice surface") \
+    X(DOUBLE, transmittance, 0.45, CC, 0, 1, "", "two-sided Lambert transmittance of the ice surface") \
+    X(INT, impostor_rays, 16, CC, 2, 128, "", "orthographic rays per side for the whole-flake impostor") \
+    X(INT, threads, 0, CC, 0, 1024, "", "OpenMP threads, 0: OpenMP's default")
+
 typedef struct snow_flake_texel_def {
-    int resolution;         /* voxels per texel axis, odd, SNOW_FLAKE_RESOLUTION_MIN..MAX; default 31 */
-    int bundle;             /* parallel rays per bundle side (bundle^2 per voxel and direction), 2..SNOW_FLAKE_BUNDLE_MAX; default 8 */
-    double reflectance;     /* two-sided Lambert reflectance of the ice surface, 0..1; default 0.8 */
-    double transmittance;   /* two-sided Lambert transmittance of the ice surface, 0..1; default 0.45 */
-    int impostor_rays;      /* orthographic rays per side for the whole-flake impostor, 2..128; default 16 */
-    int threads;            /* OpenMP threads, 0 = OpenMP's default, 0..1024 */
+    SNOW_FLAKE_TEXEL_PARAMS(SNOW_PARAM_FIELD)
     snow_progress progress; /* called between stages of the registration, from the calling thread */
     uint32_t cookie;        /* set by snow_flake_texel_def_default; do not touch */
 } snow_flake_texel_def;
 
 SNOW_API snow_flake_texel_def snow_flake_texel_def_default(void);
+/* Every field within its table's bounds, the resolution odd. */
+SNOW_API snow_status snow_flake_texel_def_validate(const snow_flake_texel_def *def);
+SNOW_API int snow_flake_texel_param_count(void);
+SNOW_API snow_status snow_flake_texel_param(int index, snow_param_info *info);
 
 typedef struct snow_flake_texel snow_flake_texel;
 
@@ -150,28 +177,36 @@ typedef struct snow_flake_scene {
                                the open, 0: in a shadow), or NULL: all of it everywhere */
 } snow_flake_scene;
 
+/* The flake renderer's parameters; rows as above. */
+#define SNOW_FLAKE_RENDER_PARAMS(X) \
+    X(CHOICE, type, SNOW_FLAKE_TYPE_DENDRITE, CC, 0, SNOW_FLAKE_TYPE_COUNT - 1, SNOW_FLAKE_TYPE_CHOICES, "type of every flake when scene->type is NULL") \
+    X(DOUBLE, radius, SNOW_FLAKE_DEFAULT_RADIUS, OC, 0, 1, "m", "flake radius when scene->radius is NULL") \
+    X(DOUBLE, radius_spread, SNOW_FLAKE_DEFAULT_RADIUS_SPREAD, CC, 0, 0.9, "", "such radii vary by +- this fraction (Philox per flake)") \
+    X(DOUBLE, tilt_max, 35.0, CC, 0, 90, "deg", "rotation from the seed: the crystal's plane tilts up to this from horizontal") \
+    X(DOUBLE, sun_azimuth, 130.0, CC, -360, 360, "deg", "toward the sun, clockwise from north") \
+    X(DOUBLE, sun_elevation, 30.0, CC, -90, 90, "deg", "above the horizon (below 0: no sun)") \
+    X(VEC3, sun_color, (1.0, 0.97, 0.92), CC, 0, 100, "", "sun radiance per linear RGB channel") \
+    X(VEC3, sky_color, (0.55, 0.62, 0.75), CC, 0, 100, "", "sky radiance per linear RGB channel") \
+    X(DOUBLE, exposure, 1.0, CC, 0, 1000, "", "linear factor on the flakes' radiance") \
+    X(DOUBLE, step, 0.5, CC, 0.1, 1, "texel voxels", "march step") \
+    X(DOUBLE, impostor_pixels, SNOW_FLAKE_DEFAULT_IMPOSTOR_PIXELS, CC, 0, 64, "pixels", "flakes with a projected radius below this use the impostor (0: never)") \
+    X(DOUBLE, shutter, 0.0, CC, 0, 10, "s", "motion blur: shutter time (0: none; needs scene->velocity)") \
+    X(INT, spp, 1, CC, 1, SNOW_FLAKE_SPP_MAX, "", "samples per pixel (jittered position and time)") \
+    X(SEED, seed, 1, CC, 0, 0, "", "keys the per-flake rotations and radii and the pixel jitter (Philox)") \
+    X(INT, threads, 0, CC, 0, 1024, "", "OpenMP threads, 0: OpenMP's default")
+
 typedef struct snow_flake_render_def {
     const snow_flake_texel *texels[5]; /* one per snow_flake_type (borrowed); a flake whose type has none is an error */
-    int type;               /* type of every flake when scene->type is NULL; default SNOW_FLAKE_TYPE_DENDRITE */
-    double radius;          /* flake radius when scene->radius is NULL, m, > 0 and <= 1; default 0.003 */
-    double radius_spread;   /* such radii vary by +- this fraction (Philox per flake), 0..0.9; default 0.3 */
-    double tilt_max;        /* rotation from the seed: the crystal's plane tilts up to this from horizontal, degrees, 0..90; default 35 */
-    double sun_azimuth;     /* toward the sun, degrees clockwise from north, -360..360; default 130 */
-    double sun_elevation;   /* degrees above the horizon, -90..90 (below 0: no sun); default 30 */
-    double sun_color[3];    /* sun radiance per linear RGB channel, 0..100; default 1, 0.97, 0.92 */
-    double sky_color[3];    /* sky radiance per linear RGB channel, 0..100; default 0.55, 0.62, 0.75 */
-    double exposure;        /* linear factor on the flakes' radiance, 0..1000; default 1 */
-    double step;            /* march step, texel voxels, 0.1..1; default 0.5 */
-    double impostor_pixels; /* flakes with a projected radius below this many pixels use the impostor, 0..64 (0: never); default 2 */
-    double shutter;         /* motion blur: shutter time, s, 0..10 (0: none; needs scene->velocity); default 0 */
-    int spp;                /* samples per pixel (jittered position and time), 1..SNOW_FLAKE_SPP_MAX; default 1 */
-    uint64_t seed;          /* keys the per-flake rotations and radii and the pixel jitter (Philox), any value; default 1 */
-    int threads;            /* OpenMP threads, 0 = OpenMP's default, 0..1024 */
+    SNOW_FLAKE_RENDER_PARAMS(SNOW_PARAM_FIELD)
     snow_progress progress; /* called between bands of tiles, from the calling thread */
     uint32_t cookie;        /* set by snow_flake_render_def_default; do not touch */
 } snow_flake_render_def;
 
 SNOW_API snow_flake_render_def snow_flake_render_def_default(void);
+/* Every field within its table's bounds (the texels are checked when drawing). */
+SNOW_API snow_status snow_flake_render_def_validate(const snow_flake_render_def *def);
+SNOW_API int snow_flake_render_param_count(void);
+SNOW_API snow_status snow_flake_render_param(int index, snow_param_info *info);
 
 /* What a frame did (counts of flake instances). */
 typedef struct snow_flake_stats {
@@ -201,25 +236,34 @@ SNOW_API snow_status snow_flake_depth(const snow_grid *grid, const snow_render_c
 /* ---- The falling flakes of a scene file over its snow-cover picture: the
  * one function snowtool render, snowtool fall --frames and Python's
  * libsnow.render(..., flakes=True) all call (docs/flake.md). */
+/* Rows as above; the resolution is further odd. snowtool's flags are
+ * --flake-NAME (render, fall --frames). */
+#define SNOW_FLAKE_GRID_PARAMS(X) \
+    X(DOUBLE, tc, -14.0, CC, -100, 100, "C", "cloud temperature: the habit by the Nakaya diagram (-14: dendrites)") \
+    X(DOUBLE, tg, -5.0, CC, -100, 100, "C", "ground air temperature (> 0: wet aggregates)") \
+    X(DOUBLE, radius, SNOW_FLAKE_DEFAULT_RADIUS, OC, 0, 1, "m", "flake radius") \
+    X(DOUBLE, radius_spread, SNOW_FLAKE_DEFAULT_RADIUS_SPREAD, CC, 0, 0.9, "", "radii vary by +- this fraction (Philox per flake)") \
+    X(DOUBLE, shutter, 0.0, CC, 0, 10, "s", "motion blur: shutter time (0: none)") \
+    X(INT, spp, 1, CC, 1, SNOW_FLAKE_SPP_MAX, "", "samples per pixel") \
+    X(BOOL, impostor, true, CC, 0, 1, "", "flakes under impostor_pixels use the whole-flake impostor; else every flake is marched") \
+    X(DOUBLE, impostor_pixels, SNOW_FLAKE_DEFAULT_IMPOSTOR_PIXELS, CC, 0, 64, "pixels", "projected radius below which the impostor is used") \
+    X(INT, resolution, SNOW_FLAKE_DEFAULT_RESOLUTION, CC, SNOW_FLAKE_RESOLUTION_MIN, SNOW_FLAKE_RESOLUTION_MAX, "voxels", "texel voxels per axis when the texel is built here, odd") \
+    X(SEED, seed, 1, CC, 0, 0, "", "keys the per-flake rotations and radii and the pixel jitter (Philox)") \
+    X(INT, threads, 0, CC, 0, 1024, "", "OpenMP threads, 0: OpenMP's default")
+
 typedef struct snow_flake_grid_def {
-    double tc;              /* cloud temperature, degrees C, -100..100 (habit by the Nakaya diagram); default -14 */
-    double tg;              /* ground air temperature, degrees C, -100..100 (> 0: wet aggregates); default -5 */
-    double radius;          /* flake radius, m, > 0 and <= 1; default 0.003 */
-    double radius_spread;   /* radii vary by +- this fraction (Philox per flake), 0..0.9; default 0.3 */
-    double shutter;         /* motion blur: shutter time, s, 0..10 (0: none); default 0 */
-    int spp;                /* samples per pixel, 1..SNOW_FLAKE_SPP_MAX; default 1 */
-    int impostor;           /* 1: flakes under impostor_pixels use the whole-flake impostor; 0: march every flake; default 1 */
-    double impostor_pixels; /* projected radius below which the impostor is used, pixels, 0..64; default 2 */
-    int resolution;         /* texel voxels per axis when the texel is built here, odd, SNOW_FLAKE_RESOLUTION_MIN..MAX; default 31 */
+    SNOW_FLAKE_GRID_PARAMS(SNOW_PARAM_FIELD)
     const snow_flake_texel *texel; /* borrowed texel to draw every flake with, or NULL (default): built from tc, tg and freed */
     const float *depth;     /* borrowed [height][width] snow_flake_depth of the grid for the camera, or NULL (default): computed here */
-    uint64_t seed;          /* keys the per-flake rotations and radii and the pixel jitter (Philox), any value; default 1 */
-    int threads;            /* OpenMP threads, 0 = OpenMP's default, 0..1024 */
     snow_progress progress; /* called between bands of tiles, from the calling thread */
     uint32_t cookie;        /* set by snow_flake_grid_def_default; do not touch */
 } snow_flake_grid_def;
 
 SNOW_API snow_flake_grid_def snow_flake_grid_def_default(void);
+/* Every field within its table's bounds, the resolution odd. */
+SNOW_API snow_status snow_flake_grid_def_validate(const snow_flake_grid_def *def);
+SNOW_API int snow_flake_grid_param_count(void);
+SNOW_API snow_status snow_flake_grid_param(int index, snow_param_info *info);
 
 /* The compressed texel of the Nakaya habit of (def->tc, def->tg) at
  * def->resolution; free it with snow_flake_texel_free. */

@@ -20,6 +20,7 @@
 #include <stdint.h>
 #include "snow/export.h"
 #include "snow/grid.h"
+#include "snow/param.h"
 #include "snow/progress.h"
 #include "snow/status.h"
 
@@ -47,60 +48,85 @@ typedef enum snow_render_quality {
     SNOW_RENDER_FINAL = 1         /* step 0.25 voxel, 8 samples per pixel */
 } snow_render_quality;
 
+/* The pinhole camera's parameters (its own table, stage "render_camera";
+ * snowtool's --fov, --width, --height; position and look_at come from
+ * --view, --camera and --look-at). Rows: X(TYPE, name, default, BOUNDS,
+ * lower, upper, unit, help), see snow/param.h. The default is the iso view
+ * of a 128^3 lantern at 0.02 m, 640x480. */
+#define SNOW_RENDER_CAMERA_PARAMS(X) \
+    X(VEC3, position, (-0.52, -0.52, 2.35), OO, -INFINITY, INFINITY, "m", "pinhole, scene frame; must not lie inside OBJECT or GROUND") \
+    X(VEC3, look_at, (1.28, 1.28, 0.72), OO, -INFINITY, INFINITY, "m", "point the camera looks at; must differ from position") \
+    X(DOUBLE, fov, 35.0, CC, 1, 170, "deg", "vertical field of view") \
+    X(INT, width, 640, CC, 1, SNOW_RENDER_SIZE_MAX, "pixels", "image width") \
+    X(INT, height, 480, CC, 1, SNOW_RENDER_SIZE_MAX, "pixels", "image height")
+
 typedef struct snow_render_camera {
-    double position[3];   /* pinhole, m, scene frame; must not lie inside OBJECT or GROUND */
-    double look_at[3];    /* point the camera looks at, m; must differ from position */
-    double fov;           /* vertical field of view, degrees, 1..170 */
-    int width;            /* image width, pixels, 1..SNOW_RENDER_SIZE_MAX */
-    int height;           /* image height, pixels, 1..SNOW_RENDER_SIZE_MAX */
+    SNOW_RENDER_CAMERA_PARAMS(SNOW_PARAM_FIELD)
 } snow_render_camera;
+/* The stage's def name (snow_<stage>_def) for generic code. */
+typedef snow_render_camera snow_render_camera_def;
+
+/* The renderer's parameters (SPEC section 7). Rows as above. */
+#define SNOW_RENDER_PARAMS(X) \
+    X(DOUBLE, sun_azimuth, 130.0, CC, -360, 360, "deg", "direction toward the sun, clockwise from north") \
+    X(DOUBLE, sun_elevation, 30.0, CC, -90, 90, "deg", "above the horizon (below 0: no direct sun)") \
+    X(VEC3, sun_color, (1.0, 0.96, 0.90), CC, 0, 100, "", "sun radiance scale per linear RGB channel") \
+    X(VEC3, sky_color, (0.30, 0.37, 0.50), CC, 0, 100, "", "uniform sky radiance per linear RGB channel") \
+    X(INT, sky_directions, 12, CC, 1, SNOW_RENDER_SKY_DIRECTIONS_MAX, "", "upper-hemisphere sweeps for sky visibility") \
+    X(DOUBLE, optical_depth, 3.0, CC, 0.01, 50, "per voxel", "extinction of dense snow per voxel edge (sigma_t * d)") \
+    X(DOUBLE, albedo, 0.97, CC, 0, 1, "", "single-scattering albedo") \
+    X(DOUBLE, g, 0.25, CC, -0.99, 0.99, "", "Henyey-Greenstein asymmetry of the first octave") \
+    X(INT, octaves, 1, CC, 1, SNOW_RENDER_OCTAVES_MAX, "", "multiple-scattering octaves (1: plain single scattering)") \
+    X(DOUBLE, octave_extinction, 0.5, CC, 0, 1, "", "factor a on the sun's optical depth per octave") \
+    X(DOUBLE, octave_contribution, 0.5, CC, 0, 1, "", "factor b on the contribution per octave") \
+    X(DOUBLE, octave_g, 0.5, CC, 0, 1, "", "factor c on g per octave") \
+    X(DOUBLE, bulk_amplitude, 0.25, CC, 0, 1, "", "A_b of the bulk noise") \
+    X(DOUBLE, bulk_period, 4.0, CC, 0.25, 64, "voxels", "period of the bulk noise") \
+    X(DOUBLE, grain_amplitude, 0.8, CC, 0, 4, "", "A_s of the surface grain") \
+    X(DOUBLE, grain_period, 0.5, CC, 0.05, 16, "voxels", "period of the surface grain") \
+    X(DOUBLE, smoothing, 1.25, CC, 0, 3, "voxels", "blur (sigma) of the occupancy before the surface band: rounds one-voxel terraces, thinner layers lose density") \
+    X(VEC3, object_albedo, (0.30, 0.29, 0.27), CC, 0, 1, "", "OBJECT (stone) reflectance per linear RGB channel") \
+    X(VEC3, ground_albedo, (0.09, 0.075, 0.06), CC, 0, 1, "", "GROUND reflectance per linear RGB channel") \
+    X(DOUBLE, step, 0.5, CC, 0.01, 1, "voxels", "ray-march step") \
+    X(INT, spp, 1, CC, 1, SNOW_RENDER_SPP_MAX, "", "samples per pixel (jittered pixel position and step)") \
+    X(DOUBLE, exposure, 0.0, CC, -16, 16, "stops", "above the automatic exposure (lit snow near white)") \
+    X(BOOL, empty_space_skipping, true, CC, 0, 1, "", "skip 8^3 blocks without snow (same picture, faster)") \
+    X(SEED, seed, 0, CC, 0, 0, "", "key of the noise and of the jitter (Philox)") \
+    X(INT, threads, 0, CC, 0, 1024, "", "OpenMP threads, 0: OpenMP's default")
 
 typedef struct snow_render_def {
-    snow_render_camera camera; /* default: the iso view of a 128^3 lantern at 0.02 m, 640x480 */
-
-    /* Light. */
-    double sun_azimuth;      /* direction toward the sun, degrees clockwise from north, -360..360 */
-    double sun_elevation;    /* degrees above the horizon, -90..90 (below 0: no direct sun) */
-    double sun_color[3];     /* sun radiance scale per linear RGB channel, 0..100 */
-    double sky_color[3];     /* uniform sky radiance per linear RGB channel, 0..100 */
-    int sky_directions;      /* upper-hemisphere sweeps for sky visibility, 1..SNOW_RENDER_SKY_DIRECTIONS_MAX */
-
-    /* Snow medium (SPEC section 7). */
-    double optical_depth;    /* extinction of dense snow per voxel edge (sigma_t * d), 0.01..50 */
-    double albedo;           /* single-scattering albedo, 0..1 */
-    double g;                /* Henyey-Greenstein asymmetry of the first octave, -0.99..0.99 */
-    int octaves;             /* multiple-scattering octaves (1 = plain single scattering),
-                                1..SNOW_RENDER_OCTAVES_MAX */
-    double octave_extinction;   /* factor a on the sun's optical depth per octave, 0..1 */
-    double octave_contribution; /* factor b on the contribution per octave, 0..1 */
-    double octave_g;            /* factor c on g per octave, 0..1 */
-    double bulk_amplitude;   /* A_b of the bulk noise, 0..1 */
-    double bulk_period;      /* period of the bulk noise, voxels, 0.25..64 */
-    double grain_amplitude;  /* A_s of the surface grain, 0..4 */
-    double grain_period;     /* period of the surface grain, voxels, 0.05..16 */
-    double smoothing;        /* blur of the occupancy before the surface band, sigma in voxels, 0..3
-                                (rounds one-voxel terraces; thinner layers lose density) */
-
-    /* Opaque surfaces: Lambert with sun, sky and shadows. */
-    double object_albedo[3]; /* OBJECT (stone) reflectance per linear RGB channel, 0..1 */
-    double ground_albedo[3]; /* GROUND reflectance per linear RGB channel, 0..1 */
-
-    /* Sampling and output. */
-    double step;             /* ray-march step, voxels, 0.01..1 */
-    int spp;                 /* samples per pixel (jittered pixel position and step), 1..SNOW_RENDER_SPP_MAX */
-    double exposure;         /* stops above the automatic exposure (lit snow near white), -16..16 */
-    int empty_space_skipping;/* 1: skip 8^3 blocks without snow (same picture, faster); 0: march everything */
-    uint64_t seed;           /* key of the noise and of the jitter (Philox), any value */
-    int threads;             /* OpenMP threads, 0 = OpenMP's default, 0..1024 */
+    snow_render_camera camera; /* its own table, SNOW_RENDER_CAMERA_PARAMS */
+    SNOW_RENDER_PARAMS(SNOW_PARAM_FIELD)
     snow_progress progress;  /* called between bands of image rows, from the calling thread */
     uint32_t cookie;         /* set by snow_render_def_default; do not touch */
 } snow_render_def;
 
-/* Defaults: morning sun (azimuth 130, elevation 30), effective g = 0.25 with
- * one octave, optical depth 3 per voxel, albedo 0.97, draft quality. */
-SNOW_API snow_render_def snow_render_def_default(void);
+/* Rows `index` (0..count - 1) of the two tables above. */
+SNOW_API int snow_render_param_count(void);
+SNOW_API snow_status snow_render_param(int index, snow_param_info *info);
+SNOW_API int snow_render_camera_param_count(void);
+SNOW_API snow_status snow_render_camera_param(int index, snow_param_info *info);
 
-/* Sets step and spp for a quality preset. */
+/* Defaults: morning sun (azimuth 130, elevation 30), effective g = 0.25 with
+ * one octave, optical depth 3 per voxel, albedo 0.97, draft quality; the
+ * camera snow_render_camera_def_default(). */
+SNOW_API snow_render_def snow_render_def_default(void);
+SNOW_API snow_render_camera snow_render_camera_def_default(void);
+
+/* Every field within its table's bounds (the camera's are checked by
+ * snow_render_camera_def_validate, and against the grid when drawing). */
+SNOW_API snow_status snow_render_def_validate(const snow_render_def *def);
+SNOW_API snow_status snow_render_camera_def_validate(const snow_render_camera *camera);
+
+/* Quality presets by name: "draft" (step 0.5 voxel, 1 spp, the default) and
+ * "final" (step 0.25 voxel, 8 spp); they set step and spp only. The names
+ * are 0..snow_render_preset_count() - 1 in snow_render_quality's order;
+ * NULL outside that range. */
+SNOW_API snow_status snow_render_preset(snow_render_def *def, const char *name);
+SNOW_API int snow_render_preset_count(void);
+SNOW_API const char *snow_render_preset_name(int index);
+
+/* snow_render_preset by the enum. */
 SNOW_API snow_status snow_render_set_quality(snow_render_def *def, snow_render_quality quality);
 
 /* Sets def->camera (position, look_at, fov; not the size) to a preset that
@@ -136,8 +162,11 @@ SNOW_API snow_status snow_render_draw(snow_render_ctx *ctx, const snow_render_ca
 SNOW_API snow_status snow_render_draw_radiance(snow_render_ctx *ctx,
                                                const snow_render_camera *camera, float *rgb);
 
-/* Every parameter as "key=value" lines, for provenance (PNG text chunk);
- * returns the length it needed, like snprintf. */
+/* Every parameter as "key=value" lines, for provenance (PNG text chunk):
+ * the camera's rows as camera_NAME, then the render rows but threads (the
+ * picture does not depend on it), then libsnow_version; values as
+ * snow_param_format_value writes them. Returns the length it needed, like
+ * snprintf. */
 SNOW_API int snow_render_describe(const snow_render_def *def, char *buf, size_t size);
 
 /* Writes an 8-bit RGB PNG (libpng) to a temporary file beside `path` and

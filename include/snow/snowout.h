@@ -12,6 +12,7 @@
 #include <stdint.h>
 #include "snow/export.h"
 #include "snow/grid.h"
+#include "snow/param.h"
 #include "snow/status.h"
 
 #ifdef __cplusplus
@@ -42,18 +43,32 @@ enum snow_export_limits {
     SNOW_EXPORT_FACES_MAX = 1 << 30   /* largest --faces budget */
 };
 
+/* The export's parameters. Rows: X(TYPE, name, default, BOUNDS, lower,
+ * upper, unit, help), see snow/param.h. format and up are CHOICEs in the
+ * order of snow_export_format and snow_export_up. faces is further 0 or at
+ * least 4 (and needs meshoptimizer when not 0). */
+#define SNOW_EXPORT_PARAMS(X) \
+    X(CHOICE, format, SNOW_EXPORT_AUTO, CC, 0, 7, "auto|ply|obj|glb|stl|vdb|height_png|height_tiff", "file format; auto: from the output path's extension") \
+    X(CHOICE, up, SNOW_UP_DEFAULT, CC, 0, 2, "default|z|y", "up axis of the written coordinates; default: y for glTF and OBJ, z for the others") \
+    X(DOUBLE, smoothing, 1.25, CC, 0, 3, "voxels", "blur of the snow occupancy, sigma (the renderer's default)") \
+    X(INT64, faces, 0, CC, 0, SNOW_EXPORT_FACES_MAX, "", "decimate the snow mesh to at most this many triangles (0: keep all, else 4 or more; meshoptimizer)") \
+    X(BOOL, objects, false, CC, 0, 1, "", "also write the object surfaces (surface/ arrays, else the opaque voxels' level set)") \
+    X(BOOL, attributes, true, CC, 0, 1, "", "per-vertex temperature (C) and deposit age (steps) where the format carries them") \
+    X(DOUBLE, metres_per_unit, 0.0, CC, 0, 1e3, "m", "16-bit height map: depth of one unit; 0: the deepest snow is 65535") \
+    X(INT, threads, 0, CC, 0, 1024, "", "OpenMP threads, 0: OpenMP's default")
+
 typedef struct snow_export_def {
-    snow_export_format format;
-    snow_export_up up;
-    double smoothing;        /* blur of the snow occupancy, sigma in voxels, 0..3 (the renderer's default) */
-    int64_t faces;           /* decimate the snow mesh to at most this many triangles, 0 = keep all,
-                              * else 4..SNOW_EXPORT_FACES_MAX (needs meshoptimizer) */
-    int objects;             /* also write the object surfaces (surface/ arrays, else the opaque voxels' level set) */
-    int attributes;          /* per-vertex temperature (C) and deposit age (steps) where the format carries them */
-    double metres_per_unit;  /* 16-bit height map: depth of one unit, m; 0 = deepest snow / 65535 */
-    int threads;             /* OpenMP threads, 0 = OpenMP's default */
+    SNOW_EXPORT_PARAMS(SNOW_PARAM_FIELD)
     uint32_t cookie;         /* set by snow_export_def_default; do not touch */
 } snow_export_def;
+
+/* Row `index` (0..snow_export_param_count() - 1) of the table above. */
+SNOW_API int snow_export_param_count(void);
+SNOW_API snow_status snow_export_param(int index, snow_param_info *info);
+
+/* Every field within its table's bounds, faces 0 or >= 4 and a build with
+ * meshoptimizer for faces != 0; the message names the first bad field. */
+SNOW_API snow_status snow_export_def_validate(const snow_export_def *def);
 
 SNOW_API snow_export_def snow_export_def_default(void);
 

@@ -10,31 +10,35 @@
 
 Everything calls the C library (snow_export_snow_mesh, snow_export, ...), the same
 functions snowtool export does. Returned arrays are the library's memory,
-not copies; they stay valid as long as any of them is alive. Keyword
-defaults come from ``snow_export_def_default()``.
+not copies; they stay valid as long as any of them is alive. Keywords are
+the fields of the C ``snow_export_def``, from its parameter table
+(include/snow/snowout.h, snow_export_param): defaults, bounds and units
+below (``up=None`` is "default"). snow_mesh, object_mesh and height_map
+take the keywords that apply to them.
+
+Parameters:
 """
+import inspect
+
 import numpy as np
 
-from ._errors import SnowValueError, check
+from . import _params
+from ._errors import check
 from ._ffi import ffi, lib
 from .scene import _fspath, _View
 
-_D = lib.snow_export_def_default()
+__doc__ += _params.doc("export") + "\n"
 
-UPS = {None: lib.SNOW_UP_DEFAULT, "z": lib.SNOW_UP_Z, "y": lib.SNOW_UP_Y}
+PARAMETERS = _params.names("export")
+_D = _params.values("export", lib.snow_export_def_default())
 
 
-def _make_def(smoothing, faces, objects, attributes, up, metres_per_unit, threads):
-    if up not in UPS:
-        raise SnowValueError(f"up '{up}' is not one of z, y (or None for the format's default)")
+def _make_def(params, caller):
+    """A snow_export_def from the table's defaults and these keywords."""
+    if "up" in params and params["up"] is None:
+        params = {**params, "up": "default"}
     d = ffi.new("snow_export_def *", lib.snow_export_def_default())
-    d.smoothing = smoothing
-    d.faces = int(faces)
-    d.objects = int(bool(objects))
-    d.attributes = int(bool(attributes))
-    d.up = UPS[up]
-    d.metres_per_unit = metres_per_unit
-    d.threads = threads
+    _params.apply("export", d, params, caller)
     return d
 
 
@@ -54,42 +58,41 @@ def _arrays(mesh):
             None if mesh.age == ffi.NULL else view(mesh.age, (nv,), "<f4", np.float32))
 
 
-def snow_mesh(scene, *, smoothing=_D.smoothing, faces=_D.faces, attributes=False, threads=_D.threads):
+def snow_mesh(scene, *, smoothing=_D["smoothing"], faces=_D["faces"], attributes=False, threads=_D["threads"]):
     """The snow's surface: (vertices, triangles, normals) in scene metres, z up,
     watertight, counter-clockwise seen from outside. With attributes=True also
     the per-vertex temperature (C) and deposit age (steps), None where the
     scene has none: (vertices, triangles, normals, temperature, age)."""
-    d = _make_def(smoothing, faces, False, attributes, None, 0.0, threads)
+    d = _make_def({"smoothing": smoothing, "faces": faces, "attributes": attributes, "threads": threads}, "snow_mesh")
     mesh = ffi.new("snow_export_mesh *")
     check(lib.snow_export_snow_mesh(scene._ptr, d, mesh))
     v, t, n, temperature, age = _arrays(mesh)
     return (v, t, n, temperature, age) if attributes else (v, t, n)
 
 
-def object_mesh(scene, *, threads=_D.threads):
+def object_mesh(scene, *, threads=_D["threads"]):
     """The object surfaces (the scene's surface/ mesh, else the level set of its
     OBJECT and GROUND voxels): (vertices, triangles, normals)."""
-    d = _make_def(_D.smoothing, 0, True, False, None, 0.0, threads)
+    d = _make_def({"objects": True, "attributes": False, "threads": threads}, "object_mesh")
     mesh = ffi.new("snow_export_mesh *")
     check(lib.snow_export_object_mesh(scene._ptr, d, mesh))
     return _arrays(mesh)[:3]
 
 
-def height_map(scene, *, smoothing=_D.smoothing, threads=_D.threads):
+def height_map(scene, *, smoothing=_D["smoothing"], threads=_D["threads"]):
     """Snow depth per voxel column, m: float32 [ny, nx] (row y, column x)."""
-    d = _make_def(smoothing, 0, False, False, None, 0.0, threads)
+    d = _make_def({"smoothing": smoothing, "attributes": False, "threads": threads}, "height_map")
     _, ny, nx = scene.shape
     out = np.empty((ny, nx), dtype=np.float32)
     check(lib.snow_height_map(scene._ptr, d, ffi.from_buffer("float[]", out)))
     return out
 
 
-def export(scene, path, *, objects=False, faces=_D.faces, up=None, smoothing=_D.smoothing, attributes=True,
-           metres_per_unit=_D.metres_per_unit, threads=_D.threads):
+def export(scene, path, **params):
     """Writes `path` atomically in the format of its extension (.ply .obj .glb
-    .stl .vdb .png .tif). Returns the height map's metres per unit for .png
-    and .tif, else None."""
-    d = _make_def(smoothing, faces, objects, attributes, up, metres_per_unit, threads)
+    .stl .vdb .png .tif), or `format`. Returns the height map's metres per
+    unit for .png and .tif, else None."""
+    d = _make_def(params, "export")
     unit = ffi.new("double *")
     check(lib.snow_export(scene._ptr, _fspath(path), d, unit))
     return unit[0] if unit[0] > 0 else None
@@ -98,3 +101,10 @@ def export(scene, path, *, objects=False, faces=_D.faces, up=None, smoothing=_D.
 def has_vdb():
     """True if this libsnow writes OpenVDB files."""
     return bool(lib.snow_export_has_vdb())
+
+
+export.__signature__ = inspect.Signature(
+    [inspect.Parameter("scene", inspect.Parameter.POSITIONAL_OR_KEYWORD),
+     inspect.Parameter("path", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+    + [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=value) for name, value in _D.items()])
+export.__doc__ += "\n\nKeyword parameters (C snow_export_def, its table):\n" + _params.doc("export") + "\n"

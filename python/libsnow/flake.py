@@ -10,10 +10,18 @@ crystals, drawn by the thousands over a picture.
                                                        # (snow_flake_render_grid, as snowtool render)
 
 Every keyword default is read from the C default functions, so Python and C
-cannot disagree. Positions are metres in the scene frame, angles degrees.
+cannot disagree. Keywords are the fields of the C defs, from their
+parameter tables (include/snow/flake.h, snow_flake_*_param): Texel takes
+``snow_flake_model_def`` and ``snow_flake_texel_def``'s, render_flakes
+``snow_flake_render_def``'s (radius as radius_default, the sun as sun=),
+render_scene_flakes and render_fall_frames ``snow_flake_grid_def``'s.
+Positions are metres in the scene frame, angles degrees.
 """
+import inspect
+
 import numpy as np
 
+from . import _params
 from ._errors import SnowValueError, check
 from ._ffi import ffi, lib
 from .scene import holds_scene
@@ -24,10 +32,17 @@ _R = lib.snow_flake_render_def_default()
 _G = lib.snow_flake_grid_def_default()
 _V = lib.snow_render_def_default()  # libsnow.render's camera defaults
 
+for _stage in ("flake_model", "flake_texel", "flake_render", "flake_grid"):
+    __doc__ += f"\n{_stage} parameters (snow_{_stage}_def):\n" + _params.doc(_stage) + "\n"
+
 TYPES = {ffi.string(lib.snow_flake_type_name(i)).decode(): i for i in range(lib.SNOW_FLAKE_TYPE_COUNT)}
 
-_MODEL_KEYS = ("thickness", "column_radius", "branch", "arm_width", "crystals", "seed")
-_TEXEL_KEYS = ("resolution", "bundle", "reflectance", "transmittance", "impostor_rays", "threads")
+MODEL_PARAMETERS = _params.names("flake_model")
+TEXEL_PARAMETERS = _params.names("flake_texel")
+# render_flakes: the flake renderer's rows but radius (radius_default there:
+# `radius` is the per-flake array) and the sun (sun=(azimuth, elevation)).
+RENDER_PARAMETERS = tuple(n for n in _params.names("flake_render")
+                          if n not in ("radius", "sun_azimuth", "sun_elevation"))
 
 
 def _type_index(kind):
@@ -43,9 +58,7 @@ def model_for_temperature(tc, tg):
     temperature `tg` (degrees C): a dict of the model fields, type by name."""
     d = ffi.new("snow_flake_model_def *", lib.snow_flake_model_def_default())
     check(lib.snow_flake_model_for_temperature(tc, tg, d))
-    out = {k: getattr(d, k) for k in _MODEL_KEYS}
-    out["type"] = ffi.string(lib.snow_flake_type_name(d.type)).decode()
-    return out
+    return _params.values("flake_model", d)
 
 
 class Texel:
@@ -53,17 +66,12 @@ class Texel:
     voxel). `compressed=True` keeps the improved type (hemisphere, hexagonal
     wedge, sparse bricks, 8 bits) and frees the full registration."""
 
-    def __init__(self, type="dendrite", *, compressed=True, thickness=_M.thickness, column_radius=_M.column_radius,
-                 branch=_M.branch, arm_width=_M.arm_width, crystals=_M.crystals, seed=_M.seed,
-                 resolution=_T.resolution, bundle=_T.bundle, reflectance=_T.reflectance,
-                 transmittance=_T.transmittance, impostor_rays=_T.impostor_rays, threads=_T.threads):
+    def __init__(self, type="dendrite", *, compressed=True, **params):
         m = ffi.new("snow_flake_model_def *", lib.snow_flake_model_def_default())
-        m.type = _type_index(type)
-        for k in _MODEL_KEYS:
-            setattr(m, k, locals()[k])
         t = ffi.new("snow_flake_texel_def *", lib.snow_flake_texel_def_default())
-        for k in _TEXEL_KEYS:
-            setattr(t, k, locals()[k])
+        texel = {k: v for k, v in params.items() if k in TEXEL_PARAMETERS}
+        _params.apply("flake_model", m, {"type": type, **{k: v for k, v in params.items() if k not in texel}}, "Texel")
+        _params.apply("flake_texel", t, texel, "Texel")
         out = ffi.new("snow_flake_texel **")
         check(lib.snow_flake_texel_create(m, t, out))
         full = ffi.gc(out[0], lib.snow_flake_texel_free)
@@ -163,11 +171,7 @@ def _default_texel(kind):
 
 def render_flakes(positions, *, camera, look_at, fov=40.0, width=640, height=480, background=None,
                   depth=None, velocity=None, rotation=None, radius=None, types=None, sun_light=None, texels=None,
-                  type="dendrite",
-                  sun=(_R.sun_azimuth, _R.sun_elevation), sun_color=tuple(_R.sun_color),
-                  sky_color=tuple(_R.sky_color), radius_default=_R.radius, radius_spread=_R.radius_spread,
-                  tilt_max=_R.tilt_max, exposure=_R.exposure, step=_R.step, impostor_pixels=_R.impostor_pixels,
-                  shutter=_R.shutter, spp=_R.spp, seed=_R.seed, threads=_R.threads, stats=False):
+                  sun=(_R.sun_azimuth, _R.sun_elevation), radius_default=_R.radius, stats=False, **params):
     """Draws flakes at `positions` ([n, 3] float32, m) through a pinhole
     camera over `background` and returns the picture.
 
@@ -208,14 +212,20 @@ def render_flakes(positions, *, camera, look_at, fov=40.0, width=640, height=480
         li = _array(sun_light, np.float32, (n,), "sun_light")
         s.sun_light = ffi.from_buffer("float[]", li)
         keep.append(li)
-    needed = {_type_index(type)}
+    unknown = [k for k in params if k not in RENDER_PARAMETERS]
+    if unknown:
+        raise TypeError(f"render_flakes() got an unexpected keyword argument '{unknown[0]}' "
+                        f"(allowed: {', '.join(RENDER_PARAMETERS)}, radius_default, sun)")
+    d = ffi.new("snow_flake_render_def *", lib.snow_flake_render_def_default())
+    az, el = (float(x) for x in sun)
+    _params.apply("flake_render", d, {**params, "radius": radius_default, "sun_azimuth": az, "sun_elevation": el},
+                  "render_flakes")
+    needed = {d.type}
     if types is not None:
         t = _array(types, np.uint8, (n,), "types")
         s.type = ffi.from_buffer("uint8_t[]", t)
         keep.append(t)
         needed = {int(k) for k in np.unique(t)}
-    d = ffi.new("snow_flake_render_def *", lib.snow_flake_render_def_default())
-    d.type = _type_index(type)
     given = {_type_index(k): v for k, v in (texels or {}).items()}
     names = {i: k for k, i in TYPES.items()}
     held = []
@@ -225,11 +235,6 @@ def render_flakes(positions, *, camera, look_at, fov=40.0, width=640, height=480
         tex = given.get(k) or _default_texel(names[k])
         held.append(tex)
         d.texels[k] = tex._ptr
-    d.sun_azimuth, d.sun_elevation = (float(x) for x in sun)
-    d.sun_color, d.sky_color = [float(x) for x in sun_color], [float(x) for x in sky_color]
-    d.radius = radius_default
-    for k in ("radius_spread", "tilt_max", "exposure", "step", "impostor_pixels", "shutter", "spp", "seed", "threads"):
-        setattr(d, k, locals()[k])
     cam = _camera(camera, look_at, fov, width, height)
     dz = ffi.NULL
     if depth is not None:
@@ -271,11 +276,8 @@ def _grid_texel(fdef):
 
 
 @holds_scene
-def render_scene_flakes(scene, *, view="iso", width=_V.camera.width, height=_V.camera.height, fov=_V.camera.fov, camera=None, look_at=None, sun=None,
-                        background=None, tc=_G.tc, tg=_G.tg, radius=_G.radius, radius_spread=_G.radius_spread,
-                        shutter=_G.shutter, spp=_G.spp, impostor=bool(_G.impostor),
-                        impostor_pixels=_G.impostor_pixels, resolution=_G.resolution, seed=_G.seed,
-                        threads=_G.threads, texel=None, stats=False):
+def render_scene_flakes(scene, *, view="iso", width=_V.camera.width, height=_V.camera.height, fov=_V.camera.fov,
+                        camera=None, look_at=None, sun=None, background=None, texel=None, stats=False, **params):
     """The falling flakes of `scene` (/flakes/position, /flakes/velocity,
     /flakes/landed of a snowfall) over its snow-cover picture, depth-correct,
     drawn by ``snow_flake_render_grid`` (what snowtool render and
@@ -295,19 +297,14 @@ def render_scene_flakes(scene, *, view="iso", width=_V.camera.width, height=_V.c
         check(lib.snow_render_image(scene._ptr, d, ffi.from_buffer("uint8_t[]", out, require_writable=True)))
     else:
         out = _array(background, np.uint8, (height, width, 3), "background").copy()
-    f = flake_grid_def(tc=tc, tg=tg, radius=radius, radius_spread=radius_spread, shutter=shutter, spp=spp,
-                       impostor=impostor, impostor_pixels=impostor_pixels, resolution=resolution, seed=seed,
-                       threads=threads, texel=texel)
+    f = flake_grid_def(**params, texel=texel)
     st = {}
     draw_flakes(scene, d, f, out, st)
     return (out, st) if stats else out
 
 
 def render_fall_frames(scene, *, frames=24, steps_per_frame=4, view="iso", width=480, height=360, fov=_V.camera.fov,
-                       camera=None, look_at=None, sun=None, fall_params=None, tc=_G.tc, tg=_G.tg,
-                       radius=_G.radius, radius_spread=_G.radius_spread, shutter=_G.shutter, spp=_G.spp,
-                       impostor=bool(_G.impostor), impostor_pixels=_G.impostor_pixels, resolution=_G.resolution,
-                       seed=_G.seed, threads=_G.threads):
+                       camera=None, look_at=None, sun=None, fall_params=None, **params):
     """A snowfall on a copy of `scene` (libsnow.Snowfall with `fall_params`,
     e.g. ``libsnow.fall_preset("storm")``) drawn the way ``snowtool fall
     --frames`` draws it: the snow cover rendered once, then every frame the
@@ -324,9 +321,6 @@ def render_fall_frames(scene, *, frames=24, steps_per_frame=4, view="iso", width
     dz = np.empty((height, width), np.float32)
     check(lib.snow_flake_depth(work._ptr, ffi.addressof(d[0], "camera"),
                                ffi.from_buffer("float[]", dz, require_writable=True)))
-    params = dict(tc=tc, tg=tg, radius=radius, radius_spread=radius_spread, shutter=shutter, spp=spp,
-                  impostor=impostor, impostor_pixels=impostor_pixels, resolution=resolution, seed=seed,
-                  threads=threads)
     texel = _grid_texel(flake_grid_def(**params))
     f = flake_grid_def(**params, texel=texel, depth=dz)
     sim = Snowfall(work, **(fall_params or {}))
@@ -338,3 +332,26 @@ def render_fall_frames(scene, *, frames=24, steps_per_frame=4, view="iso", width
         draw_flakes(work, d, f, img)
         out.append(img)
     return out
+
+
+def _signature(fn, rows, return_annotation=inspect.Signature.empty):
+    """fn's explicit arguments, then one keyword per {name: default} of rows."""
+    explicit = [p for p in inspect.signature(fn).parameters.values() if p.kind != inspect.Parameter.VAR_KEYWORD]
+    return inspect.Signature(explicit + [inspect.Parameter(k, inspect.Parameter.KEYWORD_ONLY, default=v)
+                                         for k, v in rows.items()], return_annotation=return_annotation)
+
+
+Texel.__init__.__signature__ = _signature(Texel.__init__, {
+    **{k: v for k, v in _params.values("flake_model", _M).items() if k != "type"},
+    **_params.values("flake_texel", _T)})
+Texel.__doc__ += ("\n\n    Keywords (C snow_flake_model_def and snow_flake_texel_def, their tables):\n"
+                  + _params.doc("flake_model") + "\n" + _params.doc("flake_texel") + "\n")
+_R_VALUES = _params.values("flake_render", _R)
+render_flakes.__signature__ = _signature(render_flakes, {k: _R_VALUES[k] for k in RENDER_PARAMETERS})
+render_flakes.__doc__ += ("\n\n    Keywords (C snow_flake_render_def, its table; radius is radius_default, the sun "
+                          "sun=):\n" + _params.doc("flake_render") + "\n")
+_G_VALUES = _params.values("flake_grid", _G)
+render_scene_flakes.__signature__ = _signature(render_scene_flakes, _G_VALUES)
+render_fall_frames.__signature__ = _signature(render_fall_frames, _G_VALUES)
+for _fn in (render_scene_flakes, render_fall_frames):
+    _fn.__doc__ += ("\n\n    Flake keywords (C snow_flake_grid_def, its table):\n" + _params.doc("flake_grid") + "\n")

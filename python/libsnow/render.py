@@ -6,31 +6,45 @@
     libsnow.render_image(scene, quality="final").save("lantern.png")
     rgb = libsnow.render(fallen)   # a snowfall's /flakes are drawn over it, as snowtool render does (SPEC 6)
 
-Every keyword default below is read from ``snow_render_def_default()`` (the
-flake_* ones and shutter from ``snow_flake_grid_def_default()``), so
-Python and C cannot disagree. Positions are metres in the scene frame,
-angles degrees, azimuths compass bearings clockwise from north (+y).
+The keywords are the fields of the C ``snow_render_def`` and of its
+``camera`` (``snow_render_camera``: fov, width, height), from their
+parameter tables (include/snow/render.h, snow_render_param and
+snow_render_camera_param): defaults, bounds and units below. The sun is
+``sun=(azimuth, elevation)`` (None: the melt clock), the camera place
+``view``, ``camera`` and ``look_at``; ``quality`` ("draft" or "final", the
+C presets) is applied first, then the keywords given. The flake_* ones and
+shutter are ``snow_flake_grid_def_default()``'s. Positions are metres in
+the scene frame, angles degrees, azimuths compass bearings clockwise from
+north (+y).
+
+Parameters:
 """
+import inspect
 import warnings
 
 import numpy as np
 
+from . import _params
 from ._errors import SnowValueError, SnowWarning, check
 from ._ffi import ffi, lib
 from ._progress import Progress
 from .scene import holds_scene
 
-_D = lib.snow_render_def_default()
-_F = lib.snow_flake_grid_def_default()
+__doc__ += _params.doc("render_camera") + "\n" + _params.doc("render") + "\n"
+
+# The falling flakes' keywords of render(): flake_NAME for each row of
+# snow_flake_grid_def (shutter keeps its name), threads the render's.
+FLAKE_KEYWORDS = {("shutter" if n == "shutter" else "flake_" + n): n
+                  for n in _params.names("flake_grid") if n != "threads"}
 
 VIEWS = {"front": lib.SNOW_RENDER_VIEW_FRONT, "iso": lib.SNOW_RENDER_VIEW_ISO, "top": lib.SNOW_RENDER_VIEW_TOP}
-QUALITIES = {"draft": lib.SNOW_RENDER_DRAFT, "final": lib.SNOW_RENDER_FINAL}
+QUALITIES = tuple(ffi.string(lib.snow_render_preset_name(i)).decode() for i in range(lib.snow_render_preset_count()))
+PRESETS = QUALITIES
 
-# Keyword arguments copied straight into the def struct.
-_SCALARS = ("sky_directions", "optical_depth", "albedo", "g", "octaves", "octave_extinction",
-            "octave_contribution", "octave_g", "bulk_amplitude", "bulk_period", "grain_amplitude",
-            "grain_period", "smoothing", "exposure", "empty_space_skipping", "seed", "threads")
-_TRIPLES = ("sun_color", "sky_color", "object_albedo", "ground_albedo")
+# Keywords: the camera's table but its place (view, camera, look_at), and
+# the render table but the sun (sun=); help() lists every row.
+CAMERA_PARAMETERS = tuple(n for n in _params.names("render_camera") if n not in ("position", "look_at"))
+PARAMETERS = tuple(n for n in _params.names("render") if n not in ("sun_azimuth", "sun_elevation"))
 
 
 def _triple(value, name):
@@ -40,72 +54,68 @@ def _triple(value, name):
     return values
 
 
-def _make_def(scene, width, height, view, camera, look_at, fov, sun, quality, spp, step, options):
+def _split(params, caller):
+    """The keywords as (camera ones, render ones); an unknown one is a TypeError."""
+    camera = {k: v for k, v in params.items() if k in CAMERA_PARAMETERS}
+    rest = {k: v for k, v in params.items() if k not in CAMERA_PARAMETERS}
+    unknown = [k for k in rest if k not in PARAMETERS]
+    if unknown:
+        raise TypeError(f"{caller}() got an unexpected keyword argument '{unknown[0]}' "
+                        f"(allowed: {', '.join(CAMERA_PARAMETERS + PARAMETERS)})")
+    return camera, rest
+
+
+def _make_def(scene, view, camera, look_at, sun, quality, params, caller):
     if view not in VIEWS:
         raise SnowValueError(f"view '{view}' is not one of {', '.join(VIEWS)}")
     if quality not in QUALITIES:
         raise SnowValueError(f"quality '{quality}' is not one of {', '.join(QUALITIES)}")
+    camera_params, params = _split(params, caller)
     d = ffi.new("snow_render_def *", lib.snow_render_def_default())
-    d.camera.fov = fov
+    _params.apply("render_camera", ffi.addressof(d[0], "camera"), camera_params, caller)
     check(lib.snow_render_view(scene._ptr, VIEWS[view], d))
     if camera is not None:
         d.camera.position = _triple(camera, "camera")
     if look_at is not None:
         d.camera.look_at = _triple(look_at, "look_at")
-    d.camera.width, d.camera.height = width, height
     if sun is None:
         az, el = ffi.new("double *"), ffi.new("double *")
         if lib.snow_render_sun_from_history(scene._ptr, az, el):
             d.sun_azimuth, d.sun_elevation = az[0], el[0]
     else:
         d.sun_azimuth, d.sun_elevation = (float(v) for v in sun)
+    check(lib.snow_render_def_validate(d))
     if d.sun_elevation < 0:
         # Said, not corrected, like snowtool render (docs/conventions.md).
         source = "the melt clock" if sun is None else "sun="
         warnings.warn(f"the sun ({source}) is {-d.sun_elevation:.1f} degrees below the horizon, so only the sky "
                       "lights the scene and the picture looks like night; sun=(azimuth, elevation) sets a "
                       "daylight sun", SnowWarning, stacklevel=4)
-    check(lib.snow_render_set_quality(d, QUALITIES[quality]))
-    if spp is not None:
-        d.spp = spp
-    if step is not None:
-        d.step = step
-    for name in _SCALARS:
-        setattr(d, name, options[name])
-    for name in _TRIPLES:
-        setattr(d, name, _triple(options[name], name))
+    check(lib.snow_render_preset(d, quality.encode()))
+    _params.apply("render", d, params, caller)
     return d
 
 
-def _default_options():
-    """The def fields render() copies, at their C defaults."""
-    out = {k: getattr(_D, k) for k in _SCALARS}
-    out.update({k: tuple(getattr(_D, k)) for k in _TRIPLES})
-    return out
+def defaults(quality="draft"):
+    """{keyword: value} of the C defaults (camera fields and render fields),
+    with the quality preset applied."""
+    d = ffi.new("snow_render_def *", lib.snow_render_def_default())
+    check(lib.snow_render_preset(d, quality.encode()))
+    camera = _params.values("render_camera", d.camera)
+    values = _params.values("render", d)
+    return {**{k: camera[k] for k in CAMERA_PARAMETERS}, **{k: values[k] for k in PARAMETERS}}
 
 
-def render_def(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso", camera=None, look_at=None,
-               fov=_D.camera.fov, sun=None, quality="draft"):
-    """The ``snow_render_def`` (cffi) :func:`render` uses for these camera and
-    sun arguments, every other field at its default."""
-    return _make_def(scene, width, height, view, camera, look_at, fov, sun, quality, None, None, _default_options())
+def render_def(scene, *, view="iso", camera=None, look_at=None, sun=None, quality="draft", **params):
+    """The ``snow_render_def`` (cffi) :func:`render` uses for these
+    arguments and keywords (the fields of the tables), every other field at
+    its default."""
+    return _make_def(scene, view, camera, look_at, sun, quality, params, "render_def")
 
 
 @holds_scene
-def render(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso", camera=None, look_at=None,
-           fov=_D.camera.fov, sun=None, quality="draft", spp=None, step=None,
-           sky_directions=_D.sky_directions, optical_depth=_D.optical_depth, albedo=_D.albedo, g=_D.g,
-           octaves=_D.octaves, octave_extinction=_D.octave_extinction,
-           octave_contribution=_D.octave_contribution, octave_g=_D.octave_g,
-           bulk_amplitude=_D.bulk_amplitude, bulk_period=_D.bulk_period, grain_amplitude=_D.grain_amplitude,
-           grain_period=_D.grain_period, smoothing=_D.smoothing, exposure=_D.exposure,
-           empty_space_skipping=_D.empty_space_skipping,
-           seed=_D.seed, threads=_D.threads, sun_color=tuple(_D.sun_color), sky_color=tuple(_D.sky_color),
-           object_albedo=tuple(_D.object_albedo), ground_albedo=tuple(_D.ground_albedo), radiance=False,
-           flakes=None, flake_tc=_F.tc, flake_tg=_F.tg, flake_radius=_F.radius,
-           flake_radius_spread=_F.radius_spread, shutter=_F.shutter, flake_spp=_F.spp,
-           flake_impostor=bool(_F.impostor), flake_impostor_pixels=_F.impostor_pixels,
-           flake_resolution=_F.resolution, flake_seed=_F.seed, progress=None) -> np.ndarray:
+def render(scene, *, view="iso", camera=None, look_at=None, sun=None, quality="draft", radiance=False,
+           flakes=None, progress=None, **params) -> np.ndarray:
     """Renders `scene`; returns an (height, width, 3) uint8 sRGB array, or
     with ``radiance=True`` the linear radiance as float32 before tone mapping.
 
@@ -126,8 +136,9 @@ def render(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso",
     `progress`: see libsnow._progress (None: shown on a terminal); Ctrl-C
     stops the render within a band of tiles and raises KeyboardInterrupt.
     """
-    options = {k: v for k, v in locals().items() if k in _SCALARS or k in _TRIPLES}
-    d = _make_def(scene, width, height, view, camera, look_at, fov, sun, quality, spp, step, options)
+    flake_params = {FLAKE_KEYWORDS[k]: params.pop(k) for k in list(params) if k in FLAKE_KEYWORDS}
+    d = _make_def(scene, view, camera, look_at, sun, quality, params, "render")
+    width, height = d.camera.width, d.camera.height
     if flakes and radiance:
         raise SnowValueError("flakes=True composites over the 8-bit picture; it cannot be combined with radiance=True")
     if flakes is None:
@@ -148,10 +159,7 @@ def render(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso",
         out = np.empty((height, width, 3), dtype=np.uint8)
         p.check(lib.snow_render_image(scene._ptr, d, ffi.from_buffer("uint8_t[]", out, require_writable=True)))
         if flakes:
-            f = flake_grid_def(tc=flake_tc, tg=flake_tg, radius=flake_radius, radius_spread=flake_radius_spread,
-                               shutter=shutter, spp=flake_spp, impostor=flake_impostor,
-                               impostor_pixels=flake_impostor_pixels, resolution=flake_resolution,
-                               seed=flake_seed, threads=threads)
+            f = flake_grid_def(**flake_params, threads=d.threads)
             f.progress = p.hook[0]
             try:
                 draw_flakes(scene, d, f, out)
@@ -160,16 +168,13 @@ def render(scene, *, width=_D.camera.width, height=_D.camera.height, view="iso",
     return out
 
 
-def flake_grid_def(*, tc=_F.tc, tg=_F.tg, radius=_F.radius, radius_spread=_F.radius_spread, shutter=_F.shutter,
-                   spp=_F.spp, impostor=bool(_F.impostor), impostor_pixels=_F.impostor_pixels,
-                   resolution=_F.resolution, seed=_F.seed, threads=_F.threads, texel=None, depth=None):
-    """A ``snow_flake_grid_def`` (cffi) for :func:`draw_flakes`; `texel`
-    (libsnow.flake.Texel) and `depth` ((h, w) float32) are borrowed caches
-    and must be kept alive by the caller."""
+def flake_grid_def(*, texel=None, depth=None, **params):
+    """A ``snow_flake_grid_def`` (cffi) for :func:`draw_flakes`, keywords
+    the fields of its table (libsnow.flake); `texel` (libsnow.flake.Texel)
+    and `depth` ((h, w) float32) are borrowed caches and must be kept alive
+    by the caller."""
     f = ffi.new("snow_flake_grid_def *", lib.snow_flake_grid_def_default())
-    f.tc, f.tg, f.radius, f.radius_spread, f.shutter = tc, tg, radius, radius_spread, shutter
-    f.spp, f.impostor, f.impostor_pixels, f.resolution = spp, int(bool(impostor)), impostor_pixels, resolution
-    f.seed, f.threads = seed, threads
+    _params.apply("flake_grid", f, params, "flake_grid_def")
     if texel is not None:
         f.texel = texel._ptr
     if depth is not None:
@@ -206,7 +211,8 @@ def render_montage(scenes, columns, labels=None, pad=4, **kwargs):
         raise SnowValueError("render_montage needs at least one scene")
     if kwargs.get("camera") is None:
         d = ffi.new("snow_render_def *", lib.snow_render_def_default())
-        d.camera.fov = kwargs.get("fov", _D.camera.fov)
+        _params.apply("render_camera", ffi.addressof(d[0], "camera"),
+                      {k: kwargs[k] for k in ("fov",) if k in kwargs}, "render_montage")
         check(lib.snow_render_view(scenes[0]._ptr, VIEWS[kwargs.get("view", "iso")], d))
         kwargs["camera"] = tuple(d.camera.position)
         kwargs.setdefault("look_at", tuple(d.camera.look_at))
@@ -214,3 +220,21 @@ def render_montage(scenes, columns, labels=None, pad=4, **kwargs):
     from .preview import montage   # here: `python -m libsnow.preview` must not find preview imported
 
     return montage(images, columns, labels=labels, pad=pad)
+
+
+def _signature(fn, first, flakes=False):
+    """fn's explicit parameters, then one keyword per table row (its default)."""
+    explicit = [p for p in inspect.signature(fn).parameters.values() if p.kind != inspect.Parameter.VAR_KEYWORD]
+    values = defaults()
+    if flakes:
+        grid = _params.values("flake_grid", lib.snow_flake_grid_def_default())
+        values.update({k: grid[n] for k, n in FLAKE_KEYWORDS.items()})
+    rows = [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=value) for name, value in values.items()]
+    return inspect.Signature(explicit[:first] + rows + explicit[first:],
+                             return_annotation=inspect.signature(fn).return_annotation)
+
+
+render.__signature__ = _signature(render, 1, flakes=True)
+render_def.__signature__ = _signature(render_def, 1)
+render.__doc__ += ("\n\nKeyword parameters (C snow_render_camera and snow_render_def, their tables):\n"
+                   + _params.doc("render_camera") + "\n" + _params.doc("render") + "\n")

@@ -23,6 +23,13 @@ typedef struct stage_table {
     static snow_status stage##_check(const void *def) { return snow_##stage##_def_validate(def); }
 STAGE(melt)
 STAGE(sun)
+STAGE(render)
+STAGE(render_camera)
+STAGE(export)
+STAGE(flake_model)
+STAGE(flake_texel)
+STAGE(flake_render)
+STAGE(flake_grid)
 #undef STAGE
 #define ROW(stage) {#stage, snow_##stage##_param_count, snow_##stage##_param, sizeof(snow_##stage##_def), \
                     stage##_make, stage##_check}
@@ -30,6 +37,13 @@ STAGE(sun)
 static const stage_table stages[] = {
     ROW(melt),
     ROW(sun),
+    ROW(render),
+    ROW(render_camera),
+    ROW(export),
+    ROW(flake_model),
+    ROW(flake_texel),
+    ROW(flake_render),
+    ROW(flake_grid),
 };
 enum { STAGE_COUNT = sizeof stages / sizeof stages[0], DEF_BYTES_MAX = 4096 };
 

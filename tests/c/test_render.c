@@ -761,7 +761,7 @@ START_TEST(bad_cameras_and_parameters_fail_clearly)
     expect_error(g, &bad, SNOW_ERR_ARGUMENT, "inside a GROUND voxel");
     bad = d;
     bad.camera.width = 0;
-    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "width = 0 pixels is outside the allowed range 1..16384");
+    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "render camera width = 0 is outside the allowed range 1..16384 pixels");
     bad = d;
     bad.camera.height = 0;
     expect_error(g, &bad, SNOW_ERR_ARGUMENT, "height = 0");
@@ -770,10 +770,10 @@ START_TEST(bad_cameras_and_parameters_fail_clearly)
     expect_error(g, &bad, SNOW_ERR_ARGUMENT, "must differ from its position");
     bad = d;
     bad.camera.fov = 0.0;
-    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "fov = 0 degrees");
+    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "fov = 0 is outside the allowed range [1, 170] deg");
     bad = d;
     bad.albedo = 1.5;
-    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "albedo = 1.5 is outside the allowed range 0..1");
+    expect_error(g, &bad, SNOW_ERR_ARGUMENT, "render albedo = 1.5 is outside the allowed range [0, 1]");
     bad = d;
     bad.spp = 0;
     expect_error(g, &bad, SNOW_ERR_ARGUMENT, "spp = 0");

@@ -19,19 +19,26 @@ def plate():
     return flake.Texel("plate", resolution=15, bundle=4)
 
 
-def test_defaults_match_c():
-    m, t, r = lib.snow_flake_model_def_default(), lib.snow_flake_texel_def_default(), lib.snow_flake_render_def_default()
-    sig = inspect.signature(flake.Texel.__init__).parameters
-    for k in ("thickness", "column_radius", "branch", "arm_width", "crystals", "seed"):
-        assert sig[k].default == getattr(m, k), k
-    for k in ("resolution", "bundle", "reflectance", "transmittance", "impostor_rays", "threads"):
-        assert sig[k].default == getattr(t, k), k
-    sig = inspect.signature(flake.render_flakes).parameters
-    for k in ("radius_spread", "tilt_max", "exposure", "step", "impostor_pixels", "shutter", "spp", "seed", "threads"):
-        assert sig[k].default == getattr(r, k), k
-    assert sig["radius_default"].default == r.radius
-    assert sig["sun"].default == (r.sun_azimuth, r.sun_elevation)
-    assert sig["sun_color"].default == tuple(r.sun_color)
+def test_defaults_are_the_documented_ones():
+    # include/snow/flake.h and docs/flake.md: a dendrite of 31^3 voxels,
+    # 8x8 ray bundles, ice reflectance 0.8 and transmittance 0.45; flakes of
+    # 3 mm +- 30 % tilted up to 35 degrees under the morning sun (130, 30);
+    # a snowfall's flakes from a -14 C cloud over -5 C air.
+    sig = {k: p.default for k, p in inspect.signature(flake.Texel.__init__).parameters.items()}
+    assert {k: sig[k] for k in ("type", "thickness", "column_radius", "branch", "arm_width", "crystals", "seed")} == \
+        {"type": "dendrite", "thickness": 0.04, "column_radius": 0.3, "branch": 0.7, "arm_width": 0.04,
+         "crystals": 5, "seed": 1}
+    assert {k: sig[k] for k in ("resolution", "bundle", "reflectance", "transmittance", "impostor_rays")} == \
+        {"resolution": 31, "bundle": 8, "reflectance": 0.8, "transmittance": 0.45, "impostor_rays": 16}
+    sig = {k: p.default for k, p in inspect.signature(flake.render_flakes).parameters.items()}
+    assert (sig["radius_default"], sig["radius_spread"], sig["tilt_max"], sig["sun"]) == (0.003, 0.3, 35.0, (130.0, 30.0))
+    assert (sig["sun_color"], sig["sky_color"]) == ((1.0, 0.97, 0.92), (0.55, 0.62, 0.75))
+    assert (sig["exposure"], sig["step"], sig["impostor_pixels"], sig["shutter"], sig["spp"], sig["seed"]) == \
+        (1.0, 0.5, 2.0, 0.0, 1, 1)
+    sig = {k: p.default for k, p in inspect.signature(flake.render_scene_flakes).parameters.items()}
+    assert (sig["tc"], sig["tg"], sig["radius"], sig["radius_spread"], sig["shutter"], sig["spp"]) == \
+        (-14.0, -5.0, 0.003, 0.3, 0.0, 1)
+    assert (sig["impostor"], sig["impostor_pixels"], sig["resolution"], sig["seed"]) == (True, 2.0, 31, 1)
 
 
 def test_nakaya():
@@ -206,7 +213,8 @@ def test_snowtool_render_draws_the_flakes(snowtool, tmp_path, fallen):
 
 
 @pytest.mark.parametrize("flag,value", [("--flake-tc", -200), ("--flake-tg", 101), ("--flake-radius", 0),
-                                        ("--flake-radius", 2), ("--shutter", -1), ("--shutter", 11)])
+                                        ("--flake-radius", 2), ("--flake-shutter", -1), ("--flake-shutter", 11),
+                                        ("--shutter", 0.1)])
 def test_snowtool_render_bad_flake_flags(snowtool, tmp_path, fallen, flag, value):
     proc = snowtool("render", fallen[1], tmp_path / "x.png", flag, value, check=2)
     assert flag in proc.stderr and not (tmp_path / "x.png").exists()

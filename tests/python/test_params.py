@@ -19,8 +19,23 @@ from conftest import ROOT
 STAGES = [
     ("melt", "melt", "", lambda: libsnow.melt, "melt.md"),
     ("sun", None, None, lambda: libsnow.melt.sun_position, "melt.md"),
+    ("render", "render", "", lambda: libsnow.render, "render.md"),
+    ("render_camera", "render", "", lambda: libsnow.render, "render.md"),
+    ("export", "export", "", lambda: libsnow.export, "export.md"),
+    ("flake_model", None, None, lambda: libsnow.flake, "flake.md"),
+    ("flake_texel", None, None, lambda: libsnow.flake, "flake.md"),
+    ("flake_render", None, None, lambda: libsnow.flake, "flake.md"),
+    ("flake_grid", "render", "flake-", lambda: libsnow.flake, "flake.md"),
 ]
 IDS = [s[0] for s in STAGES]
+# Rows snowtool sets through another flag (cli_params.skip, e.g. --threads,
+# --sun AZ,EL, --look-at after --view): no flag shows the table's line.
+FLAGLESS = {
+    "render": ("sun_azimuth", "sun_elevation", "threads"),
+    "render_camera": ("position", "look_at"),
+    "export": ("format", "threads"),
+    "flake_grid": ("threads",),
+}
 
 
 @pytest.mark.parametrize("stage,command,prefix,obj,page", STAGES, ids=IDS)
@@ -33,6 +48,9 @@ def test_snowtool_help_shows_each_row_of_the_table(snowtool, stage, command, pre
         if p.type == lib.SNOW_PARAM_BOOL:
             flag = "--[no-]" + flag[2:]
         found = [line for line in lines if line.split() and line.split()[0] == flag]
+        if p.name in FLAGLESS.get(stage, ()):
+            assert not any(line.rstrip().endswith(p.line()) for line in found), (flag, found)
+            continue
         assert len(found) == 1, (flag, found)
         assert found[0].rstrip().endswith(p.line()), (found[0], p.line())
 

@@ -18,18 +18,21 @@ def lantern():
     return libsnow.Scene.builtin("lantern", size=32, snow_depth=2)
 
 
-def test_python_defaults_are_the_c_defaults():
-    d = lib.snow_render_def_default()
+def test_defaults_are_the_documented_ones():
+    # docs/render.md and include/snow/render.h: the iso view of a 128^3
+    # lantern at 640x480, 35 degrees; morning sun 130/30; g 0.25 with one
+    # octave, optical depth 3 per voxel, albedo 0.97; draft quality.
+    d = libsnow.render.defaults()
+    assert (d["width"], d["height"], d["fov"]) == (640, 480, 35.0)
+    assert (d["g"], d["octaves"], d["optical_depth"], d["albedo"]) == (0.25, 1, 3.0, 0.97)
+    assert (d["step"], d["spp"], d["empty_space_skipping"], d["seed"]) == (0.5, 1, True, 0)
+    assert libsnow.render.defaults("final")["step"] == 0.25 and libsnow.render.defaults("final")["spp"] == 8
+    c = lib.snow_render_def_default()
+    assert (c.sun_azimuth, c.sun_elevation) == (130.0, 30.0)
     params = inspect.signature(libsnow.render).parameters
-    assert params["width"].default == d.camera.width
-    assert params["height"].default == d.camera.height
-    assert params["fov"].default == d.camera.fov
-    for name in ("sky_directions", "optical_depth", "albedo", "g", "octaves", "octave_extinction",
-                 "octave_contribution", "octave_g", "bulk_amplitude", "bulk_period", "grain_amplitude",
-                 "grain_period", "smoothing", "exposure", "empty_space_skipping", "seed", "threads"):
-        assert params[name].default == getattr(d, name), name
-    for name in ("sun_color", "sky_color", "object_albedo", "ground_albedo"):
-        assert tuple(params[name].default) == tuple(getattr(d, name)), name
+    assert all(params[k].default == v for k, v in d.items())
+    assert "sun_azimuth" not in params and "position" not in params  # sun=, camera=
+    assert libsnow.render.PRESETS == ("draft", "final")
 
 
 def test_render_returns_an_rgb_array(lantern):
@@ -108,7 +111,7 @@ def test_melt_history_sets_the_default_sun(lantern):
 def test_errors_name_the_problem(lantern):
     with pytest.raises(libsnow.SnowValueError, match="inside an OBJECT voxel"):
         libsnow.render(lantern, **SMALL, camera=(0.32, 0.32, 0.16))
-    with pytest.raises(libsnow.SnowValueError, match="width = 0 pixels"):
+    with pytest.raises(libsnow.SnowValueError, match=r"width = 0 is outside the allowed range 1\.\.16384 pixels"):
         libsnow.render(lantern, width=0, height=10)
     with pytest.raises(libsnow.SnowValueError, match="albedo"):
         libsnow.render(lantern, **SMALL, albedo=2.0)
@@ -156,7 +159,9 @@ def test_snowtool_errors(snowtool, tmp_path, lantern):
         (["--camera", "0.32,0.32,0.16"], 2, "inside an OBJECT voxel"),
         (["--width", "0"], 2, "outside the allowed range 1..16384"),
         (["--sun", "10"], 2, "azimuth,elevation"),
-        (["--quality", "best"], 2, "draft, final"),
+        (["--preset", "best"], 2, "draft, final"),
+        (["--sun", "400,30"], 2, "sun_azimuth = 400 is outside the allowed range [-360, 360] deg"),
+        (["--quality", "final"], 2, "unknown flag '--quality'"),
         (["--view", "side"], 2, "front, iso, top"),
         (["--look-at", "1,2"], 2, "three finite numbers"),
     ]
