@@ -277,7 +277,7 @@ START_TEST(traversal_is_exact)
         double ct = 2 * v[1] - 1, st = sqrt(1 - ct * ct), phi = 2 * PI * u[0] * 7.3;
         double dir[3] = {st * cos(phi), st * sin(phi), ct};
         double dist;
-        melt_bounds b = {9, {0, 0, 9}, {0, 0, 9}};
+        melt_bounds b = {9, {0, 0, 9}, {0, 0, 9}, NULL, NULL, 0, 0, NULL};
         int64_t hit = melt_trace(g->material, 12, 10, 9, &b, o, dir, &dist);
         int64_t start = (int64_t)snow_index(g, (int)o[0], (int)o[1], (int)o[2]), ref = MELT_RAY_SKY;
         for (double t = 0; t < 40; t += 1e-4) {
@@ -292,25 +292,37 @@ START_TEST(traversal_is_exact)
     /* Fine stepping can only miss a corner cut shorter than its step. */
     ck_assert_msg(mismatches <= 1, "%d of 400 rays differ from fine stepping", mismatches);
     snow_grid_free(g);
-    /* The early exit above the scene's bounds changes no hit. */
+    /* The early exit above the scene's bounds and the jumps over tiles below
+     * a rising ray change no hit: half the rays start low over a field with
+     * pits (uneven tile tops). */
     g = test_scene_new("lantern", 40, 2);
+    for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 40; ++x)
+            for (int z = 3; z < 6 && (x * 7 + y * 3) % 5 == 0; ++z)
+                if (g->material[snow_index(g, x, y, z)] == SNOW_SNOW) g->material[snow_index(g, x, y, z)] = SNOW_AIR;
     snow_melt_def d = snow_melt_def_default();
     snow_melt *m = NULL;
     ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
     ck_assert(m->bounds.za < 10 && m->bounds.hi[2] > 30 && m->bounds.hi[0] - m->bounds.lo[0] < 30);
-    melt_bounds none = {40, {0, 0, 40}, {0, 0, 40}};
+    melt_bounds none = {40, {0, 0, 40}, {0, 0, 40}, NULL, NULL, 0, 0, NULL};
     for (int r = 0; r < 4000; ++r) {
         double u[2], v[2];
         snow_rng_uniform2(5, 2, (uint64_t)r, u);
         snow_rng_uniform2(5, 3, (uint64_t)r, v);
-        double o[3] = {40 * u[0], 40 * u[1], 3 + 36 * v[0]};
-        double ct = 2 * v[1] - 1, st = sqrt(1 - ct * ct), phi = 2 * PI * u[1] * 5.1;
+        double o[3] = {40 * u[0], 40 * u[1], r % 2 ? 3 + 36 * v[0] : 4 + 2 * v[0]};
+        double ct = r % 2 ? 2 * v[1] - 1 : 0.3 * v[1], st = sqrt(1 - ct * ct), phi = 2 * PI * u[1] * 5.1;
         double dir[3] = {st * cos(phi), st * sin(phi), ct}, d1, d2;
         int64_t a = melt_trace(g->material, 40, 40, 40, &m->bounds, o, dir, &d1);
         int64_t b = melt_trace(g->material, 40, 40, 40, &none, o, dir, &d2);
         ck_assert_int_eq(a, b);
-        if (a >= 0) ck_assert(d1 == d2);
+        if (a >= 0) ck_assert_double_eq_tol(d1, d2, 1e-9 * d2); /* after a jump: computed, not summed */
     }
+    /* Straight up over the field (no side to leave a tile by) and under the lantern's roof. */
+    const double up[3] = {0, 0, 1}, field[3] = {1.5, 1.5, 6.5}, eaves[3] = {20.5, 13.5, 6.5};
+    double d1;
+    ck_assert_int_eq(melt_trace(g->material, 40, 40, 40, &m->bounds, field, up, &d1), MELT_RAY_SKY);
+    int64_t roof = melt_trace(g->material, 40, 40, 40, &none, eaves, up, &d1);
+    ck_assert_int_eq(melt_trace(g->material, 40, 40, 40, &m->bounds, eaves, up, &d1), roof);
     snow_melt_free(m);
     snow_grid_free(g);
 }
@@ -597,7 +609,7 @@ START_TEST(resume_equals_one_run)
 }
 END_TEST
 
-START_TEST(same_result_on_one_and_two_threads)
+START_TEST(same_result_for_any_thread_count)
 {
     snow_grid *one = test_scene_new("lantern", 40, 3), *two = NULL;
     ck_assert_int_eq(snow_grid_clone(one, &two), SNOW_OK);
@@ -615,19 +627,53 @@ START_TEST(same_result_on_one_and_two_threads)
 }
 END_TEST
 
-START_TEST(mass_and_latent_heat)
-{
-    snow_grid *plain = test_scene_new("lantern", 32, 3), *latent = NULL;
-    ck_assert_int_eq(snow_grid_clone(plain, &latent), SNOW_OK);
-    snow_melt_def d = snow_melt_def_default();
+/* The default run of a 32^3 lantern without and with latent heat, shared
+ * by the tests of its properties (made once, freed by the teardown). */
+static struct {
+    snow_grid *plain, *latent;
     snow_melt_profile pp, pl;
-    ck_assert_int_eq(snow_melt_run(plain, &d, &pp), SNOW_OK);
+} latent_runs;
+
+static void free_latent_runs(void)
+{
+    snow_grid_free(latent_runs.plain);
+    snow_grid_free(latent_runs.latent);
+    memset(&latent_runs, 0, sizeof latent_runs);
+}
+
+static void run_latent(void)
+{
+    if (latent_runs.plain != NULL) return;
+    latent_runs.plain = test_scene_new("lantern", 32, 3);
+    ck_assert_int_eq(snow_grid_clone(latent_runs.plain, &latent_runs.latent), SNOW_OK);
+    snow_melt_def d = snow_melt_def_default();
+    ck_assert_int_eq(snow_melt_run(latent_runs.plain, &d, &latent_runs.pp), SNOW_OK);
     d.latent_heat = 1;
-    ck_assert_int_eq(snow_melt_run(latent, &d, &pl), SNOW_OK);
-    ck_assert_int_eq(pp.initial_snow, pp.melted + pp.lost + pp.remaining);
-    ck_assert_int_eq(pl.initial_snow, pl.melted + pl.lost + pl.remaining);
+    ck_assert_int_eq(snow_melt_run(latent_runs.latent, &d, &latent_runs.pl), SNOW_OK);
+}
+
+START_TEST(snow_is_conserved_with_or_without_latent_heat)
+{
+    run_latent();
+    const snow_melt_profile *pp = &latent_runs.pp, *pl = &latent_runs.pl;
+    ck_assert_int_eq(pp->initial_snow, pp->melted + pp->lost + pp->remaining);
+    ck_assert_int_eq(pl->initial_snow, pl->melted + pl->lost + pl->remaining);
+}
+END_TEST
+
+START_TEST(latent_heat_holds_the_snow_back)
+{
     /* Latent heat (334 kJ/kg, 160 K of sensible heat) holds the snow back. */
-    ck_assert_msg(pl.melted < pp.melted / 2, "latent %lld plain %lld", (long long)pl.melted, (long long)pp.melted);
+    run_latent();
+    ck_assert_msg(latent_runs.pl.melted < latent_runs.pp.melted / 2, "latent %lld plain %lld",
+                  (long long)latent_runs.pl.melted, (long long)latent_runs.pp.melted);
+}
+END_TEST
+
+START_TEST(the_melt_fraction_is_stored_for_the_snow)
+{
+    run_latent();
+    const snow_grid *latent = latent_runs.latent;
     snow_dtype t;
     int ndim;
     int64_t shape[4];
@@ -640,8 +686,6 @@ START_TEST(mass_and_latent_heat)
         if (frac[i] > most) most = frac[i];
     }
     ck_assert(most > 0.05);
-    snow_grid_free(plain);
-    snow_grid_free(latent);
 }
 END_TEST
 
@@ -1029,8 +1073,10 @@ Suite *make_suite(void)
     tcase_add_test(tc, nothing_ends_inside_an_object);
     tcase_add_test(tc, shortcuts_equal_the_full_work);
     tcase_add_test(tc, resume_equals_one_run);
-    tcase_add_test(tc, same_result_on_one_and_two_threads);
-    tcase_add_test(tc, mass_and_latent_heat);
+    tcase_add_test(tc, same_result_for_any_thread_count);
+    tcase_add_test(tc, snow_is_conserved_with_or_without_latent_heat);
+    tcase_add_test(tc, latent_heat_holds_the_snow_back);
+    tcase_add_test(tc, the_melt_fraction_is_stored_for_the_snow);
     tcase_add_test(tc, temperatures_from_the_grid_are_used);
     tcase_add_test(tc, parameters_are_checked);
     tcase_add_test(tc, steady_profile_between_plates_is_exact);
@@ -1040,6 +1086,7 @@ Suite *make_suite(void)
     tcase_add_test(tc, sun_matches_the_spa_papers_example);
     tcase_add_test(tc, melt_sun_keeps_the_thesis_morning);
     tcase_set_timeout(tc, 600);
+    tcase_add_unchecked_fixture(tc, NULL, free_latent_runs);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -60,19 +60,31 @@ def test_external_raw_storage_is_refused(snowtool, tmp_path, secret):
     expect_exit_3(snowtool, path2, "/misc/leak", "external raw storage")
 
 
-def test_external_and_soft_links_are_refused(snowtool, tmp_path):
+def _link_target(tmp_path):
     other = tmp_path / "other.h5"
     with h5py.File(other, "w") as f:
         f["t"] = np.zeros((4, 5, 6), np.float32)
         f.create_group("g")["a"] = np.zeros(3)
+    return other
+
+
+def test_an_external_link_to_a_dataset_is_refused(snowtool, tmp_path):
+    other = _link_target(tmp_path)
     path = tmp_path / "elink.h5"
     write_scene(path)
     edit(path, lambda f: f["voxels"].__setitem__("temperature", h5py.ExternalLink(str(other), "/t")))
     expect_exit_3(snowtool, path, "/voxels/temperature", "external link")
+
+
+def test_an_external_link_to_a_group_is_refused(snowtool, tmp_path):
+    other = _link_target(tmp_path)
     path = tmp_path / "elink_group.h5"
     write_scene(path)
     edit(path, lambda f: f.__setitem__("misc", h5py.ExternalLink(str(other), "/g")))
     expect_exit_3(snowtool, path, "/misc", "external link")
+
+
+def test_a_soft_link_is_refused(snowtool, tmp_path):
     path = tmp_path / "softlink.h5"
     write_scene(path)
     edit(path, lambda f: f.create_group("misc").__setitem__("m", h5py.SoftLink("/voxels/material")))
@@ -269,16 +281,33 @@ s.close()
 """
 
 
-def test_save_over_a_file_size_limit_reports_and_exits_cleanly(tmp_path):
-    out = tmp_path / "big.h5"
+@pytest.fixture(scope="module")
+def save_over_limit(tmp_path_factory):
+    """A save under a 4 KiB file size limit over an old file, in a child
+    process: the process, the output and its folder."""
+    tmp = tmp_path_factory.mktemp("fsize")
+    out = tmp / "big.h5"
     out.write_bytes(b"old contents")
     proc = subprocess.run([sys.executable, "-c", SAVE_UNDER_LIMIT, str(out)], capture_output=True, text=True,
                           timeout=120)
+    return proc, out, tmp
+
+
+def test_save_over_a_file_size_limit_exits_cleanly(save_over_limit):
+    proc = save_over_limit[0]
     assert proc.returncode == 0, (proc.returncode, proc.stderr)  # no SIGSEGV at exit
-    assert "error:" in proc.stdout and "File too large" in proc.stdout, proc.stdout
     assert "infinite loop" not in proc.stderr and "HDF5" not in proc.stderr, proc.stderr
+
+
+def test_save_over_a_file_size_limit_raises_the_error(save_over_limit):
+    proc = save_over_limit[0]
+    assert "error:" in proc.stdout and "File too large" in proc.stdout, proc.stdout
+
+
+def test_save_over_a_file_size_limit_keeps_the_old_file(save_over_limit):
+    _, out, tmp = save_over_limit
     assert out.read_bytes() == b"old contents"
-    assert sorted(os.listdir(tmp_path)) == ["big.h5"]  # the temporary is gone
+    assert sorted(os.listdir(tmp)) == ["big.h5"]  # the temporary is gone
 
 
 def test_snowtool_over_a_file_size_limit_exits_1(tmp_path, snowtool):
@@ -297,7 +326,7 @@ def test_snowtool_over_a_file_size_limit_exits_1(tmp_path, snowtool):
 
 # ---- issue 17.6: temporaries ----
 
-def test_temporaries_are_hidden_unique_and_beside_the_target(tmp_path):
+def test_a_stale_temporary_is_never_reused(tmp_path):
     # A stale temporary from a killed run is never reused or overwritten.
     s = libsnow.Scene.builtin("post", size=16, snow_depth=2)
     stale = tmp_path / ".out.h5.tmp.abcdef"
@@ -421,3 +450,98 @@ def test_fixed_fuzz_findings_exit_3(snowtool, path):
     proc = snowtool("info", path)
     assert proc.returncode == 3, (proc.returncode, proc.stderr)
     assert str(path) in proc.stderr
+
+
+# ---- crashes inside HDF5 1.10.8 itself: contained (docs/security.md, "Contained loads") ----
+
+HDF5_CRASHES = sorted((Path(__file__).resolve().parents[2] / "fuzz" / "hdf5_1.10_crashes").iterdir())
+HEAP_INDEX_CRASH = HDF5_CRASHES[0].parent / "H5HG_read_bad_heap_index.h5"
+
+# Loads each file given with Scene.load in a fresh interpreter (a signal there is Python dying) with
+# OpenMP workers and a second Python thread alive, so the child is forked from a multithreaded process.
+LOAD_ALL = r"""
+import sys, threading, numpy as np, libsnow
+s = libsnow.Scene.builtin("lantern", size=24, snow_depth=2)
+libsnow.melt(s, "sun", steps=1)  # starts the OpenMP pool
+stop = threading.Event()
+def spin():
+    while not stop.is_set():
+        np.sort(np.random.default_rng(0).random(20000))
+t = threading.Thread(target=spin); t.start()
+contained = sys.argv[1] == "contained"
+for p in sys.argv[2:]:
+    try:
+        libsnow.Scene.load(p, contained=contained)
+        print("LOADED", p)
+    except libsnow.SnowError as e:
+        print(type(e).__name__, e)
+stop.set(); t.join()
+"""
+
+
+def load_in_python(*paths, contained=True):
+    return subprocess.run([sys.executable, "-c", LOAD_ALL, "contained" if contained else "plain", *map(str, paths)],
+                          capture_output=True, text=True, timeout=300, env={**os.environ, "OMP_NUM_THREADS": "2"})
+
+
+@pytest.mark.parametrize("path", HDF5_CRASHES, ids=[p.name for p in HDF5_CRASHES])
+def test_hdf5_crash_exits_3_from_snowtool(snowtool, path):
+    proc = snowtool("info", path)
+    assert proc.returncode == 3, (proc.returncode, proc.stderr)
+    assert f"snowtool info: {path}: " in proc.stderr
+
+
+def test_hdf5_crashes_raise_the_file_error_in_python(tmp_path):
+    good = tmp_path / "good.h5"
+    write_scene(good)
+    proc = load_in_python(good, *HDF5_CRASHES, good)
+    assert proc.returncode == 0, (proc.returncode, proc.stdout, proc.stderr)
+    lines = proc.stdout.splitlines()
+    assert lines[0] == f"LOADED {good}" and lines[-1] == f"LOADED {good}", proc.stdout
+    assert len(lines) == len(HDF5_CRASHES) + 2, proc.stdout
+    for path, line in zip(HDF5_CRASHES, lines[1:-1]):
+        assert line.startswith(("SnowFormatError", "SnowLimitError")) and f" {path}: " in line, line
+
+
+def test_the_heap_index_crash_is_real_and_contained():
+    # Without containment this input kills the process inside HDF5 1.10.8 (H5HG_read); with it, the
+    # same process gets the file error naming HDF5's crash.
+    plain = load_in_python(HEAP_INDEX_CRASH, contained=False)
+    if plain.returncode == 0:
+        pytest.skip(f"this HDF5 reads {HEAP_INDEX_CRASH.name} without crashing: {plain.stdout.strip()}")
+    assert plain.returncode == -11, (plain.returncode, plain.stderr)
+    proc = load_in_python(HEAP_INDEX_CRASH)
+    assert proc.returncode == 0, (proc.returncode, proc.stderr)
+    assert "crashed while reading it (signal 11, SIGSEGV)" in proc.stdout, proc.stdout
+
+
+CONCURRENT = r"""
+import sys, threading, libsnow
+good, bad = sys.argv[1], sys.argv[2]
+want = libsnow.Scene.load(good, contained=False)
+results = []
+def worker(path, n):
+    for _ in range(n):
+        try:
+            results.append((path, libsnow.Scene.load(path) == want))
+        except libsnow.SnowFormatError as e:
+            results.append((path, str(e)))
+threads = [threading.Thread(target=worker, args=(p, 6)) for p in (good, good, bad)]
+for t in threads: t.start()
+for t in threads: t.join()
+print(sum(r is True for p, r in results if p == good), sum("crashed while reading it" in str(r) for p, r in results if p == bad))
+"""
+
+
+def test_contained_loads_from_several_threads_at_once(tmp_path):
+    # The parent never enters HDF5 during a contained load, so loads forked from several threads at
+    # once neither deadlock nor mix their results.
+    good = tmp_path / "good.h5"
+    write_scene(good)
+    proc = subprocess.run([sys.executable, "-c", CONCURRENT, str(good), str(HEAP_INDEX_CRASH)], capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, (proc.returncode, proc.stderr)
+    loaded, crashed = map(int, proc.stdout.split())
+    assert loaded == 12
+    if load_in_python(HEAP_INDEX_CRASH, contained=False).returncode == -11:
+        assert crashed == 6
