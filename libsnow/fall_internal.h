@@ -111,6 +111,8 @@ struct snow_fall {
 
 /* ---- fall_def.c */
 snow_status fall_validate(const snow_fall_def *def, const snow_grid *grid);
+/* Every table row as a history attribute. */
+snow_status fall_record_def(const snow_fall_def *def, snow_history_entry *e);
 
 /* ---- fall_field.c */
 snow_status fall_field_init(fall_field *f, const snow_fall *sim);

@@ -305,28 +305,12 @@ static snow_status store_history(const snow_fall *sim, snow_grid *grid, double w
     const snow_fall_def *d = &sim->def;
     snow_history_entry *e = NULL;
     SNOW_FORWARD(snow_grid_history_append(grid, "fall", &e));
-    SNOW_FORWARD(snow_history_set_int(e, "flakes", d->flakes));
-    SNOW_FORWARD(snow_history_set_int(e, "steps", sim->step));
-    SNOW_FORWARD(snow_history_set_double(e, "dt", d->dt));
+    SNOW_FORWARD(fall_record_def(d, e));
+    /* The choices by name, as the files before the table had them; steps:
+     * the steps taken. */
     SNOW_FORWARD(snow_history_set_string(e, "integrator", snow_fall_integrator_name(d->integrator)));
-    SNOW_FORWARD(snow_history_set_int(e, "seed", (int64_t)d->seed));
-    SNOW_FORWARD(snow_history_set_double(e, "mass", d->mass));
-    SNOW_FORWARD(snow_history_set_double(e, "drag", d->drag));
-    SNOW_FORWARD(snow_history_set_double(e, "gravity", d->gravity));
-    SNOW_FORWARD(snow_history_set_double(e, "random_force", d->random_force));
-    SNOW_FORWARD(snow_history_set_doubles(e, "wind", 3, d->wind));
     SNOW_FORWARD(snow_history_set_string(e, "wind_profile", d->wind_profile == SNOW_FALL_PROFILE_LOG ? "log" : "uniform"));
-    SNOW_FORWARD(snow_history_set_double(e, "roughness", d->roughness));
-    SNOW_FORWARD(snow_history_set_double(e, "reference_height", d->reference_height));
-    SNOW_FORWARD(snow_history_set_int(e, "vortices", d->vortices));
-    SNOW_FORWARD(snow_history_set_double(e, "radius_min", d->radius_min));
-    SNOW_FORWARD(snow_history_set_double(e, "radius_max", d->radius_max));
-    SNOW_FORWARD(snow_history_set_double(e, "speed_min", d->speed_min));
-    SNOW_FORWARD(snow_history_set_double(e, "speed_max", d->speed_max));
-    SNOW_FORWARD(snow_history_set_double(e, "window", d->window));
-    SNOW_FORWARD(snow_history_set_double(e, "decay", d->decay));
-    SNOW_FORWARD(snow_history_set_double(e, "growth", d->growth));
-    SNOW_FORWARD(snow_history_set_double(e, "death_speed", d->death_speed));
+    SNOW_FORWARD(snow_history_set_int(e, "steps", sim->step));
     SNOW_FORWARD(snow_history_set_int(e, "fixed_count", d->fixed_count));
     if (d->fixed_count > 0) {
         /* centre[3], axis[3], radius, omega per fixed vortex. */
@@ -342,12 +326,6 @@ static snow_status store_history(const snow_fall *sim, snow_grid *grid, double w
         free(v);
         SNOW_FORWARD(rc);
     }
-    SNOW_FORWARD(snow_history_set_int(e, "use_start", d->use_start));
-    SNOW_FORWARD(snow_history_set_doubles(e, "start", 3, d->start));
-    SNOW_FORWARD(snow_history_set_int(e, "use_velocity", d->use_velocity));
-    SNOW_FORWARD(snow_history_set_doubles(e, "velocity", 3, d->velocity));
-    SNOW_FORWARD(snow_history_set_int(e, "respawn", d->respawn));
-    SNOW_FORWARD(snow_history_set_int(e, "allow_unstable", d->allow_unstable));
     SNOW_FORWARD(snow_history_set_int(e, "landings", sim->landing_count));
     SNOW_FORWARD(snow_history_set_int(e, "lost", sim->lost));
     SNOW_FORWARD(snow_history_set_double(e, "simulated_time_s", sim->time));

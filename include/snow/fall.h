@@ -19,6 +19,7 @@
 #include <stdint.h>
 #include "snow/export.h"
 #include "snow/grid.h"
+#include "snow/param.h"
 #include "snow/progress.h"
 #include "snow/status.h"
 
@@ -75,51 +76,67 @@ typedef struct snow_vortex {
 typedef int (*snow_fall_step_fn)(void *user, int64_t step, int64_t flakes,
                                  const double *position, const uint8_t *state);
 
+/* The fall's parameters (SPEC 3; defaults: 2000 flakes, 400 steps of
+ * 0.01 s, exponential integrator, M = 3e-6 kg, C = 3e-5 kg/s: terminal
+ * speed 0.98 m/s; the random force's stationary velocity noise
+ * sigma / sqrt(2 M C) = 0.037 m/s). Further checks between fields:
+ * reference_height > roughness, radius_max >= radius_min, speed_max >=
+ * speed_min, decay > growth, death_speed < speed_min, start inside the grid
+ * when use_start, and the vortex overlap and stability limits (docs/fall.md).
+ * CHOICE value i is the i-th name: snow_fall_integrator, snow_fall_profile.
+ * Rows: X(TYPE, name, default, BOUNDS, lower, upper, unit, help), see snow/param.h. */
+#define SNOW_FALL_PARAMS(X) \
+    X(INT, flakes, 2000, CC, 1, SNOW_FALL_FLAKES_MAX, "", "number of flakes") \
+    X(INT, steps, 400, CC, 0, 2147483647, "", "steps snow_fall_run takes") \
+    X(DOUBLE, dt, 0.01, OC, 0, 1e4, "s", "time step") \
+    X(CHOICE, integrator, SNOW_FALL_EXPONENTIAL, CC, 0, SNOW_FALL_INTEGRATOR_COUNT - 1, "euler|semi-implicit|exponential|rk4", "time integrator (docs/fall.md compares them)") \
+    X(SEED, seed, 1, CC, 0, 0, "", "keys every random number (flakes, forces, vortices)") \
+    X(DOUBLE, mass, 3e-6, CC, 1e-15, 1e3, "kg", "flake mass M") \
+    X(DOUBLE, drag, 3e-5, CC, 1e-15, 1e3, "kg/s", "drag coefficient C (terminal speed M g / C)") \
+    X(DOUBLE, gravity, 9.81, CC, 0, 1e3, "m/s^2", "|g|, along -z") \
+    X(DOUBLE, random_force, 5e-7, CC, 0, 1e3, "N s^0.5", "sigma: the per-step random force has std sigma/sqrt(dt)") \
+    X(VEC3, wind, (0.0, 0.0, 0.0), CC, -1000, 1000, "m/s", "laminar wind") \
+    X(CHOICE, wind_profile, SNOW_FALL_PROFILE_UNIFORM, CC, 0, 1, "uniform|log", "height profile of the horizontal wind: the same everywhere, or scaled by ln(h/z0) / ln(h_ref/z0)") \
+    X(DOUBLE, roughness, 0.01, CC, 1e-9, 1e3, "m", "log profile roughness length z0") \
+    X(DOUBLE, reference_height, 1.0, OC, 1e-9, 1e6, "m", "log profile: height above the grid bottom where the wind is `wind` (> roughness)") \
+    X(INT, vortices, 16, CC, 0, SNOW_FALL_VORTICES_MAX, "", "target population of free vortices (0: laminar only)") \
+    X(DOUBLE, radius_min, 0.08, CC, 1e-6, 1e4, "m", "core radius of a new vortex, least") \
+    X(DOUBLE, radius_max, 0.25, CC, 1e-6, 1e4, "m", "core radius of a new vortex, most (>= radius_min)") \
+    X(DOUBLE, speed_min, 0.5, CC, 1e-9, 1e3, "m/s", "peak speed |omega| R of a new vortex, least") \
+    X(DOUBLE, speed_max, 1.5, CC, 1e-9, 1e3, "m/s", "peak speed of a new vortex, most (>= speed_min)") \
+    X(DOUBLE, window, 2.5, CC, 1.5, 10, "core radii", "k_cut: a vortex acts within k_cut R of its centre") \
+    X(DOUBLE, decay, 0.5, OC, 0, 1e3, "1/s", "|omega| decays as exp(-decay t) (> growth, so vortices die)") \
+    X(DOUBLE, growth, 0.1, CC, 0, 1e3, "1/s", "R grows as exp(growth t)") \
+    X(DOUBLE, death_speed, 0.1, CO, 0, 1e3, "m/s", "a vortex dies when |omega| R drops below this (< speed_min)") \
+    X(BOOL, use_start, false, CC, 0, 1, "", "every flake starts (and respawns) at `start`") \
+    X(VEC3, start, (0.0, 0.0, 0.0), CC, -1e6, 1e6, "m", "where every flake starts with use_start (scene frame, inside the grid)") \
+    X(BOOL, use_velocity, false, CC, 0, 1, "", "flakes start with `velocity`; else the local wind plus terminal fall") \
+    X(VEC3, velocity, (0.0, 0.0, 0.0), CC, -1000, 1000, "m/s", "the start velocity with use_velocity") \
+    X(BOOL, respawn, true, CC, 0, 1, "", "landed and lost flakes restart the next step, through the top (or by inflow in a horizontal wind)") \
+    X(BOOL, allow_unstable, false, CC, 0, 1, "", "run euler/rk4 beyond their stability limit anyway")
+
 typedef struct snow_fall_def {
-    int flakes;             /* number of flakes, 1..SNOW_FALL_FLAKES_MAX */
-    int steps;              /* steps snow_fall_run takes, 0..2^31-1 */
-    double dt;              /* time step, s, > 0 and <= 1e4 */
-    int integrator;         /* snow_fall_integrator */
-    uint64_t seed;          /* keys every random number (flakes, forces, vortices) */
-    double mass;            /* flake mass M, kg, > 0 */
-    double drag;            /* drag coefficient C, kg/s, > 0 (terminal speed M g / C) */
-    double gravity;         /* |g|, m/s^2, >= 0, along -z */
-    double random_force;    /* sigma, N s^0.5, >= 0: per-step force has std sigma/sqrt(dt) */
-    double wind[3];         /* laminar wind, m/s, each |component| <= 1000 */
-    int wind_profile;       /* snow_fall_profile */
-    double roughness;       /* log profile z0, m, > 0 */
-    double reference_height;/* log profile: height above the grid bottom where the wind is `wind`, m, > roughness */
-    int vortices;           /* target population of free vortices, 0..SNOW_FALL_VORTICES_MAX (0 = laminar only) */
-    double radius_min;      /* core radius of a new vortex, m, > 0 */
-    double radius_max;      /* m, >= radius_min */
-    double speed_min;       /* peak speed |omega| R of a new vortex, m/s, > 0 */
-    double speed_max;       /* m/s, >= speed_min */
-    double window;          /* k_cut: a vortex acts within k_cut R of its centre, 1.5..10 */
-    double decay;           /* |omega| decays as exp(-decay t), 1/s, > growth */
-    double growth;          /* R grows as exp(growth t), 1/s, >= 0 */
-    double death_speed;     /* a vortex dies when |omega| R drops below this, m/s, >= 0 and < speed_min */
+    SNOW_FALL_PARAMS(SNOW_PARAM_FIELD)
     const snow_vortex *fixed; /* fixed vortices (copied by create; may be NULL if fixed_count is 0) */
     int fixed_count;        /* 0..SNOW_FALL_FIXED_MAX */
-    int use_start;          /* 1: every flake starts (and respawns) at `start` */
-    double start[3];        /* m, scene frame; must lie inside the grid */
-    int use_velocity;       /* 1: flakes start with `velocity`; 0: the local wind plus terminal fall */
-    double velocity[3];     /* m/s, each |component| <= 1000 */
-    int respawn;            /* 1: landed and lost flakes restart the next step, entering through the top
-                               (or, in a horizontal wind, the upwind sides: by inflow) */
-    int allow_unstable;     /* 1: run Euler/RK4 beyond their stability limit anyway */
     snow_fall_step_fn on_step; /* NULL: no per-step callback */
     void *on_step_user;     /* passed back to on_step */
     snow_progress progress; /* reports steps done of the run */
     uint32_t cookie;        /* set by snow_fall_def_default; do not touch */
 } snow_fall_def;
 
+/* Row `index` (0..snow_fall_param_count() - 1) of the table above. */
+SNOW_API int snow_fall_param_count(void);
+SNOW_API snow_status snow_fall_param(int index, snow_param_info *info);
+
 typedef struct snow_fall snow_fall;
 
-/* Defaults: 2000 flakes, 400 steps of 0.01 s, exponential integrator,
- * M = 3e-6 kg, C = 3e-5 kg/s (terminal speed 0.98 m/s), light random force,
- * no laminar wind, 16 vortices of R 0.08..0.25 m and peak speed 0.5..1.5 m/s,
- * respawn on. */
+/* The table's defaults: no laminar wind, 16 vortices of R 0.08..0.25 m and
+ * peak speed 0.5..1.5 m/s, respawn on; no fixed vortices, no callbacks. */
 SNOW_API snow_fall_def snow_fall_def_default(void);
+/* Every check that needs no grid: the table's bounds, the checks between
+ * fields above and the fixed vortices. snow_fall_create adds the grid's. */
+SNOW_API snow_status snow_fall_def_validate(const snow_fall_def *def);
 
 /* Overwrites the wind, vortex and noise fields of `def` with a named preset:
  * "calm" (thesis Fig. 3: flakes fall nearly straight) or "storm" (Fig. 4:

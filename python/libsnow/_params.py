@@ -8,6 +8,7 @@ test_params.py checks it). Keywords are the C field names.
     python -m libsnow._docs docs      # rewrite the marked tables in docs/*.md
 """
 import functools
+import re
 import sys
 from typing import NamedTuple
 
@@ -149,7 +150,9 @@ def rewrite_docs(text):
     """`text` with every marked table replaced by markdown(stage)."""
     out, pos = [], 0
     while True:
-        start = text.find("<!-- params:", pos)
+        # A mark starts its line (one quoted in a sentence is text).
+        found = re.compile(r"^<!-- params:", re.M).search(text, pos)
+        start = found.start() if found else -1
         if start < 0:
             out.append(text[pos:])
             return "".join(out)

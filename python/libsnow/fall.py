@@ -6,7 +6,13 @@
     result.position            # float64 [flakes, 3], metres in the scene frame
     libsnow.fall_animation(scene, "storm.gif", **libsnow.fall_preset("storm"))
 
-Every default comes from the C function snow_fall_def_default().
+Keyword parameters are the fields of the C `snow_fall_def`, from its
+parameter table (include/snow/fall.h, snow_fall_param): defaults, bounds
+and units below. `start` and `velocity` also take None (the default: not
+used; a point switches use_start / use_velocity on), and
+`fixed_vortices` is a list [(centre, axis, radius, omega)].
+
+Parameters:
 """
 import inspect
 import time
@@ -14,29 +20,44 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._errors import SnowValueError, check, set_field
+from . import _params
+from ._errors import SnowValueError, check
 from ._ffi import ffi, lib
 from ._progress import Progress
 
-_DEFAULT = lib.snow_fall_def_default()
+__doc__ += _params.doc("fall") + "\n"
+
+# def fields a caller may set, in table order (the fixed vortices, callbacks
+# and cookie are not table rows).
+PARAMETERS = _params.names("fall")
 
 FALLING, LANDED, LOST = lib.SNOW_FLAKE_FALLING, lib.SNOW_FLAKE_LANDED, lib.SNOW_FLAKE_LOST
-INTEGRATORS = tuple(ffi.string(lib.snow_fall_integrator_name(i)).decode()
-                    for i in range(lib.SNOW_FALL_INTEGRATOR_COUNT))
-PROFILES = ("uniform", "log")
+INTEGRATORS = dict((p.name, p.choices) for p in _params.table("fall"))["integrator"]
+PROFILES = dict((p.name, p.choices) for p in _params.table("fall"))["wind_profile"]
 PRESETS = tuple(ffi.string(lib.snow_fall_preset_name(i)).decode() for i in range(lib.snow_fall_preset_count()))
 
-# The fields a preset sets (snow_fall_def_preset in libsnow/fall_def.c).
-_PRESET_FIELDS = ("wind", "random_force", "vortices", "radius_min", "radius_max", "speed_min", "speed_max",
-                  "window", "decay", "growth", "death_speed")
+
+def _preset_values(name):
+    d = ffi.new("snow_fall_def *", lib.snow_fall_def_default())
+    check(lib.snow_fall_def_preset(d, name.encode()))
+    return _params.values("fall", d)
+
+
+def _preset_fields():
+    """The fields some preset sets to other than the default (the C presets
+    keep counts, steps, dt and seed)."""
+    base = _params.values("fall", ffi.new("snow_fall_def *", lib.snow_fall_def_default()))
+    return tuple(k for k in base if any(_preset_values(n)[k] != base[k] for n in PRESETS))
+
+
+_PRESET_FIELDS = _preset_fields()
 
 
 def fall_preset(name):
     """The parameters of a named preset ("calm": thesis Fig. 3, "storm": Fig. 4)
     as keyword arguments for fall(), Snowfall() and fall_animation()."""
-    p = ffi.new("snow_fall_def *", lib.snow_fall_def_default())
-    check(lib.snow_fall_def_preset(p, name.encode()))
-    return {k: tuple(getattr(p, k)) if k == "wind" else getattr(p, k) for k in _PRESET_FIELDS}
+    values = _preset_values(name)
+    return {k: values[k] for k in _PRESET_FIELDS}
 
 
 def _vec3(value, name):
@@ -60,35 +81,22 @@ def _vortex_array(fixed_vortices):
     return arr, len(items)
 
 
-def _make_def(flakes, steps, dt, integrator, seed, mass, drag, gravity, random_force, wind, wind_profile,
-              roughness, reference_height, vortices, radius_min, radius_max, speed_min, speed_max, window,
-              decay, growth, death_speed, fixed_vortices, start, velocity, respawn, allow_unstable):
+def _make_def(params):
+    """The C def of fall()'s keywords, and the vortex array it points to
+    (keep it alive until snow_fall_create has copied it)."""
+    params = dict(params)
     d = ffi.new("snow_fall_def *", lib.snow_fall_def_default())
-    if integrator not in INTEGRATORS:
-        raise SnowValueError(f"integrator {integrator!r} is unknown (allowed: {', '.join(INTEGRATORS)})")
-    if wind_profile not in PROFILES:
-        raise SnowValueError(f"wind_profile {wind_profile!r} is unknown (allowed: uniform, log)")
-    for name, value in (("flakes", flakes), ("steps", steps), ("dt", dt), ("seed", seed), ("mass", mass),
-                        ("drag", drag), ("gravity", gravity), ("random_force", random_force),
-                        ("vortices", vortices)):
-        set_field(d, name, value, "fall")
-    d.integrator = lib.snow_fall_integrator_parse(integrator.encode())
-    d.wind = list(_vec3(wind, "wind"))
-    d.wind_profile = PROFILES.index(wind_profile)
-    d.roughness, d.reference_height = roughness, reference_height
-    d.radius_min, d.radius_max = radius_min, radius_max
-    d.speed_min, d.speed_max, d.window = speed_min, speed_max, window
-    d.decay, d.growth, d.death_speed = decay, growth, death_speed
-    fixed, count = _vortex_array(fixed_vortices)
+    fixed, count = _vortex_array(params.pop("fixed_vortices", ()))
+    for name, switch in (("start", "use_start"), ("velocity", "use_velocity")):
+        if name in params:
+            value = params.pop(name)
+            params.setdefault(switch, value is not None)
+            if value is not None:
+                params[name] = _vec3(value, name)
+    if "wind" in params:
+        params["wind"] = _vec3(params["wind"], "wind")
+    _params.apply("fall", d, params, "fall")
     d.fixed, d.fixed_count = fixed, count
-    d.use_start = 0 if start is None else 1
-    if start is not None:
-        d.start = list(_vec3(start, "start"))
-    d.use_velocity = 0 if velocity is None else 1
-    if velocity is not None:
-        d.velocity = list(_vec3(velocity, "velocity"))
-    d.respawn = 1 if respawn else 0
-    d.allow_unstable = 1 if allow_unstable else 0
     return d, fixed
 
 
@@ -133,24 +141,19 @@ class Snowfall:
     """
 
     def __init__(self, scene, progress=None, **params):
-        args = dict(_fall_defaults())
-        unknown = set(params) - set(args)
-        if unknown:
-            raise TypeError(f"unknown parameters: {', '.join(sorted(unknown))}")
-        args.update(params)
         self._scene = scene
         # The grid is read at every step: hold it (not only the Scene, which
         # close() empties) for as long as the simulation lives.
         self._handle = scene._live_handle()
         self._progress = Progress(progress)
-        d, keep = _make_def(**args)
+        d, keep = _make_def(params)
         d.progress = self._progress.hook[0]
         out = ffi.new("snow_fall **")
         with self._handle.use() as grid:
             check(lib.snow_fall_create(grid, d, out))
         del keep  # create copied the fixed vortices
         self._ptr = ffi.gc(out[0], lib.snow_fall_free)
-        self._steps_default = args["steps"]
+        self._steps_default = d.steps
 
     def _locked(self):
         return self._handle.use()
@@ -230,16 +233,7 @@ class Snowfall:
             check(lib.snow_fall_store(self._ptr, grid, float(wall_time_s)))
 
 
-def fall(scene, *, flakes=_DEFAULT.flakes, steps=_DEFAULT.steps, dt=_DEFAULT.dt,
-         integrator=INTEGRATORS[_DEFAULT.integrator], seed=_DEFAULT.seed, mass=_DEFAULT.mass,
-         drag=_DEFAULT.drag, gravity=_DEFAULT.gravity, random_force=_DEFAULT.random_force,
-         wind=tuple(_DEFAULT.wind), wind_profile=PROFILES[_DEFAULT.wind_profile],
-         roughness=_DEFAULT.roughness, reference_height=_DEFAULT.reference_height,
-         vortices=_DEFAULT.vortices, radius_min=_DEFAULT.radius_min, radius_max=_DEFAULT.radius_max,
-         speed_min=_DEFAULT.speed_min, speed_max=_DEFAULT.speed_max, window=_DEFAULT.window,
-         decay=_DEFAULT.decay, growth=_DEFAULT.growth, death_speed=_DEFAULT.death_speed,
-         fixed_vortices=(), start=None, velocity=None, respawn=bool(_DEFAULT.respawn),
-         allow_unstable=bool(_DEFAULT.allow_unstable), store=True, progress=None) -> "FallResult":
+def fall(scene, *, store=True, progress=None, **params) -> "FallResult":
     """Lets `flakes` flakes fall for `steps` steps of `dt` seconds on `scene`.
 
     M dv/dt = C (u(x) - v) + f_r + M g with M = mass (kg), C = drag (kg/s),
@@ -255,23 +249,30 @@ def fall(scene, *, flakes=_DEFAULT.flakes, steps=_DEFAULT.steps, dt=_DEFAULT.dt,
     progress: see libsnow._progress; after Ctrl-C (KeyboardInterrupt) the
     scene is unchanged.
     """
-    sim = Snowfall(scene, flakes=flakes, steps=steps, dt=dt, integrator=integrator, seed=seed, mass=mass,
-                   drag=drag, gravity=gravity, random_force=random_force, wind=wind, wind_profile=wind_profile,
-                   roughness=roughness, reference_height=reference_height, vortices=vortices,
-                   radius_min=radius_min, radius_max=radius_max, speed_min=speed_min, speed_max=speed_max,
-                   window=window, decay=decay, growth=growth, death_speed=death_speed,
-                   fixed_vortices=fixed_vortices, start=start, velocity=velocity, respawn=respawn,
-                   allow_unstable=allow_unstable, progress=progress)
+    sim = Snowfall(scene, progress=progress, **params)
     started = time.perf_counter()
-    sim.advance(steps)
+    sim.advance()
     if store:
         sim.store(time.perf_counter() - started)
     return sim.result()
 
 
-def _fall_defaults():
-    return {name: p.default for name, p in inspect.signature(fall).parameters.items()
-            if p.kind is inspect.Parameter.KEYWORD_ONLY and name not in ("store", "progress")}
+def defaults():
+    """{parameter: value} of the C defaults (snow_fall_def_default)."""
+    return _params.values("fall", ffi.new("snow_fall_def *", lib.snow_fall_def_default()))
+
+
+# fall()'s keywords from the table; start and velocity default to None (not used).
+fall.__signature__ = inspect.Signature(
+    [inspect.Parameter("scene", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+    + [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY,
+                         default=None if name in ("start", "velocity") else value)
+       for name, value in defaults().items()]
+    + [inspect.Parameter("fixed_vortices", inspect.Parameter.KEYWORD_ONLY, default=()),
+       inspect.Parameter("store", inspect.Parameter.KEYWORD_ONLY, default=True),
+       inspect.Parameter("progress", inspect.Parameter.KEYWORD_ONLY, default=None)],
+    return_annotation="FallResult")
+fall.__doc__ += "\nKeyword parameters (C snow_fall_def, its table):\n" + _params.doc("fall") + "\n"
 
 
 # Samples along a flake's motion streak in an animation frame.

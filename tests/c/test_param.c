@@ -23,6 +23,7 @@ typedef struct stage_table {
     static snow_status stage##_check(const void *def) { return snow_##stage##_def_validate(def); }
 STAGE(melt)
 STAGE(sun)
+STAGE(fall)
 #undef STAGE
 #define ROW(stage) {#stage, snow_##stage##_param_count, snow_##stage##_param, sizeof(snow_##stage##_def), \
                     stage##_make, stage##_check}
@@ -30,6 +31,7 @@ STAGE(sun)
 static const stage_table stages[] = {
     ROW(melt),
     ROW(sun),
+    ROW(fall),
 };
 enum { STAGE_COUNT = sizeof stages / sizeof stages[0], DEF_BYTES_MAX = 4096 };
 

@@ -156,7 +156,7 @@ def test_snowtool_fall_writes_the_file(snowtool, tmp_path):
 def test_snowtool_fall_start_and_velocity(snowtool, tmp_path):
     src, out = tmp_path / "in.h5", tmp_path / "out.h5"
     snowtool("scene", "ground", "--size", 16, "-o", src, check=0)
-    snowtool("fall", src, out, "--flakes", 5, "--steps", 3, "--vortices", 0, "--random", 0, "--no-respawn",
+    snowtool("fall", src, out, "--flakes", 5, "--steps", 3, "--vortices", 0, "--random-force", 0, "--no-respawn",
              "--start", "0.1,0.1,0.25", "--velocity", "0.5,0,0", "--wind", "0.5,0,0", check=0)
     with h5py.File(out) as f:
         p = f["flakes/position"][...]
@@ -171,7 +171,7 @@ def test_snowtool_fall_start_and_velocity(snowtool, tmp_path):
     (["--preset", "hurricane"], 2, "calm, storm"),
     (["--flakes", "0"], 2, "1..100000000"),
     (["--wind", "1,2"], 2, "three"),
-    (["--window", "1"], 2, "1.5..10"),
+    (["--window", "1"], 2, "[1.5, 10]"),
     (["--start", "9,9,9"], 2, "outside the grid"),
     (["--decay", "0.05"], 2, "growth"),
 ])

@@ -263,7 +263,7 @@ def small_scene(tmp_path_factory):
 def test_wind_lists_are_parsed_exactly(snowtool, small_scene, tmp_path, wind):
     proc = snowtool("fall", small_scene, tmp_path / "o.h5", "--flakes", 5, "--steps", 1, f"--wind={wind}")
     assert proc.returncode == 2, proc.stderr
-    assert "--wind" in proc.stderr and "three finite numbers" in proc.stderr
+    assert "--wind" in proc.stderr and "is not three numbers x,y,z" in proc.stderr
     assert not (tmp_path / "o.h5").exists()
 
 

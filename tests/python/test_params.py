@@ -19,6 +19,7 @@ from conftest import ROOT
 STAGES = [
     ("melt", "melt", "", lambda: libsnow.melt, "melt.md"),
     ("sun", None, None, lambda: libsnow.melt.sun_position, "melt.md"),
+    ("fall", "fall", "", lambda: libsnow.fall, "fall.md"),
 ]
 IDS = [s[0] for s in STAGES]
 
