@@ -8,29 +8,18 @@
 #include "snow/accumulate.h"
 #include "accumulate_particle.h"
 #include "accumulate_world.h"
+#include "param_internal.h"
 
-enum { PARTICLES_MAX = 2147483647 };
+#define SNOW_PARAM_STRUCT snow_accumulate_def
+static const snow_param_info accumulate_params[] = {SNOW_ACCUMULATE_PARAMS(SNOW_PARAM_ROW)};
+SNOW_PARAM_ACCESSORS(accumulate, accumulate_params)
+#undef SNOW_PARAM_STRUCT
 
 snow_accumulate_def snow_accumulate_def_default(void)
 {
     snow_accumulate_def def;
     memset(&def, 0, sizeof def);
-    def.tc = -10.0;
-    def.tg = 0.0;
-    def.particles = 100000;
-    def.seed = 1;
-    def.reference = 0;
-    /* Thesis section 3.5. */
-    def.ts = -5.0;
-    def.td = 5.0;
-    def.alpha = 0.1;
-    def.beta = 0.2;
-    def.ka = 30.0;
-    def.kb = 0.0;
-    def.slide_threshold = 0.3;
-    def.catch_factor = 2.0;
-    def.shelter_length = 16;
-    def.landing_fall = 4;
+    snow_param_table_defaults(accumulate_params, snow_accumulate_param_count(), &def);
     def.cookie = SNOW_COOKIE;
     return def;
 }
@@ -46,35 +35,21 @@ double snow_accumulate_adhesion_time(const snow_accumulate_def *def, int nx)
     return kb * kb * pow(3.0, def->beta * (def->td - def->tg)); /* eq. 6 */
 }
 
-#define check_range(name, v, lo, hi, unit) snow_check_range("accumulate", name, v, lo, hi, unit)
+snow_status snow_accumulate_def_validate(const snow_accumulate_def *def)
+{
+    SNOW_CHECK_DEF(def, "snow_accumulate_def");
+    SNOW_FORWARD(snow_param_table_check(accumulate_params, snow_accumulate_param_count(), def, "accumulate"));
+    SNOW_RETURN_IF(def->kb > 0.0 && def->kb < 1.0, SNOW_ERR_ARGUMENT,
+                   "accumulate: kb = %g must be 0 (the grid's nx) or in 1..%d voxels", def->kb, SNOW_ACCUMULATE_K_MAX);
+    SNOW_RETURN_IF(def->wind[2] > 0.9, SNOW_ERR_ARGUMENT,
+                   "accumulate: wind[2] (up) = %g is outside the allowed range [-%d, 0.9] fall speeds (particles "
+                   "must descend)", def->wind[2], SNOW_ACCUMULATE_WIND_MAX);
+    return SNOW_OK;
+}
 
 static snow_status validate(const snow_accumulate_def *def, const snow_grid *g)
 {
-    SNOW_CHECK_DEF(def, "snow_accumulate_def");
-    const double tmin = SNOW_ACCUMULATE_TEMP_MIN, tmax = SNOW_ACCUMULATE_TEMP_MAX;
-    SNOW_FORWARD(check_range("tc", def->tc, tmin, tmax, " degrees C"));
-    SNOW_FORWARD(check_range("tg", def->tg, tmin, tmax, " degrees C"));
-    SNOW_FORWARD(check_range("ts", def->ts, tmin, tmax, " degrees C"));
-    SNOW_FORWARD(check_range("td", def->td, tmin, tmax, " degrees C"));
-    SNOW_FORWARD(check_range("alpha", def->alpha, -10, 10, " per degree C"));
-    SNOW_FORWARD(check_range("beta", def->beta, -10, 10, " per degree C"));
-    SNOW_FORWARD(check_range("ka", def->ka, 1, SNOW_ACCUMULATE_K_MAX, " voxels"));
-    SNOW_RETURN_IF(!snow_is_finite(def->kb) || !(def->kb == 0.0 || (def->kb >= 1 && def->kb <= SNOW_ACCUMULATE_K_MAX)),
-                   SNOW_ERR_ARGUMENT, "accumulate: kb = %g must be 0 (the grid's nx) or in 1..%d voxels", def->kb,
-                   SNOW_ACCUMULATE_K_MAX);
-    SNOW_FORWARD(check_range("slide_threshold", def->slide_threshold, 0, 10, " (units of |g|)"));
-    SNOW_FORWARD(check_range("catch_factor", def->catch_factor, 1, SNOW_ACCUMULATE_CATCH_MAX, " (units of A)"));
-    SNOW_FORWARD(check_range("landing_fall", def->landing_fall, 0, SNOW_ACCUMULATE_K_MAX, " voxels"));
-    SNOW_FORWARD(check_range("shelter_length", def->shelter_length, 0, SNOW_ACCUMULATE_SHELTER_MAX, " voxels"));
-    SNOW_RETURN_IF(def->particles < 0 || def->particles > PARTICLES_MAX, SNOW_ERR_ARGUMENT,
-                   "accumulate: particles = %lld is outside the allowed range 0..%d", (long long)def->particles,
-                   PARTICLES_MAX);
-    static const char *const wind_names[3] = {"wind[0] (east)", "wind[1] (north)", "wind[2] (up)"};
-    for (int a = 0; a < 3; ++a)
-        SNOW_FORWARD(check_range(wind_names[a], def->wind[a], -SNOW_ACCUMULATE_WIND_MAX,
-                                 a == 2 ? 0.9 : SNOW_ACCUMULATE_WIND_MAX, " (units of the fall speed)"));
-    SNOW_RETURN_IF(def->reference != 0 && def->reference != 1, SNOW_ERR_ARGUMENT,
-                   "accumulate: reference = %d must be 0 or 1", def->reference);
+    SNOW_FORWARD(snow_accumulate_def_validate(def));
     double d = snow_accumulate_migration_limit(def), a = snow_accumulate_adhesion_time(def, g->nx);
     SNOW_RETURN_IF(!snow_is_finite(d), SNOW_ERR_ARGUMENT,
                    "accumulate: the migration limit D = (0.133 ka)^(alpha (ts - tc)) overflows; "
@@ -103,23 +78,9 @@ static snow_status record(snow_grid *g, const snow_accumulate_def *def, const sn
 {
     snow_history_entry *e;
     SNOW_FORWARD(snow_grid_history_append(g, "accumulate", &e));
-    SNOW_FORWARD(snow_history_set_double(e, "tc", def->tc));
-    SNOW_FORWARD(snow_history_set_double(e, "tg", def->tg));
-    SNOW_FORWARD(snow_history_set_int(e, "particles", def->particles));
-    SNOW_FORWARD(snow_history_set_doubles(e, "wind", 3, def->wind));
-    SNOW_FORWARD(snow_history_set_int(e, "seed", (int64_t)def->seed));
-    SNOW_FORWARD(snow_history_set_int(e, "reference", def->reference));
-    SNOW_FORWARD(snow_history_set_double(e, "ts", def->ts));
-    SNOW_FORWARD(snow_history_set_double(e, "td", def->td));
-    SNOW_FORWARD(snow_history_set_double(e, "alpha", def->alpha));
-    SNOW_FORWARD(snow_history_set_double(e, "beta", def->beta));
-    SNOW_FORWARD(snow_history_set_double(e, "ka", def->ka));
-    SNOW_FORWARD(snow_history_set_double(e, "kb", def->kb > 0.0 ? def->kb : (double)g->nx));
-    SNOW_FORWARD(snow_history_set_double(e, "slide_threshold", def->slide_threshold));
-    SNOW_FORWARD(snow_history_set_double(e, "catch_factor", def->catch_factor));
+    SNOW_FORWARD(snow_param_table_record(accumulate_params, snow_accumulate_param_count(), def, e));
+    SNOW_FORWARD(snow_history_set_double(e, "kb", def->kb > 0.0 ? def->kb : (double)g->nx)); /* the one used */
     SNOW_FORWARD(snow_history_set_double(e, "catch_time", r->catch_time));
-    SNOW_FORWARD(snow_history_set_int(e, "shelter_length", def->shelter_length));
-    SNOW_FORWARD(snow_history_set_int(e, "landing_fall", def->landing_fall));
     SNOW_FORWARD(snow_history_set_double(e, "migration_limit", r->migration_limit));
     SNOW_FORWARD(snow_history_set_double(e, "adhesion_time", r->adhesion_time));
     SNOW_FORWARD(snow_history_set_int(e, "first_step", r->first_step));

@@ -11,6 +11,7 @@
 #include <stdint.h>
 #include "snow/export.h"
 #include "snow/grid.h"
+#include "snow/param.h"
 #include "snow/progress.h"
 #include "snow/status.h"
 
@@ -28,36 +29,38 @@ enum snow_accumulate_limits {
     SNOW_ACCUMULATE_CATCH_MAX = 100      /* catch_factor */
 };
 
+/* The accumulation's parameters (thesis section 3.5 for ts, td, alpha,
+ * beta, ka). Further checks: kb is 0 or at least 1; the wind's up component
+ * is at most 0.9 (particles descend); D, A and catch_factor * A are finite
+ * for the grid. Rows: X(TYPE, name, default, BOUNDS, lower, upper, unit,
+ * help), see snow/param.h. */
+#define SNOW_ACCUMULATE_PARAMS(X) \
+    X(DOUBLE, tc, -10.0, CC, SNOW_ACCUMULATE_TEMP_MIN, SNOW_ACCUMULATE_TEMP_MAX, "C", "cloud temperature Tc (sets the migration limit D, eq. 4)") \
+    X(DOUBLE, tg, 0.0, CC, SNOW_ACCUMULATE_TEMP_MIN, SNOW_ACCUMULATE_TEMP_MAX, "C", "ground air temperature Tg (sets the adhesion time A, eq. 6)") \
+    X(INT64, particles, 100000, CC, 0, 2147483647, "", "particles dropped, one per time step") \
+    X(VEC3, wind, (0.0, 0.0, 0.0), CC, -SNOW_ACCUMULATE_WIND_MAX, SNOW_ACCUMULATE_WIND_MAX, "fall speeds", "wind (east, north, up); up at most 0.9 so particles descend") \
+    X(SEED, seed, 1, CC, 0, 0, "", "random seed: Philox keyed by (seed, step)") \
+    X(BOOL, reference, false, CC, 0, 1, "", "the plain algorithm instead of the fast path (same grid, slower)") \
+    X(DOUBLE, ts, -5.0, CC, SNOW_ACCUMULATE_TEMP_MIN, SNOW_ACCUMULATE_TEMP_MAX, "C", "Ts, highest crystal-forming temperature (eq. 4)") \
+    X(DOUBLE, td, 5.0, CC, SNOW_ACCUMULATE_TEMP_MIN, SNOW_ACCUMULATE_TEMP_MAX, "C", "Td, highest temperature snow reaches the ground unmelted (eq. 6)") \
+    X(DOUBLE, alpha, 0.1, CC, -10, 10, "1/C", "alpha of eq. 4") \
+    X(DOUBLE, beta, 0.2, CC, -10, 10, "1/C", "beta of eq. 6") \
+    X(DOUBLE, ka, 30.0, CC, 1, SNOW_ACCUMULATE_K_MAX, "voxels", "Ka, the object's characteristic length (eq. 4)") \
+    X(DOUBLE, kb, 0.0, CC, 0, SNOW_ACCUMULATE_K_MAX, "voxels", "Kb of eq. 6: 0 (the grid's nx) or at least 1") \
+    X(DOUBLE, slide_threshold, 0.3, CC, 0, 10, "|g|", "migration stops at a force |F| <= this") \
+    X(DOUBLE, catch_factor, 2.0, CC, 1, SNOW_ACCUMULATE_CATCH_MAX, "A", "a moving particle is caught only by snow older than catch_factor * A, one out of moves by snow older than A (1: the thesis's single A)") \
+    X(INT, shelter_length, 16, CC, 0, SNOW_ACCUMULATE_SHELTER_MAX, "voxels", "lee eddy: no wind on a particle with a solid at or above it this close upwind (0: off, the thesis)") \
+    X(INT, landing_fall, 4, CC, 0, SNOW_ACCUMULATE_K_MAX, "voxels", "a fall this long ending below the last landing is a new landing: moves restart (0: off, SPEC 4)")
+
 typedef struct snow_accumulate_def {
-    double tc;              /* cloud temperature Tc, degrees C, -100..100; default -10 */
-    double tg;              /* ground air temperature Tg, degrees C, -100..100; default 0 */
-    int64_t particles;      /* particles dropped = time steps, 0..2^31; default 100000 */
-    double wind[3];         /* wind (east, north, up) in units of the fall speed, each
-                               -10..10, up component <= 0.9 so particles descend; default 0 */
-    uint64_t seed;          /* random seed, any value; default 1 */
-    int reference;          /* 1: the plain algorithm, 0: the fast path (same grid); default 0 */
-    double ts;              /* Ts, highest crystal-forming temperature, degrees C, -100..100; default -5 */
-    double td;              /* Td, highest temperature snow reaches the ground unmelted, C, -100..100; default 5 */
-    double alpha;           /* alpha of eq. 4, 1/degree C, -10..10; default 0.1 */
-    double beta;            /* beta of eq. 6, 1/degree C, -10..10; default 0.2 */
-    double ka;              /* Ka, characteristic object length, voxels, 1..65536; default 30 */
-    double kb;              /* Kb of eq. 6, voxels, 0 (= the grid's nx) or 1..65536; default 0 */
-    double slide_threshold; /* migration stops at |F| <= this, units of |g|, 0..10; default 0.3 */
-    double catch_factor;    /* a particle still in motion (moves left, L <= D) is caught only by
-                               snow older than catch_factor * A; one that has used up its moves
-                               rests against snow older than A (the Tc cut-off at Tg = 0,
-                               docs/accumulate.md), 1..100 (1 = one adhesion time for both,
-                               the thesis's literal rule); default 2 */
-    int shelter_length;     /* lee eddy: a particle with a solid at or above its height within
-                               this many columns upwind feels no wind, voxels, 0..1024
-                               (0 = off, the thesis); default 16 */
-    int landing_fall;       /* a fall (support drop, or off an edge) of at least this many voxels
-                               that ends below the particle's last landing is a new landing: its
-                               move count L restarts at 0 (docs/accumulate.md), voxels, 0..65536
-                               (0 = off: one L throughout, SPEC section 4); default 4 */
+    SNOW_ACCUMULATE_PARAMS(SNOW_PARAM_FIELD)
     snow_progress progress; /* called from the calling thread; default none */
     uint32_t cookie;        /* set by snow_accumulate_def_default; do not touch */
 } snow_accumulate_def;
+
+/* Row `index` (0..snow_accumulate_param_count() - 1) of the table above. */
+SNOW_API int snow_accumulate_param_count(void);
+SNOW_API snow_status snow_accumulate_param(int index, snow_param_info *info);
 
 /* What a run did. */
 typedef struct snow_accumulate_result {
@@ -71,6 +74,8 @@ typedef struct snow_accumulate_result {
 } snow_accumulate_result;
 
 SNOW_API snow_accumulate_def snow_accumulate_def_default(void);
+/* Every check that needs no grid (the table and the checks above but D, A). */
+SNOW_API snow_status snow_accumulate_def_validate(const snow_accumulate_def *def);
 
 /* D = (0.133 Ka)^(alpha (Ts - Tc)), eq. 4, in voxel moves. */
 SNOW_API double snow_accumulate_migration_limit(const snow_accumulate_def *def);

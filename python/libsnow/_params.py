@@ -113,6 +113,10 @@ def apply(stage, struct, params, caller):
             continue
         if p.type == lib.SNOW_PARAM_BOOL and not isinstance(value, bool) and value not in (0, 1):
             raise SnowValueError(f"{stage}: {name} = {value!r} is not a bool (allowed true|false)")
+        if p.type == lib.SNOW_PARAM_VEC3:
+            value = tuple(value)
+            if len(value) != 3:
+                raise SnowValueError(f"{stage}: {name} must have 3 components (x, y, z), got {len(value)}")
         set_field(struct, name, value, stage)
         check(lib.snow_param_check(info, struct, stage.encode()))
 

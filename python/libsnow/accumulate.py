@@ -1,17 +1,29 @@
-"""Accumulation (SPEC section 4): virtual snow particles dropped on a scene."""
-from ._errors import SnowValueError, check, set_field
+"""Accumulation (SPEC section 4): virtual snow particles dropped on a scene.
+
+Keyword parameters are the fields of the C `snow_accumulate_def`, from its
+parameter table (include/snow/accumulate.h, snow_accumulate_param):
+defaults, bounds and units below.
+
+Parameters:
+"""
+import inspect
+
+from . import _params
 from ._ffi import ffi, lib
 from ._progress import Progress
 
-_DEFAULT = lib.snow_accumulate_def_default()
+__doc__ += _params.doc("accumulate") + "\n"
+
+# def fields a caller may set, in table order (progress and cookie are not parameters).
+PARAMETERS = _params.names("accumulate")
 
 
-def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.particles,
-               wind=tuple(_DEFAULT.wind), seed=_DEFAULT.seed, reference=bool(_DEFAULT.reference),
-               ts=_DEFAULT.ts, td=_DEFAULT.td, alpha=_DEFAULT.alpha, beta=_DEFAULT.beta,
-               ka=_DEFAULT.ka, kb=_DEFAULT.kb, slide_threshold=_DEFAULT.slide_threshold,
-               catch_factor=_DEFAULT.catch_factor, shelter_length=_DEFAULT.shelter_length,
-               landing_fall=_DEFAULT.landing_fall, progress=None) -> dict:
+def defaults():
+    """{parameter: value} of the C defaults (snow_accumulate_def_default)."""
+    return _params.values("accumulate", ffi.new("snow_accumulate_def *", lib.snow_accumulate_def_default()))
+
+
+def accumulate(scene, *, progress=None, **params) -> dict:
     """Drops `particles` virtual snow particles on `scene`, in place.
 
     tc, tg: cloud and ground temperatures (degrees C) that set the migration
@@ -33,22 +45,19 @@ def accumulate(scene, *, tc=_DEFAULT.tc, tg=_DEFAULT.tg, particles=_DEFAULT.part
     raises KeyboardInterrupt within a report; the scene keeps the particles
     dropped so far and its history says the run was interrupted.
     """
-    d = lib.snow_accumulate_def_default()
-    for name, value in (("tc", tc), ("tg", tg), ("particles", int(particles)), ("seed", int(seed))):
-        set_field(d, name, value, "accumulate")
-    if len(wind) != 3:
-        raise SnowValueError(f"accumulate: wind must have 3 components (east, north, up), got {len(wind)}")
-    d.wind = [float(w) for w in wind]
-    d.reference = 1 if reference else 0
-    d.ts, d.td, d.alpha, d.beta, d.ka, d.kb = ts, td, alpha, beta, ka, kb
-    d.slide_threshold = slide_threshold
-    d.catch_factor = catch_factor
-    d.shelter_length = shelter_length
-    d.landing_fall = landing_fall
+    d = ffi.new("snow_accumulate_def *", lib.snow_accumulate_def_default())
+    _params.apply("accumulate", d, params, "accumulate")
     r = ffi.new("snow_accumulate_result *")
     with scene._use("accumulate") as grid, Progress(progress) as p:
         d.progress = p.hook[0]
-        p.check(lib.snow_accumulate(grid, ffi.new("snow_accumulate_def *", d), r))
+        p.check(lib.snow_accumulate(grid, d, r))
     return {"deposited": r.deposited, "lost": r.lost, "migration_limit": r.migration_limit,
             "adhesion_time": r.adhesion_time, "catch_time": r.catch_time, "first_step": r.first_step,
             "last_step": r.last_step}
+
+
+accumulate.__signature__ = inspect.Signature(
+    [inspect.Parameter("scene", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+    + [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=value) for name, value in defaults().items()]
+    + [inspect.Parameter("progress", inspect.Parameter.KEYWORD_ONLY, default=None)], return_annotation=dict)
+accumulate.__doc__ += "\nKeyword parameters (C snow_accumulate_def, its table):\n" + _params.doc("accumulate") + "\n"

@@ -426,7 +426,7 @@ START_TEST(bad_parameters_are_refused_with_their_name)
         {"tc", &d.tc, 150}, {"tg", &d.tg, NAN}, {"ts", &d.ts, -1e3}, {"td", &d.td, INFINITY},
         {"alpha", &d.alpha, 11}, {"beta", &d.beta, -11}, {"ka", &d.ka, 0.5}, {"kb", &d.kb, 0.5},
         {"slide_threshold", &d.slide_threshold, -0.1}, {"wind[2]", &d.wind[2], 1.0},
-        {"wind[0]", &d.wind[0], 11}, {"catch_factor", &d.catch_factor, 0.5}, {"catch_factor", &d.catch_factor, 101},
+        {"wind = 11,0,0", &d.wind[0], 11}, {"catch_factor", &d.catch_factor, 0.5}, {"catch_factor", &d.catch_factor, 101},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         d = snow_accumulate_def_default();

@@ -24,6 +24,7 @@ typedef struct stage_table {
 STAGE(melt)
 STAGE(sun)
 STAGE(fall)
+STAGE(accumulate)
 #undef STAGE
 #define ROW(stage) {#stage, snow_##stage##_param_count, snow_##stage##_param, sizeof(snow_##stage##_def), \
                     stage##_make, stage##_check}
@@ -32,6 +33,7 @@ static const stage_table stages[] = {
     ROW(melt),
     ROW(sun),
     ROW(fall),
+    ROW(accumulate),
 };
 enum { STAGE_COUNT = sizeof stages / sizeof stages[0], DEF_BYTES_MAX = 4096 };
 

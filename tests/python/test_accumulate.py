@@ -164,7 +164,7 @@ def test_snowtool_accumulate_bad_input(snowtool, tmp_path):
         (("--tg", "1000"), 2, "allowed range"),
         (("--particles", "-5"), 2, "--particles"),
         (("--wind", "1,2"), 2, "--wind"),
-        (("--wind", "0,0,3"), 2, "--wind"),
+        (("--wind", "0,0,3"), 2, "0.9"),
         (("--kb", "0.5"), 2, "kb"),
         (("--bogus",), 2, "unknown flag"),
     ]:
@@ -179,8 +179,8 @@ def test_snowtool_accumulate_bad_input(snowtool, tmp_path):
     proc = snowtool("accumulate", scene)
     assert proc.returncode == 2
     proc = snowtool("accumulate", "--help", check=0)
-    for flag in ("--tc", "--tg", "--particles", "--wind", "--seed", "--reference", "--ts", "--td",
-                 "--alpha", "--beta", "--ka", "--kb", "--slide-threshold", "--catch-factor", "--shelter",
+    for flag in ("--tc", "--tg", "--particles", "--wind", "--seed", "--[no-]reference", "--ts", "--td",
+                 "--alpha", "--beta", "--ka", "--kb", "--slide-threshold", "--catch-factor", "--shelter-length",
                  "--landing-fall"):
         assert flag in proc.stdout
 

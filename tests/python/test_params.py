@@ -20,6 +20,7 @@ STAGES = [
     ("melt", "melt", "", lambda: libsnow.melt, "melt.md"),
     ("sun", None, None, lambda: libsnow.melt.sun_position, "melt.md"),
     ("fall", "fall", "", lambda: libsnow.fall, "fall.md"),
+    ("accumulate", "accumulate", "", lambda: libsnow.accumulate, "accumulate.md"),
 ]
 IDS = [s[0] for s in STAGES]
 
