@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "mesh_internal.h"
+#include "param_internal.h"
 
 enum shape { BOX, FRUSTUM, SPHERE };
 enum part_use { VOXELS_ONLY = 1, SURFACE_ONLY = 2 };
@@ -47,14 +48,16 @@ const char *snow_scene_description(int index)
     return index >= 0 && index < SCENE_COUNT ? scenes[index].description : NULL;
 }
 
+#define SNOW_PARAM_STRUCT snow_scene_def
+static const snow_param_info scene_params[] = {SNOW_SCENE_PARAMS(SNOW_PARAM_ROW)};
+SNOW_PARAM_ACCESSORS(scene, scene_params)
+#undef SNOW_PARAM_STRUCT
+
 snow_scene_def snow_scene_def_default(void)
 {
     snow_scene_def def;
     memset(&def, 0, sizeof def);
-    def.name = "lantern";
-    def.size = 128;
-    def.voxel_size = 0.02;
-    def.snow_depth = 0;
+    snow_param_table_defaults(scene_params, snow_scene_param_count(), &def);
     def.cookie = SNOW_COOKIE;
     return def;
 }
@@ -64,6 +67,19 @@ static int scene_index(const char *name)
     for (int i = 0; i < SCENE_COUNT; ++i)
         if (strcmp(scenes[i].name, name) == 0) return i;
     return -1;
+}
+
+snow_status snow_scene_def_validate(const snow_scene_def *def)
+{
+    SNOW_CHECK_DEF(def, "snow_scene_def");
+    SNOW_RETURN_IF(def->name == NULL, SNOW_ERR_ARGUMENT, "scene name is NULL");
+    SNOW_RETURN_IF(scene_index(def->name) < 0, SNOW_ERR_ARGUMENT,
+                   "unknown scene '%s' (built-in scenes: ground, post, lantern, cylinder)", def->name);
+    SNOW_FORWARD(snow_param_table_check(scene_params, snow_scene_param_count(), def, "scene"));
+    SNOW_RETURN_IF(def->snow_depth >= def->size, SNOW_ERR_ARGUMENT,
+                   "scene snow_depth = %d voxels is outside the allowed range 0..%d (the grid is %d voxels high)",
+                   def->snow_depth, def->size - 1, def->size);
+    return SNOW_OK;
 }
 
 static snow_status paint(snow_grid *g, const part *pt, double edge, double ground_top)
@@ -123,19 +139,7 @@ snow_status snow_scene_build(const snow_scene_def *def, snow_grid **out)
 {
     SNOW_RETURN_IF(out == NULL, SNOW_ERR_ARGUMENT, "snow_scene_build: out is NULL");
     *out = NULL;
-    SNOW_CHECK_DEF(def, "snow_scene_def");
-    SNOW_RETURN_IF(def->name == NULL, SNOW_ERR_ARGUMENT, "scene name is NULL");
-    int which = scene_index(def->name);
-    SNOW_RETURN_IF(which < 0, SNOW_ERR_ARGUMENT,
-                   "unknown scene '%s' (built-in scenes: ground, post, lantern, cylinder)", def->name);
-    SNOW_RETURN_IF(def->size < SNOW_SCENE_SIZE_MIN || def->size > SNOW_SCENE_SIZE_MAX, SNOW_ERR_ARGUMENT,
-                   "scene size %d is outside the allowed range %d..%d voxels", def->size,
-                   SNOW_SCENE_SIZE_MIN, SNOW_SCENE_SIZE_MAX);
-    SNOW_RETURN_IF(!(def->voxel_size > 0) || !snow_is_finite(def->voxel_size), SNOW_ERR_ARGUMENT,
-                   "voxel size %g must be a finite number > 0 m", def->voxel_size);
-    SNOW_RETURN_IF(def->snow_depth < 0 || def->snow_depth >= def->size, SNOW_ERR_ARGUMENT,
-                   "snow depth %d voxels is outside the allowed range 0..%d (the grid is %d voxels high)",
-                   def->snow_depth, def->size - 1, def->size);
+    SNOW_FORWARD(snow_scene_def_validate(def));
 
     snow_grid_def gd = snow_grid_def_default();
     gd.nx = gd.ny = gd.nz = def->size;
@@ -155,10 +159,7 @@ snow_status snow_scene_build(const snow_scene_def *def, snow_grid **out)
     if (rc == SNOW_OK) rc = snow_grid_lay_snow(g, def->snow_depth);
     snow_history_entry *h = NULL;
     if (rc == SNOW_OK) rc = snow_grid_history_append(g, "scene", &h);
-    if (rc == SNOW_OK) rc = snow_history_set_string(h, "name", def->name);
-    if (rc == SNOW_OK) rc = snow_history_set_int(h, "size", def->size);
-    if (rc == SNOW_OK) rc = snow_history_set_double(h, "voxel_size", def->voxel_size);
-    if (rc == SNOW_OK) rc = snow_history_set_int(h, "snow_depth", def->snow_depth);
+    if (rc == SNOW_OK) rc = snow_param_table_record(scene_params, snow_scene_param_count(), def, h);
     if (rc != SNOW_OK) {
         snow_grid_free(g);
         return rc;

@@ -123,11 +123,6 @@ int cmd_scene(int argc, char **argv)
         size_given |= is_flag(rest[i], "--size");
     }
     const cli_flag flags[] = {
-        {"--size", CLI_INT, &def.size, SNOW_SCENE_SIZE_MIN, SNOW_SCENE_SIZE_MAX, "N",
-         "grid edge in voxels (with --mesh: voxels along the models' longest edge)"},
-        {"--voxel-size", CLI_DOUBLE, &def.voxel_size, 1e-6, 1e3, "M", "voxel edge in metres"},
-        {"--snow-depth", CLI_INT, &def.snow_depth, 0, SNOW_SCENE_SIZE_MAX, "K",
-         "voxels of snow on every upward surface open to the sky"},
         {"--mesh", CLI_STRING, NULL, 0, 0, "FILE",
          "a model (OBJ, PLY, STL, glTF/GLB) instead of NAME; repeat for more; the mesh flags after it are its own"},
         {"--up", CLI_STRING, NULL, 0, 0, "y|z", "mesh flag: the model's up axis (default y: glTF's and Blender's)"},
@@ -139,9 +134,12 @@ int cmd_scene(int argc, char **argv)
         {"--ground", CLI_STRING, &ground, 0, 0, "auto|none",
          "with --mesh: a ground slab under the models unless one is --material ground"},
     };
+    /* NAME is the positional argument; with --mesh, size, voxel_size and
+     * snow_depth go to the mesh scene's def. */
+    const cli_params params = {snow_scene_param_count, snow_scene_param, &def, "", " name "};
     const cli_command cmd = {"scene", "NAME | --mesh FILE [--mesh FILE ...] [flags] OUT.h5",
                              "Builds a built-in scene (ground, post, lantern, cylinder) or one from model files.",
-                             0, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0};
+                             0, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0, &params, 1, NULL};
     cli_common common;
     if (rc == EXIT_OK) rc = cli_parse(&cmd, rest_count, rest, &common);
     free(rest);

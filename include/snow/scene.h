@@ -6,6 +6,7 @@
 #include <stdint.h>
 #include "snow/export.h"
 #include "snow/grid.h"
+#include "snow/param.h"
 #include "snow/status.h"
 
 #ifdef __cplusplus
@@ -17,16 +18,29 @@ enum snow_scene_limits {
     SNOW_SCENE_SIZE_MAX = 1024
 };
 
+/* A built-in scene's parameters. Further checks: name is one of
+ * snow_scene_name(), snow_depth < size. voxel_size's upper bound is the
+ * largest a scene file holds (SNOW_FILE_VOXEL_SIZE_MAX, snow/io.h). Rows:
+ * X(TYPE, name, default, BOUNDS, lower, upper, unit, help), see snow/param.h. */
+#define SNOW_SCENE_PARAMS(X) \
+    X(STRING, name, "lantern", CC, 0, 0, "", "built-in scene: ground, post, lantern or cylinder") \
+    X(INT, size, 128, CC, SNOW_SCENE_SIZE_MIN, SNOW_SCENE_SIZE_MAX, "voxels", "grid edge: the grid is size^3 voxels (snowtool scene --mesh: voxels along the models' longest edge)") \
+    X(DOUBLE, voxel_size, 0.02, OC, 0, 1e3, "m", "voxel edge (SPEC section 1)") \
+    X(INT, snow_depth, 0, CC, 0, SNOW_SCENE_SIZE_MAX - 1, "voxels", "snow on every upward surface open to the sky (< size)")
+
 typedef struct snow_scene_def {
-    const char *name;    /* "ground", "post", "lantern" or "cylinder" */
-    int size;            /* grid is size^3 voxels, SNOW_SCENE_SIZE_MIN..MAX */
-    double voxel_size;   /* m, > 0; default 0.02 (SPEC section 1) */
-    int snow_depth;      /* voxels of snow on every upward surface open to the sky; >= 0 */
+    SNOW_SCENE_PARAMS(SNOW_PARAM_FIELD)
     uint32_t cookie;     /* set by snow_scene_def_default; do not touch */
 } snow_scene_def;
 
+/* Row `index` (0..snow_scene_param_count() - 1) of the table above. */
+SNOW_API int snow_scene_param_count(void);
+SNOW_API snow_status snow_scene_param(int index, snow_param_info *info);
+
 /* Defaults: "lantern", size 128, voxel 0.02 m, no snow. */
 SNOW_API snow_scene_def snow_scene_def_default(void);
+/* The table's bounds and the checks above. */
+SNOW_API snow_status snow_scene_def_validate(const snow_scene_def *def);
 
 /* Builds a built-in scene and records a "scene" history entry. */
 SNOW_API snow_status snow_scene_build(const snow_scene_def *def, snow_grid **out);

@@ -7,12 +7,14 @@ lock, so threads sharing a Scene run one call at a time.
 """
 import contextlib
 import functools
+import inspect
 import os
 import threading
 from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from . import _params
 from ._errors import SnowStateError, SnowValueError, check
 from ._ffi import ffi, lib
 
@@ -164,6 +166,9 @@ def _load_mesh(item, defaults):
 
 PathLike = Union[str, bytes, "os.PathLike[str]"]
 
+# Scene.builtin's keywords, in table order (name is its positional argument).
+SCENE_PARAMETERS = tuple(n for n in _params.names("scene") if n != "name")
+
 
 class Scene:
     """A scene state: materials, optional temperatures and deposit steps, clock, history.
@@ -193,15 +198,18 @@ class Scene:
         return cls(out[0])
 
     @classmethod
-    def builtin(cls, name: str, size: int = 128, voxel_size: float = 0.02, snow_depth: int = 0) -> "Scene":
+    def builtin(cls, name: str, **params) -> "Scene":
         """A built-in scene (libsnow.builtin_scenes()) on a size^3 grid of `voxel_size` m voxels, with
-        `snow_depth` voxels of snow on every upward surface open to the sky (docs/scenes.md)."""
-        d = lib.snow_scene_def_default()
+        `snow_depth` voxels of snow on every upward surface open to the sky (docs/scenes.md).
+
+        Keyword parameters (C snow_scene_def, its table):
+        """
+        d = ffi.new("snow_scene_def *", lib.snow_scene_def_default())
         keep = ffi.new("char[]", name.encode())
         d.name = keep
-        d.size, d.voxel_size, d.snow_depth = size, voxel_size, snow_depth
+        _params.apply("scene", d, params, "Scene.builtin")
         out = ffi.new("snow_grid **")
-        check(lib.snow_scene_build(ffi.new("snow_scene_def *", d), out))
+        check(lib.snow_scene_build(d, out))
         return cls(out[0])
 
     @classmethod
@@ -461,3 +469,16 @@ class Scene:
         return self._extra_arrays() == other._extra_arrays()
 
     __hash__ = None  # mutable
+
+
+def _builtin_signature():
+    d = _params.values("scene", ffi.new("snow_scene_def *", lib.snow_scene_def_default()))
+    return inspect.Signature(
+        [inspect.Parameter("cls", inspect.Parameter.POSITIONAL_OR_KEYWORD),
+         inspect.Parameter("name", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=str)]
+        + [inspect.Parameter(k, inspect.Parameter.KEYWORD_ONLY, default=d[k]) for k in SCENE_PARAMETERS],
+        return_annotation="Scene")
+
+
+Scene.builtin.__func__.__signature__ = _builtin_signature()
+Scene.builtin.__func__.__doc__ += "\n" + _params.doc("scene") + "\n"

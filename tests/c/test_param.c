@@ -25,6 +25,7 @@ STAGE(melt)
 STAGE(sun)
 STAGE(fall)
 STAGE(accumulate)
+STAGE(scene)
 #undef STAGE
 #define ROW(stage) {#stage, snow_##stage##_param_count, snow_##stage##_param, sizeof(snow_##stage##_def), \
                     stage##_make, stage##_check}
@@ -34,6 +35,7 @@ static const stage_table stages[] = {
     ROW(sun),
     ROW(fall),
     ROW(accumulate),
+    ROW(scene),
 };
 enum { STAGE_COUNT = sizeof stages / sizeof stages[0], DEF_BYTES_MAX = 4096 };
 

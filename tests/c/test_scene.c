@@ -203,7 +203,7 @@ START_TEST(scene_def_validation)
     def.size = 16;
     def.snow_depth = 16;
     ck_assert_int_eq(snow_scene_build(&def, &g), SNOW_ERR_ARGUMENT);
-    ck_assert_ptr_nonnull(strstr(snow_last_error(), "snow depth"));
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "snow_depth = 16"));
     def = snow_scene_def_default();
     def.voxel_size = 0;
     ck_assert_int_eq(snow_scene_build(&def, &g), SNOW_ERR_ARGUMENT);

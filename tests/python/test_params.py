@@ -21,8 +21,11 @@ STAGES = [
     ("sun", None, None, lambda: libsnow.melt.sun_position, "melt.md"),
     ("fall", "fall", "", lambda: libsnow.fall, "fall.md"),
     ("accumulate", "accumulate", "", lambda: libsnow.accumulate, "accumulate.md"),
+    ("scene", "scene", "", lambda: libsnow.Scene.builtin, "scenes.md"),
 ]
 IDS = [s[0] for s in STAGES]
+# Rows a command sets another way (a positional argument), so no flag.
+NO_FLAG = {"scene": ("name",)}
 
 
 @pytest.mark.parametrize("stage,command,prefix,obj,page", STAGES, ids=IDS)
@@ -30,7 +33,7 @@ def test_snowtool_help_shows_each_row_of_the_table(snowtool, stage, command, pre
     if command is None:
         pytest.skip(f"{stage} has no snowtool flags")
     lines = snowtool(command, "--help", check=0).stdout.splitlines()
-    for p in _params.table(stage):
+    for p in (p for p in _params.table(stage) if p.name not in NO_FLAG.get(stage, ())):
         flag = "--" + (prefix + p.name).replace("_", "-")
         if p.type == lib.SNOW_PARAM_BOOL:
             flag = "--[no-]" + flag[2:]
