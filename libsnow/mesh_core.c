@@ -6,37 +6,39 @@
 #include <string.h>
 
 #include "mesh_internal.h"
+#include "param_internal.h"
 
 /* Faces meeting at more than this angle keep a crease (Blender's auto-smooth default). */
 static const double CREASE_DEGREES = 30.0;
+
+#define SNOW_PARAM_STRUCT snow_mesh_def
+static const snow_param_info mesh_params[] = {SNOW_MESH_PARAMS(SNOW_PARAM_ROW)};
+SNOW_PARAM_ACCESSORS(mesh, mesh_params)
+#undef SNOW_PARAM_STRUCT
 
 snow_mesh_def snow_mesh_def_default(void)
 {
     snow_mesh_def d;
     memset(&d, 0, sizeof d);
-    d.up = SNOW_MESH_UP_Y;
-    d.scale = 1.0;
-    d.material = SNOW_OBJECT;
-    d.temperature = NAN;
+    snow_param_table_defaults(mesh_params, snow_mesh_param_count(), &d);
     d.cookie = SNOW_COOKIE;
     return d;
 }
 
+/* The messages name the mesh (its file). */
+static snow_status check_def(const snow_mesh_def *def, const char *name)
+{
+    SNOW_CHECK_DEF(def, "snow_mesh_def");
+    return snow_param_table_check(mesh_params, snow_mesh_param_count(), def, name);
+}
+
+snow_status snow_mesh_def_validate(const snow_mesh_def *def) { return check_def(def, "mesh"); }
+
 snow_status snow_mesh_begin(const char *name, const snow_mesh_def *def, snow_mesh **out)
 {
     *out = NULL;
-    SNOW_CHECK_DEF(def, "snow_mesh_def");
     const char *n = name ? name : "mesh";
-    SNOW_RETURN_IF(def->up != SNOW_MESH_UP_Y && def->up != SNOW_MESH_UP_Z, SNOW_ERR_ARGUMENT,
-                   "%s: up axis %d is not SNOW_MESH_UP_Y (1) or SNOW_MESH_UP_Z (2)", n, def->up);
-    SNOW_RETURN_IF(!(def->scale > 0) || !snow_is_finite(def->scale), SNOW_ERR_ARGUMENT,
-                   "%s: scale %g must be a finite number > 0 (metres per model unit)", n, def->scale);
-    SNOW_RETURN_IF(def->material != SNOW_OBJECT && def->material != SNOW_GROUND, SNOW_ERR_ARGUMENT,
-                   "%s: material %d is not object (%d) or ground (%d)", n, def->material, SNOW_OBJECT,
-                   SNOW_GROUND);
-    SNOW_RETURN_IF(!isnan(def->temperature) && !(def->temperature >= -100 && def->temperature <= 1000),
-                   SNOW_ERR_ARGUMENT, "%s: temperature %g C is outside the allowed range -100..1000 (or NaN: none)", n,
-                   def->temperature);
+    SNOW_FORWARD(check_def(def, n));
     snow_mesh *m = calloc(1, sizeof *m);
     SNOW_RETURN_IF(m == NULL, SNOW_ERR_NOMEM, "%s: out of memory", n);
     snprintf(m->name, sizeof m->name, "%s", n);

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "mesh_internal.h"
+#include "param_internal.h"
 
 /* Ground slab thickness as a fraction of the grid's wider horizontal edge
  * (the built-in scenes' GROUND_FRACTION), at least one voxel. */
@@ -14,36 +15,33 @@ static const double MARGIN_FRACTION = 0.1;
 /* ... and at least this many voxels. */
 static const double MARGIN_VOXELS = 8;
 
+#define SNOW_PARAM_STRUCT snow_mesh_scene_def
+static const snow_param_info mesh_scene_params[] = {SNOW_MESH_SCENE_PARAMS(SNOW_PARAM_ROW)};
+SNOW_PARAM_ACCESSORS(mesh_scene, mesh_scene_params)
+#undef SNOW_PARAM_STRUCT
+
 snow_mesh_scene_def snow_mesh_scene_def_default(void)
 {
     snow_mesh_scene_def d;
     memset(&d, 0, sizeof d);
-    d.size = 128;
-    d.voxel_size = 0;
-    d.margin = -1;
-    d.ground = SNOW_MESH_GROUND_AUTO;
-    d.snow_depth = 0;
-    d.max_voxels = SNOW_GRID_MAX_VOXELS_DEFAULT;
+    snow_param_table_defaults(mesh_scene_params, snow_mesh_scene_param_count(), &d);
     d.cookie = SNOW_COOKIE;
     return d;
 }
 
-static snow_status check(const snow_mesh_scene_def *def, const snow_mesh *const *meshes, int count)
+snow_status snow_mesh_scene_def_validate(const snow_mesh_scene_def *def)
 {
     SNOW_CHECK_DEF(def, "snow_mesh_scene_def");
+    return snow_param_table_check(mesh_scene_params, snow_mesh_scene_param_count(), def, "mesh scene");
+}
+
+static snow_status check(const snow_mesh_scene_def *def, const snow_mesh *const *meshes, int count)
+{
+    SNOW_FORWARD(snow_mesh_scene_def_validate(def));
     SNOW_RETURN_IF(count < 1 || meshes == NULL, SNOW_ERR_ARGUMENT, "a mesh scene needs at least one mesh (got %d)",
                    count);
     for (int i = 0; i < count; ++i)
         SNOW_RETURN_IF(meshes[i] == NULL, SNOW_ERR_ARGUMENT, "mesh %d is NULL", i);
-    SNOW_RETURN_IF(!(def->voxel_size >= 0) || !snow_is_finite(def->voxel_size), SNOW_ERR_ARGUMENT,
-                   "voxel size %g must be a finite number >= 0 m (0: from the size)", def->voxel_size);
-    SNOW_RETURN_IF(def->voxel_size == 0 && (def->size < SNOW_SCENE_SIZE_MIN || def->size > SNOW_SCENE_SIZE_MAX),
-                   SNOW_ERR_ARGUMENT, "scene size %d is outside the allowed range %d..%d voxels", def->size,
-                   SNOW_SCENE_SIZE_MIN, SNOW_SCENE_SIZE_MAX);
-    SNOW_RETURN_IF(!snow_is_finite(def->margin), SNOW_ERR_ARGUMENT, "margin %g m is not finite", def->margin);
-    SNOW_RETURN_IF(def->ground != SNOW_MESH_GROUND_AUTO && def->ground != SNOW_MESH_GROUND_NONE, SNOW_ERR_ARGUMENT,
-                   "ground %d is not SNOW_MESH_GROUND_AUTO (0) or SNOW_MESH_GROUND_NONE (1)", def->ground);
-    SNOW_RETURN_IF(def->snow_depth < 0, SNOW_ERR_ARGUMENT, "snow depth %d voxels must be >= 0", def->snow_depth);
     return SNOW_OK;
 }
 
@@ -63,10 +61,11 @@ static snow_status record(snow_grid *g, const snow_mesh_scene_def *def, const sn
     snow_status rc = snow_grid_history_append(g, "scene", &h);
     if (rc == SNOW_OK) rc = snow_history_set_string(h, "name", "mesh");
     if (rc == SNOW_OK) rc = snow_history_set_string(h, "meshes", names);
+    if (rc == SNOW_OK) rc = snow_param_table_record(mesh_scene_params, snow_mesh_scene_param_count(), def, h);
+    /* The voxel size and margin used, the ground by name (as before the table). */
     if (rc == SNOW_OK) rc = snow_history_set_double(h, "voxel_size", g->voxel_size);
     if (rc == SNOW_OK) rc = snow_history_set_double(h, "margin", margin);
     if (rc == SNOW_OK) rc = snow_history_set_string(h, "ground", def->ground == SNOW_MESH_GROUND_NONE ? "none" : "auto");
-    if (rc == SNOW_OK) rc = snow_history_set_int(h, "snow_depth", def->snow_depth);
     free(names);
     return rc;
 }

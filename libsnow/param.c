@@ -83,8 +83,17 @@ int snow_param_format_range(const snow_param_info *p, char *buf, size_t size)
         return snprintf(buf, size, "0..%" PRId64, INT64_MAX);
     case SNOW_PARAM_BOOL:
         return snprintf(buf, size, "true|false");
-    case SNOW_PARAM_CHOICE:
-        return snprintf(buf, size, "%s", p->choices);
+    case SNOW_PARAM_CHOICE: {
+        /* The names lower..upper: a table may leave out values its enum
+         * does not allow (mesh material: object|ground of the codes). */
+        int n = 0;
+        char name[64];
+        if (size > 0) buf[0] = '\0';
+        for (int i = (int)p->lower; i <= (int)p->upper && choice_name(p->choices, i, name, sizeof name); ++i)
+            n += snprintf(size > (size_t)n ? buf + n : NULL, size > (size_t)n ? size - (size_t)n : 0, "%s%s",
+                          i > (int)p->lower ? "|" : "", name);
+        return n;
+    }
     case SNOW_PARAM_STRING:
         return snprintf(buf, size, "any text");
     case SNOW_PARAM_DOUBLE:

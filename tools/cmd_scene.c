@@ -1,6 +1,8 @@
 /* snowtool scene NAME [--size N] [--voxel-size M] [--snow-depth K] OUT.h5
  * snowtool scene --mesh FILE [mesh flags] [--mesh FILE ...] [--size N | --voxel-size M]
- *                [--margin M] [--ground auto|none] [--snow-depth K] OUT.h5
+ *                [--margin M] [--ground auto|none] [--max-voxels N] [--snow-depth K] OUT.h5
+ * The flags are the tables of snow_scene_def, snow_mesh_scene_def and, per
+ * --mesh, snow_mesh_def.
  * (OUT.h5 or -o OUT.h5, docs/conventions.md) */
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,13 +16,8 @@ enum { MESH_MAX = 64 };
 /* One --mesh and the mesh flags after it (before the first --mesh: defaults for all). */
 typedef struct mesh_arg {
     const char *path;
-    const char *up;        /* "y" or "z" */
-    const char *material;  /* "object" or "ground" */
-    double scale;
-    double temperature;    /* -1000: none */
+    snow_mesh_def def;
 } mesh_arg;
-
-static const double NO_TEMPERATURE = -1000;
 
 static int is_flag(const char *arg, const char *name)
 {
@@ -28,36 +25,43 @@ static int is_flag(const char *arg, const char *name)
     return strncmp(arg, name, n) == 0 && (arg[n] == '\0' || arg[n] == '=');
 }
 
-static const char *const mesh_flag_names[] = {"--mesh", "--up", "--scale", "--material", "--temperature"};
+/* --mesh, or a flag of the mesh table (--up, --scale, --material, --temperature). */
+static int is_mesh_flag(const char *arg)
+{
+    if (is_flag(arg, "--mesh")) return 1;
+    for (int i = 0; i < snow_mesh_param_count(); ++i) {
+        snow_param_info p;
+        char name[64];
+        snow_mesh_param(i, &p);
+        snprintf(name, sizeof name, "--%s", p.name);
+        for (char *c = name + 2; *c; ++c)
+            if (*c == '_') *c = '-';
+        if (is_flag(arg, name)) return 1;
+    }
+    return 0;
+}
 
 /* Takes --mesh and the mesh flags out of argv (into meshes), the rest into rest. */
 static int split_args(int argc, char **argv, mesh_arg *meshes, int *count, char **rest, int *rest_count)
 {
-    mesh_arg defaults = {NULL, "y", "object", 1.0, NO_TEMPERATURE};
+    mesh_arg defaults = {NULL, snow_mesh_def_default()};
     *count = 0;
     *rest_count = 0;
     for (int i = 0; i < argc; ++i) {
-        int which = -1;
-        for (int k = 0; k < 5; ++k)
-            if (is_flag(argv[i], mesh_flag_names[k])) which = k;
-        if (which < 0 || strcmp(argv[i], "--") == 0) {
+        if (strcmp(argv[i], "--") == 0 || !is_mesh_flag(argv[i])) {
             rest[(*rest_count)++] = argv[i];
             continue;
         }
-        if (which == 0 && *count == MESH_MAX) {
+        int is_mesh = is_flag(argv[i], "--mesh");
+        if (is_mesh && *count == MESH_MAX) {
             fprintf(stderr, "snowtool scene: more than %d --mesh files\n", MESH_MAX);
             return EXIT_USAGE;
         }
-        mesh_arg *m = which == 0 ? &meshes[(*count)++] : *count ? &meshes[*count - 1] : &defaults;
-        if (which == 0) *m = defaults;
-        const cli_flag flags[] = {
-            {"--mesh", CLI_STRING, &m->path, 0, 0, "FILE", ""},
-            {"--up", CLI_STRING, &m->up, 0, 0, "y|z", ""},
-            {"--scale", CLI_DOUBLE, &m->scale, 1e-9, 1e9, "S", ""},
-            {"--material", CLI_STRING, &m->material, 0, 0, "object|ground", ""},
-            {"--temperature", CLI_DOUBLE, &m->temperature, -100, 1000, "C", ""},
-        };
-        const cli_command one = {"scene", "", "", 0, 0, flags, 5, 1};
+        mesh_arg *m = is_mesh ? &meshes[(*count)++] : *count ? &meshes[*count - 1] : &defaults;
+        if (is_mesh) *m = defaults;
+        const cli_flag flags[] = {{"--mesh", CLI_STRING, &m->path, 0, 0, "FILE", ""}};
+        const cli_params params = {snow_mesh_param_count, snow_mesh_param, &m->def, "", NULL};
+        const cli_command one = {"scene", "", "", 0, 0, flags, 1, 1, &params, 1, NULL};
         char *pair[2] = {argv[i], i + 1 < argc ? argv[i + 1] : NULL};
         int has_value = strchr(argv[i], '=') == NULL;
         cli_common ignored;
@@ -68,36 +72,13 @@ static int split_args(int argc, char **argv, mesh_arg *meshes, int *count, char 
     return EXIT_OK;
 }
 
-static int mesh_def_of(const mesh_arg *a, snow_mesh_def *d)
-{
-    *d = snow_mesh_def_default();
-    if (strcmp(a->up, "y") == 0 || strcmp(a->up, "z") == 0) d->up = a->up[0] == 'y' ? SNOW_MESH_UP_Y : SNOW_MESH_UP_Z;
-    else {
-        fprintf(stderr, "snowtool scene: --up '%s' for %s: allowed y or z\n", a->up, a->path);
-        return EXIT_USAGE;
-    }
-    if (strcmp(a->material, "object") == 0 || strcmp(a->material, "ground") == 0)
-        d->material = a->material[0] == 'o' ? SNOW_OBJECT : SNOW_GROUND;
-    else {
-        fprintf(stderr, "snowtool scene: --material '%s' for %s: allowed object or ground\n", a->material, a->path);
-        return EXIT_USAGE;
-    }
-    d->scale = a->scale;
-    if (a->temperature != NO_TEMPERATURE) d->temperature = a->temperature;
-    return EXIT_OK;
-}
-
 static int build_from_meshes(const mesh_arg *args, int count, const snow_mesh_scene_def *def, snow_grid **out)
 {
     snow_mesh *meshes[MESH_MAX] = {NULL};
     int rc = EXIT_OK;
     for (int i = 0; i < count && rc == EXIT_OK; ++i) {
-        snow_mesh_def d;
-        rc = mesh_def_of(&args[i], &d);
-        if (rc == EXIT_OK) {
-            snow_status st = snow_mesh_load(args[i].path, &d, &meshes[i]);
-            if (st != SNOW_OK) rc = st == SNOW_ERR_NOMEM ? cli_report("scene", st) : (cli_report("scene", st), EXIT_BAD_INPUT);
-        }
+        snow_status st = snow_mesh_load(args[i].path, &args[i].def, &meshes[i]);
+        if (st != SNOW_OK) rc = st == SNOW_ERR_NOMEM ? cli_report("scene", st) : (cli_report("scene", st), EXIT_BAD_INPUT);
     }
     if (rc == EXIT_OK) {
         snow_status st = snow_mesh_scene_build(def, (const snow_mesh *const *)meshes, count, out);
@@ -111,7 +92,6 @@ int cmd_scene(int argc, char **argv)
 {
     snow_scene_def def = snow_scene_def_default();
     snow_mesh_scene_def mdef = snow_mesh_scene_def_default();
-    const char *ground = "auto";
     mesh_arg meshes[MESH_MAX];
     int mesh_count = 0, rest_count = 0;
     char **rest = malloc((size_t)(argc + 1) * sizeof *rest);
@@ -124,22 +104,20 @@ int cmd_scene(int argc, char **argv)
     }
     const cli_flag flags[] = {
         {"--mesh", CLI_STRING, NULL, 0, 0, "FILE",
-         "a model (OBJ, PLY, STL, glTF/GLB) instead of NAME; repeat for more; the mesh flags after it are its own"},
-        {"--up", CLI_STRING, NULL, 0, 0, "y|z", "mesh flag: the model's up axis (default y: glTF's and Blender's)"},
-        {"--scale", CLI_DOUBLE, NULL, 1e-9, 1e9, "S", "mesh flag: metres per model unit (default 1)"},
-        {"--material", CLI_STRING, NULL, 0, 0, "object|ground", "mesh flag: what its voxels are (default object)"},
-        {"--temperature", CLI_DOUBLE, NULL, -100, 1000, "C", "mesh flag: its temperature (default: melt's)"},
-        {"--margin", CLI_DOUBLE, &mdef.margin, -1, 1e4, "M",
-         "with --mesh: metres of air beside and above the models; -1: 10% of the longest edge, >= 8 voxels"},
-        {"--ground", CLI_STRING, &ground, 0, 0, "auto|none",
-         "with --mesh: a ground slab under the models unless one is --material ground"},
+         "a model (OBJ, PLY, STL, glTF/GLB) instead of NAME; repeat for more; the mesh flags (--up, --scale, "
+         "--material, --temperature) after it are its own"},
     };
     /* NAME is the positional argument; with --mesh, size, voxel_size and
      * snow_depth go to the mesh scene's def. */
-    const cli_params params = {snow_scene_param_count, snow_scene_param, &def, "", " name "};
+    snow_mesh_def mesh_help = snow_mesh_def_default();
+    const cli_params params[] = {
+        {snow_scene_param_count, snow_scene_param, &def, "", " name "},
+        {snow_mesh_scene_param_count, snow_mesh_scene_param, &mdef, "", " size voxel_size snow_depth "},
+        {snow_mesh_param_count, snow_mesh_param, &mesh_help, "", NULL}, /* taken out by split_args: for --help */
+    };
     const cli_command cmd = {"scene", "NAME | --mesh FILE [--mesh FILE ...] [flags] OUT.h5",
                              "Builds a built-in scene (ground, post, lantern, cylinder) or one from model files.",
-                             0, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0, &params, 1, NULL};
+                             0, 2, flags, (int)(sizeof flags / sizeof flags[0]), 0, params, 3, NULL};
     cli_common common;
     if (rc == EXIT_OK) rc = cli_parse(&cmd, rest_count, rest, &common);
     free(rest);
@@ -168,10 +146,6 @@ int cmd_scene(int argc, char **argv)
         fprintf(stderr, "snowtool scene: give --size or --voxel-size, not both\n");
         return EXIT_USAGE;
     }
-    if (strcmp(ground, "auto") != 0 && strcmp(ground, "none") != 0) {
-        fprintf(stderr, "snowtool scene: --ground '%s': allowed auto or none\n", ground);
-        return EXIT_USAGE;
-    }
     rc = cli_check_output("scene", output);
     if (rc != EXIT_OK) return rc;
     cli_apply_threads(&common);
@@ -183,7 +157,6 @@ int cmd_scene(int argc, char **argv)
         mdef.size = def.size;
         mdef.voxel_size = voxel_given ? def.voxel_size : 0;
         mdef.snow_depth = def.snow_depth;
-        mdef.ground = ground[0] == 'a' ? SNOW_MESH_GROUND_AUTO : SNOW_MESH_GROUND_NONE;
         rc = build_from_meshes(meshes, mesh_count, &mdef, &grid);
         if (rc != EXIT_OK) return rc;
     } else {

@@ -8,6 +8,8 @@
 #include <stdint.h>
 #include "snow/export.h"
 #include "snow/grid.h"
+#include "snow/param.h"
+#include "snow/scene.h"
 #include "snow/status.h"
 
 #ifdef __cplusplus
@@ -24,15 +26,28 @@ typedef enum snow_mesh_up {
     SNOW_MESH_UP_Z = 2   /* file axes are the scene's */
 } snow_mesh_up;
 
+/* How a model file becomes scene metres and voxels. CHOICE values are the
+ * enum's: up 1 y, 2 z (0 is no axis); material the material codes, 2 object,
+ * 3 ground. Rows: X(TYPE, name, default, BOUNDS, lower, upper, unit, help),
+ * see snow/param.h. */
+#define SNOW_MESH_PARAMS(X) \
+    X(CHOICE, up, SNOW_MESH_UP_Y, CC, SNOW_MESH_UP_Y, SNOW_MESH_UP_Z, "0|y|z", "the model's up axis (y: glTF's and Blender's; CAD STL often z)") \
+    X(DOUBLE, scale, 1.0, OC, 0, 1e9, "m", "metres per model unit (glTF's unit is the metre)") \
+    X(CHOICE, material, SNOW_OBJECT, CC, SNOW_OBJECT, SNOW_GROUND, "air|snow|object|ground", "what the mesh's voxels are") \
+    X(DOUBLE, temperature, NAN, NCC, -100, 1000, "C", "the mesh's voxels' temperature; NaN: melt's default for the material")
+
 typedef struct snow_mesh_def {
-    int up;              /* snow_mesh_up; default SNOW_MESH_UP_Y */
-    double scale;        /* metres per model unit, finite, > 0; default 1 (glTF's unit is the metre) */
-    int material;        /* SNOW_OBJECT (default) or SNOW_GROUND for the mesh's voxels */
-    double temperature;  /* C of the mesh's voxels, [-100, 1000]; NaN (default): melt's default for the material */
+    SNOW_MESH_PARAMS(SNOW_PARAM_FIELD)
     uint32_t cookie;     /* set by snow_mesh_def_default; do not touch */
 } snow_mesh_def;
 
+/* Row `index` (0..snow_mesh_param_count() - 1) of the table above. */
+SNOW_API int snow_mesh_param_count(void);
+SNOW_API snow_status snow_mesh_param(int index, snow_param_info *info);
+
 SNOW_API snow_mesh_def snow_mesh_def_default(void);
+/* The table's bounds. */
+SNOW_API snow_status snow_mesh_def_validate(const snow_mesh_def *def);
 
 /* Reads every triangle of every mesh of a model file, node transforms
  * applied, then the def's up axis and scale. Each mesh instance of the file
@@ -69,18 +84,31 @@ enum snow_mesh_ground {
     SNOW_MESH_GROUND_NONE = 1  /* no slab */
 };
 
+/* A scene around meshes. size counts only when voxel_size is 0; margin < 0:
+ * the larger of 10 % of the longest edge and 8 voxels; snow_depth is cut
+ * to the grid's height. max_voxels' upper bound is SNOW_GRID_DIM_MAX^3.
+ * Rows: X(TYPE, name, default, BOUNDS, lower, upper, unit, help), see
+ * snow/param.h. */
+#define SNOW_MESH_SCENE_PARAMS(X) \
+    X(INT, size, 128, CC, SNOW_SCENE_SIZE_MIN, SNOW_SCENE_SIZE_MAX, "voxels", "voxels along the models' longest edge") \
+    X(DOUBLE, voxel_size, 0.0, CC, 0, 1e3, "m", "voxel edge; > 0 overrides size, 0: from size") \
+    X(DOUBLE, margin, -1.0, CC, -1, 1e4, "m", "air beside and above the models for the snow; < 0: 10% of the longest edge, at least 8 voxels") \
+    X(CHOICE, ground, SNOW_MESH_GROUND_AUTO, CC, 0, 1, "auto|none", "a ground slab under the models unless one is ground, or none") \
+    X(INT, snow_depth, 0, CC, 0, SNOW_GRID_DIM_MAX, "voxels", "snow laid on every surface open to the sky") \
+    X(INT64, max_voxels, SNOW_GRID_MAX_VOXELS_DEFAULT, CC, 1, 281474976710656.0, "voxels", "refuse larger grids (memory guard)")
+
 typedef struct snow_mesh_scene_def {
-    int size;            /* voxels along the models' longest edge, SNOW_SCENE_SIZE_MIN..MAX; default 128 */
-    double voxel_size;   /* m; > 0 overrides size; default 0 (from size) */
-    double margin;       /* m of air beside and above the models for the snow; < 0 (default): the
-                            larger of 10 % of the longest edge and 8 voxels */
-    int ground;          /* enum snow_mesh_ground; default SNOW_MESH_GROUND_AUTO */
-    int snow_depth;      /* voxels of snow laid on every surface open to the sky (snow_grid_lay_snow); default 0 */
-    int64_t max_voxels;  /* refuse larger grids, >= 1; default SNOW_GRID_MAX_VOXELS_DEFAULT */
+    SNOW_MESH_SCENE_PARAMS(SNOW_PARAM_FIELD)
     uint32_t cookie;     /* set by snow_mesh_scene_def_default; do not touch */
 } snow_mesh_scene_def;
 
+/* Row `index` (0..snow_mesh_scene_param_count() - 1) of the table above. */
+SNOW_API int snow_mesh_scene_param_count(void);
+SNOW_API snow_status snow_mesh_scene_param(int index, snow_param_info *info);
+
 SNOW_API snow_mesh_scene_def snow_mesh_scene_def_default(void);
+/* The table's bounds. */
+SNOW_API snow_status snow_mesh_scene_def_validate(const snow_mesh_scene_def *def);
 
 /* A scene from `count` meshes placed as they are in the scene frame: a grid
  * around their bounding box (plus margins), the ground slab (its top at the

@@ -122,24 +122,21 @@ class _Mesh:
 
 
 def _mesh_def(options):
-    d = lib.snow_mesh_def_default()
-    ups = {"y": lib.SNOW_MESH_UP_Y, "z": lib.SNOW_MESH_UP_Z}
-    materials = {"object": OBJECT, "ground": GROUND}
-    if options["up"] not in ups:
-        raise SnowValueError(f"up: {options['up']!r}, allowed 'y' or 'z'")
-    if options["material"] not in materials:
-        raise SnowValueError(f"material: {options['material']!r}, allowed 'object' or 'ground'")
-    d.up, d.material, d.scale = ups[options["up"]], materials[options["material"]], options["scale"]
-    d.temperature = float("nan") if options["temperature"] is None else options["temperature"]
-    return ffi.new("snow_mesh_def *", d)
+    """snow_mesh_def of the per-mesh keywords (temperature None: none)."""
+    d = ffi.new("snow_mesh_def *", lib.snow_mesh_def_default())
+    options = dict(options)
+    if options.get("temperature", 0.0) is None:
+        options["temperature"] = float("nan")
+    _params.apply("mesh", d, options, "Scene.from_mesh")
+    return d
 
 
 def _load_mesh(item, defaults):
     options = dict(defaults)
     if isinstance(item, dict):
-        unknown = set(item) - {"source", *defaults}
+        unknown = set(item) - {"source", *MESH_PARAMETERS}
         if unknown or "source" not in item:
-            raise SnowValueError(f"mesh dict: keys {sorted(item)}, expected 'source' and any of {sorted(defaults)}")
+            raise SnowValueError(f"mesh dict: keys {sorted(item)}, expected 'source' and any of {sorted(MESH_PARAMETERS)}")
         options.update({k: v for k, v in item.items() if k != "source"})
         item = item["source"]
     d = _mesh_def(options)
@@ -168,6 +165,9 @@ PathLike = Union[str, bytes, "os.PathLike[str]"]
 
 # Scene.builtin's keywords, in table order (name is its positional argument).
 SCENE_PARAMETERS = tuple(n for n in _params.names("scene") if n != "name")
+# Scene.from_mesh's keywords: the mesh scene's and, for every mesh, the mesh's.
+MESH_SCENE_PARAMETERS = _params.names("mesh_scene")
+MESH_PARAMETERS = _params.names("mesh")
 
 
 class Scene:
@@ -238,8 +238,7 @@ class Scene:
         return scene
 
     @classmethod
-    def from_mesh(cls, mesh, size=128, voxel_size=None, margin=None, ground="auto", snow_depth=0, up="y",
-                  scale=1.0, material="object", temperature=None) -> "Scene":
+    def from_mesh(cls, mesh, **params) -> "Scene":
         """A scene from polygon models (docs/mesh.md), the same call as `snowtool scene --mesh`.
 
         `mesh`: a model file path (OBJ, PLY, STL, glTF/GLB), a (vertices [n, 3], triangles [m, 3]) pair,
@@ -247,23 +246,25 @@ class Scene:
         "material": ..., "temperature": ...} overriding the per-mesh keywords for that mesh.
         `up` "y" (glTF's axis, the default) or "z"; `size`: voxels along the longest edge unless
         `voxel_size` (m) is given; `margin` m of air beside and above (None: automatic);
-        `ground` "auto" or "none"; `material` "object" or "ground"; `temperature` in C or None."""
+        `ground` "auto" or "none"; `material` "object" or "ground"; `temperature` in C or None.
+
+        Keyword parameters (C snow_mesh_scene_def and, per mesh, snow_mesh_def, their tables):
+        """
         items = mesh if isinstance(mesh, list) else [mesh]
         if not items:
             raise SnowValueError("from_mesh: no mesh given")
-        defaults = {"up": up, "scale": scale, "material": material, "temperature": temperature}
+        defaults = {k: v for k, v in params.items() if k in MESH_PARAMETERS}
+        scene_params = {k: v for k, v in params.items() if k not in MESH_PARAMETERS}
         meshes = [_load_mesh(item, defaults) for item in items]
-        if ground not in ("auto", "none"):
-            raise SnowValueError(f"ground: {ground!r}, allowed 'auto' or 'none'")
-        d = lib.snow_mesh_scene_def_default()
-        d.size = size
-        d.voxel_size = 0.0 if voxel_size is None else voxel_size
-        d.margin = -1.0 if margin is None else margin
-        d.ground = lib.SNOW_MESH_GROUND_AUTO if ground == "auto" else lib.SNOW_MESH_GROUND_NONE
-        d.snow_depth = snow_depth
+        if scene_params.get("voxel_size", 0.0) is None:
+            scene_params["voxel_size"] = 0.0
+        if scene_params.get("margin", 0.0) is None:
+            scene_params["margin"] = -1.0
+        d = ffi.new("snow_mesh_scene_def *", lib.snow_mesh_scene_def_default())
+        _params.apply("mesh_scene", d, scene_params, "Scene.from_mesh")
         array = ffi.new("snow_mesh *[]", [m.ptr for m in meshes])
         out = ffi.new("snow_grid **")
-        check(lib.snow_mesh_scene_build(ffi.new("snow_mesh_scene_def *", d), array, len(meshes), out))
+        check(lib.snow_mesh_scene_build(d, array, len(meshes), out))
         return cls(out[0])
 
     def lay_snow(self, depth: int) -> None:
@@ -482,3 +483,19 @@ def _builtin_signature():
 
 Scene.builtin.__func__.__signature__ = _builtin_signature()
 Scene.builtin.__func__.__doc__ += "\n" + _params.doc("scene") + "\n"
+
+
+def _from_mesh_signature():
+    # None: automatic voxel_size (from size), margin and temperature (melt's).
+    values = {**_params.values("mesh_scene", ffi.new("snow_mesh_scene_def *", lib.snow_mesh_scene_def_default())),
+              **_params.values("mesh", ffi.new("snow_mesh_def *", lib.snow_mesh_def_default()))}
+    values.update(voxel_size=None, margin=None, temperature=None)
+    return inspect.Signature(
+        [inspect.Parameter("cls", inspect.Parameter.POSITIONAL_OR_KEYWORD),
+         inspect.Parameter("mesh", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+        + [inspect.Parameter(k, inspect.Parameter.KEYWORD_ONLY, default=v) for k, v in values.items()],
+        return_annotation="Scene")
+
+
+Scene.from_mesh.__func__.__signature__ = _from_mesh_signature()
+Scene.from_mesh.__func__.__doc__ += "\n" + _params.doc("mesh_scene") + "\n" + _params.doc("mesh") + "\n"

@@ -26,6 +26,8 @@ STAGE(sun)
 STAGE(fall)
 STAGE(accumulate)
 STAGE(scene)
+STAGE(mesh)
+STAGE(mesh_scene)
 #undef STAGE
 #define ROW(stage) {#stage, snow_##stage##_param_count, snow_##stage##_param, sizeof(snow_##stage##_def), \
                     stage##_make, stage##_check}
@@ -36,6 +38,8 @@ static const stage_table stages[] = {
     ROW(fall),
     ROW(accumulate),
     ROW(scene),
+    ROW(mesh),
+    ROW(mesh_scene),
 };
 enum { STAGE_COUNT = sizeof stages / sizeof stages[0], DEF_BYTES_MAX = 4096 };
 

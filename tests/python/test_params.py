@@ -22,10 +22,12 @@ STAGES = [
     ("fall", "fall", "", lambda: libsnow.fall, "fall.md"),
     ("accumulate", "accumulate", "", lambda: libsnow.accumulate, "accumulate.md"),
     ("scene", "scene", "", lambda: libsnow.Scene.builtin, "scenes.md"),
+    ("mesh", "scene", "", lambda: libsnow.Scene.from_mesh, "mesh.md"),
+    ("mesh_scene", "scene", "", lambda: libsnow.Scene.from_mesh, "mesh.md"),
 ]
 IDS = [s[0] for s in STAGES]
 # Rows a command sets another way (a positional argument), so no flag.
-NO_FLAG = {"scene": ("name",)}
+NO_FLAG = {"scene": ("name",), "mesh_scene": ("size", "voxel_size", "snow_depth")}
 
 
 @pytest.mark.parametrize("stage,command,prefix,obj,page", STAGES, ids=IDS)
