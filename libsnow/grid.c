@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "internal.h"
+#include "param_internal.h"
 
 int snow_is_finite(double v) { return isfinite(v) != 0; }
 
@@ -15,15 +16,25 @@ snow_status snow_check_range(const char *stage, const char *name, double v, doub
     return SNOW_OK;
 }
 
+#define SNOW_PARAM_STRUCT snow_grid_def
+static const snow_param_info grid_params[] = {SNOW_GRID_PARAMS(SNOW_PARAM_ROW)};
+SNOW_PARAM_ACCESSORS(grid, grid_params)
+#undef SNOW_PARAM_STRUCT
+
 snow_grid_def snow_grid_def_default(void)
 {
     snow_grid_def def;
     memset(&def, 0, sizeof def);
-    def.nx = def.ny = def.nz = 1;
-    def.voxel_size = 0.02;
-    def.max_voxels = SNOW_GRID_MAX_VOXELS_DEFAULT;
+    snow_param_table_defaults(grid_params, snow_grid_param_count(), &def);
     def.cookie = SNOW_COOKIE;
     return def;
+}
+
+snow_status snow_grid_def_validate(const snow_grid_def *def)
+{
+    SNOW_CHECK_DEF(def, "snow_grid_def");
+    SNOW_FORWARD(snow_param_table_check(grid_params, snow_grid_param_count(), def, "snow_grid_def"));
+    return snow_check_dims(def->nx, def->ny, def->nz, def->max_voxels, "snow_grid_def");
 }
 
 snow_status snow_check_dims(int64_t nx, int64_t ny, int64_t nz, int64_t max_voxels,
@@ -49,14 +60,9 @@ snow_status snow_grid_create(const snow_grid_def *def, snow_grid **out)
     SNOW_RETURN_IF(out == NULL, SNOW_ERR_ARGUMENT, "snow_grid_create: out is NULL");
     *out = NULL;
     SNOW_CHECK_DEF(def, "snow_grid_def");
-    SNOW_RETURN_IF(def->max_voxels < 1, SNOW_ERR_ARGUMENT,
-                   "snow_grid_def.max_voxels = %lld must be >= 1", (long long)def->max_voxels);
-    SNOW_FORWARD(snow_check_dims(def->nx, def->ny, def->nz, def->max_voxels, "snow_grid_def"));
-    SNOW_RETURN_IF(!(def->voxel_size > 0.0) || !snow_is_finite(def->voxel_size), SNOW_ERR_ARGUMENT,
-                   "snow_grid_def.voxel_size = %g must be a finite number > 0 m", def->voxel_size);
-    for (int a = 0; a < 3; ++a)
-        SNOW_RETURN_IF(!snow_is_finite(def->origin[a]), SNOW_ERR_ARGUMENT,
-                       "snow_grid_def.origin[%d] is not finite", a);
+    /* Dimensions first: a grid too large is SNOW_ERR_LIMIT, as it always was. */
+    if (def->max_voxels >= 1) SNOW_FORWARD(snow_check_dims(def->nx, def->ny, def->nz, def->max_voxels, "snow_grid_def"));
+    SNOW_FORWARD(snow_grid_def_validate(def));
 
     snow_grid *g = calloc(1, sizeof *g);
     SNOW_RETURN_IF(g == NULL, SNOW_ERR_NOMEM, "out of memory for the grid");

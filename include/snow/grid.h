@@ -9,6 +9,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "snow/export.h"
+#include "snow/param.h"
 #include "snow/status.h"
 
 #ifdef __cplusplus
@@ -32,18 +33,32 @@ enum snow_grid_limits {
 
 typedef struct snow_grid snow_grid;
 
+/* A new grid. voxel_size and origin stop where a scene file does
+ * (SNOW_FILE_VOXEL_SIZE_MAX, SNOW_FILE_COORD_MAX in snow/io.h), max_voxels at
+ * SNOW_GRID_DIM_MAX^3; nx * ny * nz must not exceed max_voxels
+ * (SNOW_ERR_LIMIT). Rows: X(TYPE, name, default, BOUNDS, lower, upper, unit,
+ * help), see snow/param.h. */
+#define SNOW_GRID_PARAMS(X) \
+    X(INT, nx, 1, CC, 1, SNOW_GRID_DIM_MAX, "voxels", "voxels along x (east)") \
+    X(INT, ny, 1, CC, 1, SNOW_GRID_DIM_MAX, "voxels", "voxels along y (north)") \
+    X(INT, nz, 1, CC, 1, SNOW_GRID_DIM_MAX, "voxels", "voxels along z (up)") \
+    X(DOUBLE, voxel_size, 0.02, OC, 0, 1e3, "m", "edge d of a cubic voxel") \
+    X(VEC3, origin, (0.0, 0.0, 0.0), CC, -1e7, 1e7, "m", "scene-frame position of the grid's low corner") \
+    X(INT64, max_voxels, SNOW_GRID_MAX_VOXELS_DEFAULT, CC, 1, 281474976710656.0, "voxels", "refuse larger grids (memory guard)")
+
 typedef struct snow_grid_def {
-    int nx;              /* voxels along x (east), 1..SNOW_GRID_DIM_MAX */
-    int ny;              /* voxels along y (north), 1..SNOW_GRID_DIM_MAX */
-    int nz;              /* voxels along z (up), 1..SNOW_GRID_DIM_MAX */
-    double voxel_size;   /* edge d of a cubic voxel, m, > 0 */
-    double origin[3];    /* scene-frame position of the grid's low corner, m */
-    int64_t max_voxels;  /* refuse larger grids (memory guard), >= 1 */
+    SNOW_GRID_PARAMS(SNOW_PARAM_FIELD)
     uint32_t cookie;     /* set by snow_grid_def_default; do not touch */
 } snow_grid_def;
 
+/* Row `index` (0..snow_grid_param_count() - 1) of the table above. */
+SNOW_API int snow_grid_param_count(void);
+SNOW_API snow_status snow_grid_param(int index, snow_param_info *info);
+
 /* Defaults: 1x1x1 voxels of 0.02 m at the origin, max_voxels 1024^3. */
 SNOW_API snow_grid_def snow_grid_def_default(void);
+/* The table's bounds, then nx * ny * nz <= max_voxels (SNOW_ERR_LIMIT). */
+SNOW_API snow_status snow_grid_def_validate(const snow_grid_def *def);
 
 /* A new grid of AIR, clock at time 0, step 0, no temperature or deposit steps. */
 SNOW_API snow_status snow_grid_create(const snow_grid_def *def, snow_grid **out);
