@@ -11,15 +11,26 @@
 #include <sys/types.h>
 
 #include "io_common.h"
+#include "param_internal.h"
+
+#define SNOW_PARAM_STRUCT snow_load_def
+static const snow_param_info load_params[] = {SNOW_LOAD_PARAMS(SNOW_PARAM_ROW)};
+SNOW_PARAM_ACCESSORS(load, load_params)
+#undef SNOW_PARAM_STRUCT
 
 snow_load_def snow_load_def_default(void)
 {
     snow_load_def def;
     memset(&def, 0, sizeof def);
-    def.max_voxels = SNOW_GRID_MAX_VOXELS_DEFAULT;
-    def.max_array_bytes = SNOW_LOAD_ARRAY_BYTES_DEFAULT;
+    snow_param_table_defaults(load_params, snow_load_param_count(), &def);
     def.cookie = SNOW_COOKIE;
     return def;
+}
+
+snow_status snow_load_def_validate(const snow_load_def *def)
+{
+    SNOW_CHECK_DEF(def, "snow_load_def");
+    return snow_param_table_check(load_params, snow_load_param_count(), def, "snow_load_def");
 }
 
 /* The most a dataset may expand over the bytes it stores: deflate's limit is
@@ -776,13 +787,9 @@ snow_status snow_grid_load(const char *path, const snow_load_def *def, snow_grid
     SNOW_RETURN_IF(path == NULL || path[0] == '\0', SNOW_ERR_ARGUMENT, "snow_grid_load: path is NULL or empty");
     snow_load_def d = snow_load_def_default();
     if (def != NULL) {
-        SNOW_CHECK_DEF(def, "snow_load_def");
+        SNOW_FORWARD(snow_load_def_validate(def));
         d = *def;
     }
-    SNOW_RETURN_IF(d.max_voxels < 1, SNOW_ERR_ARGUMENT, "snow_load_def.max_voxels = %lld must be >= 1",
-                   (long long)d.max_voxels);
-    SNOW_RETURN_IF(d.max_array_bytes < 0, SNOW_ERR_ARGUMENT,
-                   "snow_load_def.max_array_bytes = %lld must be >= 0", (long long)d.max_array_bytes);
     long long base = 0, size = 0;
     snow_status rc = check_file(path, &base, &size);
     if (rc == SNOW_OK) rc = snow_h5_check_global_heaps(path, base);

@@ -30,13 +30,24 @@ enum { SNOW_FORMAT_VERSION = 1 };
 /* Default budget for the extra arrays (/flakes, /surface, ...) of one file. */
 #define SNOW_LOAD_ARRAY_BYTES_DEFAULT 1073741824LL /* 1 GiB */
 
+/* What a load may cost (memory guards; the upper bounds SNOW_GRID_DIM_MAX^3
+ * voxels and 2^50 bytes). Rows: X(TYPE, name, default, BOUNDS, lower, upper,
+ * unit, help), see snow/param.h. */
+#define SNOW_LOAD_PARAMS(X) \
+    X(INT64, max_voxels, SNOW_GRID_MAX_VOXELS_DEFAULT, CC, 1, 281474976710656.0, "voxels", "refuse files with more voxels") \
+    X(INT64, max_array_bytes, SNOW_LOAD_ARRAY_BYTES_DEFAULT, CC, 0, 1125899906842624.0, "bytes", "refuse files whose extra arrays need more bytes in all")
+
 typedef struct snow_load_def {
-    int64_t max_voxels;      /* refuse files with more voxels (memory guard), >= 1 */
-    int64_t max_array_bytes; /* refuse files whose extra arrays need more bytes in all, >= 0 */
+    SNOW_LOAD_PARAMS(SNOW_PARAM_FIELD)
     uint32_t cookie;         /* set by snow_load_def_default; do not touch */
 } snow_load_def;
 
 SNOW_API snow_load_def snow_load_def_default(void);
+/* The table's bounds. */
+SNOW_API snow_status snow_load_def_validate(const snow_load_def *def);
+/* Row `index` (0..snow_load_param_count() - 1) of the table above. */
+SNOW_API int snow_load_param_count(void);
+SNOW_API snow_status snow_load_param(int index, snow_param_info *info);
 
 /* Reads and validates a scene file. `def` may be NULL for the defaults;
  * its max_voxels (not the grid def's) bounds the grid it makes.

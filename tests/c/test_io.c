@@ -883,7 +883,7 @@ START_TEST(exceeds_max_voxels)
     snow_grid_free(g);
     def.max_array_bytes = -1;
     ck_assert_int_eq(snow_grid_load(p, &def, &g), SNOW_ERR_ARGUMENT);
-    ck_assert_ptr_nonnull(strstr(snow_last_error(), "max_array_bytes = -1 must be >= 0"));
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "max_array_bytes = -1 is outside the allowed range 0.."));
     unlink(p);
 }
 END_TEST

@@ -28,6 +28,8 @@ STAGE(accumulate)
 STAGE(scene)
 STAGE(mesh)
 STAGE(mesh_scene)
+STAGE(grid)
+STAGE(load)
 #undef STAGE
 #define ROW(stage) {#stage, snow_##stage##_param_count, snow_##stage##_param, sizeof(snow_##stage##_def), \
                     stage##_make, stage##_check}
@@ -40,6 +42,8 @@ static const stage_table stages[] = {
     ROW(scene),
     ROW(mesh),
     ROW(mesh_scene),
+    ROW(grid),
+    ROW(load),
 };
 enum { STAGE_COUNT = sizeof stages / sizeof stages[0], DEF_BYTES_MAX = 4096 };
 
