@@ -57,12 +57,12 @@ def test_help_version_and_quiet(snowtool, tmp_path):
 
 
 @pytest.mark.parametrize("args, words", [
-    (["--size", "0"], ["--size 0", "8..1024"]),
-    (["--size", "-3"], ["--size -3", "8..1024"]),
-    (["--size", "abc"], ["--size 'abc'", "not an integer"]),
-    (["--size", "16", "--snow-depth", "40"], ["snow depth 40", "0..15"]),
-    (["--size", "16", "--snow-depth", "16"], ["snow depth 16"]),
-    (["--voxel-size", "-1"], ["--voxel-size -1"]),
+    (["--size", "0"], ["--size: size = 0", "8..1024"]),
+    (["--size", "-3"], ["--size: size = -3", "8..1024"]),
+    (["--size", "abc"], ["--size: size 'abc'", "not an integer"]),
+    (["--size", "16", "--snow-depth", "40"], ["snow_depth = 40", "0..15"]),
+    (["--size", "16", "--snow-depth", "16"], ["snow_depth = 16"]),
+    (["--voxel-size", "-1"], ["--voxel-size: voxel_size = -1"]),
     (["--threads", "0"], ["--threads 0", "1..1024"]),
     (["--bogus"], ["unknown flag '--bogus'"]),
 ])
