@@ -6,6 +6,7 @@
  * exactly. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "check_suite.h"
@@ -53,14 +54,29 @@ static int interior(const snow_melt *m, int64_t idx)
     return x >= MARGIN && x < m->nx - MARGIN && y >= MARGIN && y < m->ny - MARGIN;
 }
 
-START_TEST(planes_get_true_normals_and_uniform_exposure)
+/* Snow planes at 0, 20, 35, 50 degrees facing each of 4 ways, their
+ * interior surface voxels observed once and shared by the tests below. */
+static struct {
+    int done;
+    double err[4][4];           /* worst normal error on the plane, degrees */
+    int64_t err_voxel[4][4];    /* where */
+    double b_dev[4][4];         /* worst |B - B_plane| / B_plane */
+    int64_t b_voxel[4][4];
+    double b_seen[4][4], b_true[4][4];
+    int64_t checked[4][4];      /* interior surface voxels */
+    int stair[4][4];            /* any with more than one air face */
+    double b_spread;            /* widest B range on one plane */
+} planes;
+
+static const double PLANE_ANGLES[4] = {0, 20, 35, 50};
+
+static void observe_planes(void)
 {
-    static const double ANGLES[4] = {0, 20, 35, 50};
-    double worst = 0.0, b_spread = 0.0;
+    if (planes.done) return;
     for (int a = 0; a < 4; ++a)
         for (int f = 0; f < 4; ++f) {
             double n[3];
-            plane_normal(ANGLES[a], f, n);
+            plane_normal(PLANE_ANGLES[a], f, n);
             snow_grid *g = snow_plane(n);
             snow_melt_def d = snow_melt_def_default();
             d.samples = 4;
@@ -68,32 +84,61 @@ START_TEST(planes_get_true_normals_and_uniform_exposure)
             ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
             const double sun[3] = {0, 0, -1};
             ck_assert_int_eq(melt_rays_update(m, sun), SNOW_OK);
-            int64_t checked = 0;
-            int stair = 0;
             double b_true = plane_exposure(n), b_lo = INFINITY, b_hi = -INFINITY;
+            planes.b_true[a][f] = b_true;
             for (int64_t i = 0; i < m->surf_count; ++i) {
                 const melt_surface *sv = &m->surf[i];
                 if (!interior(m, sv->idx)) continue;
                 const double *e = m->slots[sv->slot].normal;
                 double c = e[0] * n[0] + e[1] * n[1] + e[2] * n[2];
                 double err = acos(c > 1 ? 1 : c) * 180.0 / PI;
-                if (err > worst) worst = err;
-                ck_assert_msg(err < 5.0, "plane %g deg facing %d: voxel %lld normal off by %.2f deg", ANGLES[a], f,
-                              (long long)sv->idx, err);
-                ck_assert_msg(fabs(sv->b - b_true) <= 0.08 * b_true, "plane %g deg facing %d: voxel %lld has B = %g, the plane %g",
-                              ANGLES[a], f, (long long)sv->idx, sv->b, b_true);
+                if (err > planes.err[a][f]) planes.err[a][f] = err, planes.err_voxel[a][f] = sv->idx;
+                double dev = fabs(sv->b - b_true) / b_true;
+                if (dev > planes.b_dev[a][f])
+                    planes.b_dev[a][f] = dev, planes.b_voxel[a][f] = sv->idx, planes.b_seen[a][f] = sv->b;
                 if (sv->b < b_lo) b_lo = sv->b;
                 if (sv->b > b_hi) b_hi = sv->b;
-                stair |= sv->n_air > 1; /* the staircase the old rule counted as corners */
-                ++checked;
+                planes.stair[a][f] |= sv->n_air > 1; /* the staircase the old rule counted as corners */
+                ++planes.checked[a][f];
             }
-            ck_assert_int_gt(checked, 100);
-            ck_assert_int_eq(stair, ANGLES[a] > 0);
-            if (b_hi - b_lo > b_spread) b_spread = b_hi - b_lo;
+            if (b_hi - b_lo > planes.b_spread) planes.b_spread = b_hi - b_lo;
             snow_melt_free(m);
             snow_grid_free(g);
         }
-    fprintf(stderr, "planes: worst normal error %.2f deg, widest B range on one plane %.3f\n", worst, b_spread);
+    planes.done = 1;
+}
+
+START_TEST(planes_get_true_normals)
+{
+    observe_planes();
+    double worst = 0.0;
+    for (int a = 0; a < 4; ++a)
+        for (int f = 0; f < 4; ++f) {
+            ck_assert_int_gt(planes.checked[a][f], 100);
+            ck_assert_msg(planes.err[a][f] < 5.0, "plane %g deg facing %d: voxel %lld normal off by %.2f deg",
+                          PLANE_ANGLES[a], f, (long long)planes.err_voxel[a][f], planes.err[a][f]);
+            if (planes.err[a][f] > worst) worst = planes.err[a][f];
+        }
+    fprintf(stderr, "planes: worst normal error %.2f deg\n", worst);
+}
+END_TEST
+
+START_TEST(planes_get_uniform_exposure)
+{
+    observe_planes();
+    for (int a = 0; a < 4; ++a)
+        for (int f = 0; f < 4; ++f)
+            ck_assert_msg(planes.b_dev[a][f] <= 0.08, "plane %g deg facing %d: voxel %lld has B = %g, the plane %g",
+                          PLANE_ANGLES[a], f, (long long)planes.b_voxel[a][f], planes.b_seen[a][f], planes.b_true[a][f]);
+    fprintf(stderr, "planes: widest B range on one plane %.3f\n", planes.b_spread);
+}
+END_TEST
+
+START_TEST(tilted_planes_show_the_staircase_the_old_rule_counted)
+{
+    observe_planes();
+    for (int a = 0; a < 4; ++a)
+        for (int f = 0; f < 4; ++f) ck_assert_int_eq(planes.stair[a][f], PLANE_ANGLES[a] > 0);
 }
 END_TEST
 
@@ -169,9 +214,9 @@ START_TEST(exposure_keeps_the_face_count)
         for (int y = 6; y < 18; ++y)
             for (int x = 6; x < 18; ++x) g->material[snow_index(g, x, y, z)] = SNOW_SNOW;
     double n[3];
-    melt_normal(g->material, 24, 24, 24, 17, 12, 11, n);
+    melt_normal(g->material, NULL, 24, 24, 24, 17, 12, 11, n);
     double b_edge = melt_exposure(1 << 1 | 1 << 5, n);
-    melt_normal(g->material, 24, 24, 24, 17, 17, 11, n);
+    melt_normal(g->material, NULL, 24, 24, 24, 17, 17, 11, n);
     double b_corner = melt_exposure(1 << 1 | 1 << 3 | 1 << 5, n);
     ck_assert_msg(fabs(b_edge - 2.0) < 0.1 && fabs(b_corner - 3.0) < 0.2, "edge B %g, corner B %g", b_edge, b_corner);
     snow_grid_free(g);
@@ -183,44 +228,45 @@ START_TEST(normal_of_a_lone_voxel_is_up)
     snow_grid *g = test_grid_new(12, 12, 12, 0.02);
     g->material[snow_index(g, 6, 6, 6)] = SNOW_SNOW;
     double n[3];
-    melt_normal(g->material, 12, 12, 12, 6, 6, 6, n);
+    melt_normal(g->material, NULL, 12, 12, 12, 6, 6, 6, n);
     ck_assert(n[0] == 0.0 && n[1] == 0.0 && n[2] == 1.0);
     /* A one-voxel step in x: the normal leans toward -x only. */
     for (int y = 0; y < 12; ++y)
         for (int x = 0; x < 12; ++x)
             for (int z = 0; z <= (x < 6 ? 4 : 5); ++z) g->material[snow_index(g, x, y, z)] = SNOW_SNOW;
-    melt_normal(g->material, 12, 12, 12, 5, 6, 4, n);
+    melt_normal(g->material, NULL, 12, 12, 12, 5, 6, 4, n);
     ck_assert(n[0] < 0 && n[1] == 0.0 && n[2] > 0);
     snow_grid_free(g);
 }
 END_TEST
 
-/* The hemisphere axis: within 5.03 degrees of the normal (the lattice's
- * worst case, half a 1/8 cell on both axes at a face centre), axis normals
- * kept exactly, and a snapped normal snaps to itself. */
-START_TEST(snapped_normal_stays_close_and_axis_normals_exact)
+/* The row table over the bit grid gives the byte loop's normal bit for bit. */
+START_TEST(normal_from_the_bit_grid_is_the_same)
 {
-    double worst = 0.0;
-    for (int i = 0; i < 20000; ++i) {
-        /* A deterministic spread over the sphere (golden-angle spiral). */
-        double z = 1.0 - (2.0 * i + 1.0) / 20000.0, r = sqrt(1.0 - z * z), phi = 2.399963229728653 * i;
-        double n[3] = {r * cos(phi), r * sin(phi), z}, s[3], s2[3];
-        melt_snap_normal(n, s);
-        double c = n[0] * s[0] + n[1] * s[1] + n[2] * s[2];
-        double deg = acos(c > 1.0 ? 1.0 : c) * 180.0 / 3.14159265358979323846;
-        if (deg > worst) worst = deg;
-        ck_assert_double_eq_tol(s[0] * s[0] + s[1] * s[1] + s[2] * s[2], 1.0, 1e-12);
-        melt_snap_normal(s, s2);
-        for (int a = 0; a < 3; ++a) ck_assert_double_eq(s2[a], s[a]);
+    enum { N = 21 };
+    snow_grid *g = test_grid_new(N, N, N, 0.02);
+    uint8_t occ[N * N * N / 8 + 2] = {0};
+    for (int64_t i = 0; i < g->count; ++i) {
+        uint32_t w[4];
+        snow_rng_u32x4(11, 4, (uint64_t)i, w);
+        int z = (int)(i / (N * N));
+        /* Denser toward the bottom: every row pattern from empty to full. */
+        g->material[i] = w[0] % N >= (uint32_t)z ? SNOW_SNOW : w[1] % 7 == 0 ? SNOW_OBJECT : SNOW_AIR;
+        if (g->material[i] != SNOW_AIR) occ[i >> 3] |= (uint8_t)(1u << (i & 7));
     }
-    ck_assert_double_le(worst, 5.03);
-    ck_assert_double_ge(worst, 4.5); /* the lattice is 1/8, not finer */
-    for (int a = 0; a < 6; ++a) {
-        double n[3] = {0, 0, 0}, s[3];
-        n[a / 2] = a % 2 ? 1.0 : -1.0;
-        melt_snap_normal(n, s);
-        for (int k = 0; k < 3; ++k) ck_assert_double_eq(s[k], n[k]);
-    }
+    melt_rows *rows = malloc(sizeof *rows);
+    ck_assert_ptr_nonnull(rows);
+    melt_rows_init(rows, occ);
+    for (int z = 0; z < N; ++z)
+        for (int y = 0; y < N; ++y)
+            for (int x = 0; x < N; ++x) {
+                double a[3], b[3];
+                melt_normal(g->material, NULL, N, N, N, x, y, z, a);
+                melt_normal(g->material, rows, N, N, N, x, y, z, b);
+                ck_assert_msg(a[0] == b[0] && a[1] == b[1] && a[2] == b[2], "normal at (%d, %d, %d) differs", x, y, z);
+            }
+    free(rows);
+    snow_grid_free(g);
 }
 END_TEST
 
@@ -290,11 +336,13 @@ Suite *make_suite(void)
     Suite *s = suite_create("melt_shade");
     TCase *tc = tcase_create("melt_shade");
     tcase_set_timeout(tc, 300);
-    tcase_add_test(tc, planes_get_true_normals_and_uniform_exposure);
+    tcase_add_test(tc, planes_get_true_normals);
+    tcase_add_test(tc, planes_get_uniform_exposure);
+    tcase_add_test(tc, tilted_planes_show_the_staircase_the_old_rule_counted);
     tcase_add_test(tc, sun_leaves_steep_slopes_facing_away_in_shade);
     tcase_add_test(tc, exposure_keeps_the_face_count);
     tcase_add_test(tc, normal_of_a_lone_voxel_is_up);
-    tcase_add_test(tc, snapped_normal_stays_close_and_axis_normals_exact);
+    tcase_add_test(tc, normal_from_the_bit_grid_is_the_same);
     tcase_add_test(tc, interrupted_run_resumes_exactly);
     suite_add_tcase(s, tc);
     return s;
