@@ -8,6 +8,7 @@ test_params.py checks it). Keywords are the C field names.
     python -m libsnow._docs docs      # rewrite the marked tables in docs/*.md
 """
 import functools
+import re
 import sys
 from typing import NamedTuple
 
@@ -112,6 +113,10 @@ def apply(stage, struct, params, caller):
             continue
         if p.type == lib.SNOW_PARAM_BOOL and not isinstance(value, bool) and value not in (0, 1):
             raise SnowValueError(f"{stage}: {name} = {value!r} is not a bool (allowed true|false)")
+        if p.type == lib.SNOW_PARAM_VEC3:
+            value = tuple(value)
+            if len(value) != 3:
+                raise SnowValueError(f"{stage}: {name} must have 3 components (x, y, z), got {len(value)}")
         set_field(struct, name, value, stage)
         check(lib.snow_param_check(info, struct, stage.encode()))
 
@@ -149,7 +154,9 @@ def rewrite_docs(text):
     """`text` with every marked table replaced by markdown(stage)."""
     out, pos = [], 0
     while True:
-        start = text.find("<!-- params:", pos)
+        # A mark starts its line (one quoted in a sentence is text).
+        found = re.compile(r"^<!-- params:", re.M).search(text, pos)
+        start = found.start() if found else -1
         if start < 0:
             out.append(text[pos:])
             return "".join(out)

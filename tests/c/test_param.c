@@ -30,6 +30,13 @@ STAGE(flake_model)
 STAGE(flake_texel)
 STAGE(flake_render)
 STAGE(flake_grid)
+STAGE(fall)
+STAGE(accumulate)
+STAGE(scene)
+STAGE(mesh)
+STAGE(mesh_scene)
+STAGE(grid)
+STAGE(load)
 #undef STAGE
 #define ROW(stage) {#stage, snow_##stage##_param_count, snow_##stage##_param, sizeof(snow_##stage##_def), \
                     stage##_make, stage##_check}
@@ -44,6 +51,13 @@ static const stage_table stages[] = {
     ROW(flake_texel),
     ROW(flake_render),
     ROW(flake_grid),
+    ROW(fall),
+    ROW(accumulate),
+    ROW(scene),
+    ROW(mesh),
+    ROW(mesh_scene),
+    ROW(grid),
+    ROW(load),
 };
 enum { STAGE_COUNT = sizeof stages / sizeof stages[0], DEF_BYTES_MAX = 4096 };
 

@@ -26,6 +26,11 @@ STAGES = [
     ("flake_texel", None, None, lambda: libsnow.flake, "flake.md"),
     ("flake_render", None, None, lambda: libsnow.flake, "flake.md"),
     ("flake_grid", "render", "flake-", lambda: libsnow.flake, "flake.md"),
+    ("fall", "fall", "", lambda: libsnow.fall, "fall.md"),
+    ("accumulate", "accumulate", "", lambda: libsnow.accumulate, "accumulate.md"),
+    ("scene", "scene", "", lambda: libsnow.Scene.builtin, "scenes.md"),
+    ("mesh", "scene", "", lambda: libsnow.Scene.from_mesh, "mesh.md"),
+    ("mesh_scene", "scene", "", lambda: libsnow.Scene.from_mesh, "mesh.md"),
 ]
 IDS = [s[0] for s in STAGES]
 # Rows snowtool sets through another flag (cli_params.skip, e.g. --threads,
@@ -36,6 +41,8 @@ FLAGLESS = {
     "export": ("format", "threads"),
     "flake_grid": ("threads",),
 }
+# Rows a command sets another way (a positional argument), so no flag.
+NO_FLAG = {"scene": ("name",), "mesh_scene": ("size", "voxel_size", "snow_depth")}
 
 
 @pytest.mark.parametrize("stage,command,prefix,obj,page", STAGES, ids=IDS)
@@ -43,7 +50,7 @@ def test_snowtool_help_shows_each_row_of_the_table(snowtool, stage, command, pre
     if command is None:
         pytest.skip(f"{stage} has no snowtool flags")
     lines = snowtool(command, "--help", check=0).stdout.splitlines()
-    for p in _params.table(stage):
+    for p in (p for p in _params.table(stage) if p.name not in NO_FLAG.get(stage, ())):
         flag = "--" + (prefix + p.name).replace("_", "-")
         if p.type == lib.SNOW_PARAM_BOOL:
             flag = "--[no-]" + flag[2:]
