@@ -232,7 +232,7 @@ int cmd_info(int argc, char **argv)
         {"--json", CLI_SWITCH, &json, 0, 0, NULL, "print one JSON object instead of text (for scripts)"},
     };
     const cli_command cmd = {"info", "FILE.h5 [--json] [--xdmf OUT.xmf]", "Describes a scene file.", 1, 1,
-                             flags, (int)(sizeof flags / sizeof flags[0]), 1};
+                             flags, (int)(sizeof flags / sizeof flags[0]), 1, NULL, 0, NULL};
     cli_common common;
     int rc = cli_parse(&cmd, argc, argv, &common);
     if (rc != EXIT_OK || common.help) return rc;
