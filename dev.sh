@@ -75,7 +75,7 @@ main_job() {
   "$venv/bin/python" -m libsnow.preview out/lantern.h5 out/lantern.png --elevation 20
   log "snowfall (SPEC 3): storm frames, calm and storm GIFs"
   "$tool" fall out/lantern.h5 out/lantern_fall.h5 --preset storm --flakes 4000 --steps 200 \
-    --frames out/fall_frames --frame-every 20 --flake-radius 0.008 --shutter 0.02
+    --frames out/fall_frames --frame-every 20 --flake-radius 0.008 --flake-shutter 0.02
   "$venv/bin/python" -m libsnow.fall_gif out/lantern.h5 out/fall_calm.gif --preset calm
   "$venv/bin/python" -m libsnow.fall_gif out/lantern.h5 out/fall_storm.gif --preset storm
   log "falling flakes (SPEC 6): the snowfall's flakes over the snow cover; calm and storm animations"

@@ -25,6 +25,7 @@
 #include <sys/types.h>
 
 #include "io_contain.h"
+#include "param_internal.h"
 
 #if SNOW_CONTAIN_FORK
 #include <sys/resource.h>
@@ -32,12 +33,24 @@
 #include <unistd.h>
 #endif
 
+#define SNOW_PARAM_STRUCT snow_contain_def
+static const snow_param_info contain_params[] = {SNOW_CONTAIN_PARAMS(SNOW_PARAM_ROW)};
+SNOW_PARAM_ACCESSORS(contain, contain_params)
+#undef SNOW_PARAM_STRUCT
+
 snow_contain_def snow_contain_def_default(void)
 {
     snow_contain_def def;
     memset(&def, 0, sizeof def);
+    snow_param_table_defaults(contain_params, snow_contain_param_count(), &def);
     def.cookie = SNOW_COOKIE;
     return def;
+}
+
+snow_status snow_contain_def_validate(const snow_contain_def *def)
+{
+    SNOW_CHECK_DEF(def, "snow_contain_def");
+    return snow_param_table_check(contain_params, snow_contain_param_count(), def, "snow_contain_def");
 }
 
 int snow_contain_available(void)
@@ -247,13 +260,9 @@ snow_status snow_grid_load_contained(const char *path, const snow_load_def *def,
     }
     snow_contain_def c = snow_contain_def_default();
     if (contain != NULL) {
-        SNOW_CHECK_DEF(contain, "snow_contain_def");
+        SNOW_FORWARD(snow_contain_def_validate(contain));
         c = *contain;
     }
-    SNOW_RETURN_IF(!(c.max_seconds >= 0 && c.max_seconds <= 1e9), SNOW_ERR_ARGUMENT,
-                   "snow_contain_def.max_seconds = %g must be in 0..1e9 (0: automatic)", c.max_seconds);
-    SNOW_RETURN_IF(c.max_bytes < 0, SNOW_ERR_ARGUMENT,
-                   "snow_contain_def.max_bytes = %lld must be >= 0 (0: automatic)", (long long)c.max_bytes);
 #if SNOW_CONTAIN_FORK
     /* Arguments and files the child would refuse anyway are refused here,
      * without a process: snow_grid_load's own checks come first there. */

@@ -209,6 +209,26 @@ static int apply_preset(const cli_command *cmd, int argc, char **argv)
     return EXIT_OK;
 }
 
+/* The value of argv[*i]: after '=' (eq), or the next argument (*i moves
+ * on); a switch takes none. */
+static int flag_value(const char *cmd, const char *flag, int is_switch, const char *eq, int argc, char **argv,
+                      int *i, const char **value)
+{
+    *value = NULL;
+    if (is_switch) {
+        if (eq == NULL) return EXIT_OK;
+        fprintf(stderr, "snowtool %s: %s takes no value\n", cmd, flag);
+        return EXIT_USAGE;
+    }
+    if (eq != NULL) *value = eq + 1;
+    else if (*i + 1 < argc) *value = argv[++*i];
+    else {
+        fprintf(stderr, "snowtool %s: %s needs a value\n", cmd, flag);
+        return EXIT_USAGE;
+    }
+    return EXIT_OK;
+}
+
 int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common)
 {
     memset(common, 0, sizeof *common);
@@ -240,23 +260,11 @@ int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common)
         }
         param_flag pf;
         if (find_param(cmd, arg, len, &pf)) {
-            const char *value = NULL;
-            if (pf.info.type == SNOW_PARAM_BOOL) {
-                if (eq != NULL) {
-                    fprintf(stderr, "snowtool %s: %.*s takes no value\n", cmd->name, (int)len, arg);
-                    return EXIT_USAGE;
-                }
-            } else if (eq != NULL) {
-                value = eq + 1;
-            } else if (i + 1 < argc) {
-                value = argv[++i];
-            } else {
-                fprintf(stderr, "snowtool %s: %.*s needs a value\n", cmd->name, (int)len, arg);
-                return EXIT_USAGE;
-            }
             char flag[96];
             snprintf(flag, sizeof flag, "%.*s", (int)len, arg);
-            int rc = apply_param(cmd->name, &pf, flag, value);
+            const char *value = NULL;
+            int rc = flag_value(cmd->name, flag, pf.info.type == SNOW_PARAM_BOOL, eq, argc, argv, &i, &value);
+            if (rc == EXIT_OK) rc = apply_param(cmd->name, &pf, flag, value);
             if (rc != EXIT_OK) return rc;
             continue;
         }
@@ -268,20 +276,8 @@ int cli_parse(const cli_command *cmd, int argc, char **argv, cli_common *common)
         }
         void *target = f >= common_flags && f < common_flags + COMMON_FLAG_COUNT ? common_target(f, common) : f->target;
         const char *value = NULL;
-        if (f->kind == CLI_SWITCH) {
-            if (eq != NULL) {
-                fprintf(stderr, "snowtool %s: %s takes no value\n", cmd->name, f->name);
-                return EXIT_USAGE;
-            }
-        } else if (eq != NULL) {
-            value = eq + 1;
-        } else if (i + 1 < argc) {
-            value = argv[++i];
-        } else {
-            fprintf(stderr, "snowtool %s: %s needs a value %s\n", cmd->name, f->name, f->metavar ? f->metavar : "");
-            return EXIT_USAGE;
-        }
-        int rc = apply(cmd->name, f, target, value);
+        int rc = flag_value(cmd->name, f->name, f->kind == CLI_SWITCH, eq, argc, argv, &i, &value);
+        if (rc == EXIT_OK) rc = apply(cmd->name, f, target, value);
         if (rc != EXIT_OK) return rc;
     }
     if (common->help) {

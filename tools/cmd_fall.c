@@ -42,17 +42,15 @@ static int parse(int argc, char **argv, snow_fall_def *def, frame_options *frame
          "write a 480x360 PNG every --frame-every steps: the snow cover with the falling flakes rendered over it"},
         {"--frame-every", CLI_INT, &frames->every, 1, 1000000, "N", "steps between frames"},
         {"--view", CLI_STRING, &frames->view, 0, 0, "NAME", "frames: camera preset framing the objects: front, iso, top"},
-        {"--flake-tc", CLI_DOUBLE, &frames->flakes.tc, -100, 100, "C", "frames: cloud temperature, flake habit (Nakaya)"},
-        {"--flake-tg", CLI_DOUBLE, &frames->flakes.tg, -100, 100, "C",
-         "frames: ground air temperature (> 0: wet aggregates)"},
-        {"--flake-radius", CLI_DOUBLE, &frames->flakes.radius, 1e-4, 1, "M", "frames: flake radius, m"},
-        {"--shutter", CLI_DOUBLE, &frames->flakes.shutter, 0, 10, "S", "frames: motion blur shutter time, s (0: none)"},
     };
-    const cli_params params = {snow_fall_param_count, snow_fall_param, def, "", NULL};
+    /* The frames' flakes: --flake-NAME for every row but threads (--threads), as in render. */
+    const cli_params params[] = {{snow_fall_param_count, snow_fall_param, def, "", NULL},
+                                 {snow_flake_grid_param_count, snow_flake_grid_param, &frames->flakes, "flake-",
+                                  " threads "}};
     const cli_preset preset = {apply_preset, snow_fall_preset_count, snow_fall_preset_name, def};
     const cli_command cmd = {"fall", "IN.h5 OUT.h5 [--preset calm|storm] [flags]",
                              "Lets snow fall through a wind of laminar flow and Rankine vortices (SPEC 3).", 2, 2,
-                             flags, (int)(sizeof flags / sizeof flags[0]), 0, &params, 1, &preset};
+                             flags, (int)(sizeof flags / sizeof flags[0]), 0, params, 2, &preset};
     int rc = cli_parse(&cmd, argc, argv, common);
     if (rc != EXIT_OK || common->help) return rc;
     static const char *const views[] = {"front", "iso", "top"};

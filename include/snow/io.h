@@ -65,14 +65,20 @@ SNOW_API snow_status snow_grid_load(const char *path, const snow_load_def *def,
  * libsnow sees a value. A contained load first runs the same snow_grid_load
  * in a fork()ed child process under memory, CPU and wall-clock limits; only
  * if the child loaded the file cleanly does this process load it. */
+#define SNOW_CONTAIN_PARAMS(X) \
+    X(DOUBLE, max_seconds, 0.0, CC, 0, 1e9, "s", "wall-clock limit of the child; 0: 60 s + 1 s per MiB of file") \
+    X(INT64, max_bytes, 0, CC, 0, 1125899906842624.0, "bytes", "memory the child may map beyond what it inherits; 0: from the file size and the load def (docs/security.md)")
+
 typedef struct snow_contain_def {
-    double max_seconds; /* wall-clock limit of the child, s; 0: 60 s + 1 s per MiB of file; >= 0 */
-    int64_t max_bytes;  /* memory the child may map beyond what it inherits; 0: from the file size
-                           and the load def (docs/security.md); >= 0 */
+    SNOW_CONTAIN_PARAMS(SNOW_PARAM_FIELD)
     uint32_t cookie;    /* set by snow_contain_def_default; do not touch */
 } snow_contain_def;
 
 SNOW_API snow_contain_def snow_contain_def_default(void);
+/* The table's bounds. */
+SNOW_API snow_status snow_contain_def_validate(const snow_contain_def *def);
+SNOW_API int snow_contain_param_count(void);
+SNOW_API snow_status snow_contain_param(int index, snow_param_info *info);
 
 /* 1 where loads can be contained (POSIX: fork), 0 where
  * snow_grid_load_contained is a plain snow_grid_load (e.g. Windows). */

@@ -45,18 +45,23 @@ enum snow_melt_limits {
 #define SNOW_SUN_THESIS_LATITUDE 39.7
 #define SNOW_SUN_THESIS_LONGITUDE 141.15
 
+/* The rows the sun and the melt share: a date in a zone, and a place. */
+#define SNOW_SUN_DATE_PARAMS(X) \
+    X(INT, year, SNOW_SUN_THESIS_YEAR, CC, -2000, 6000, "", "year of the date in the zone utc_offset (SPA's range)") \
+    X(INT, month, SNOW_SUN_THESIS_MONTH, CC, 1, 12, "", "month of the date") \
+    X(INT, day, SNOW_SUN_THESIS_DAY, CC, 1, 31, "", "day of the month")
+#define SNOW_SUN_PLACE_PARAMS(X) \
+    X(DOUBLE, utc_offset, SNOW_SUN_THESIS_UTC_OFFSET, CC, -14, 14, "h", "the zone, hours east of UTC (JST 9, MST -7)") \
+    X(DOUBLE, latitude, SNOW_SUN_THESIS_LATITUDE, CC, -90, 90, "deg", "degrees north") \
+    X(DOUBLE, longitude, SNOW_SUN_THESIS_LONGITUDE, CC, -180, 180, "deg", "degrees east")
 /* Where and when the sun is computed (the inputs of NREL's SPA, Reda and
  * Andreas 2004): a civil date and clock time in a zone, and a place. The
  * day's upper bound is further the length of the month. Rows:
  * X(TYPE, name, default, BOUNDS, lower, upper, unit, help), see snow/param.h. */
 #define SNOW_SUN_PARAMS(X) \
-    X(INT, year, SNOW_SUN_THESIS_YEAR, CC, -2000, 6000, "", "year of the date in the zone (SPA's range)") \
-    X(INT, month, SNOW_SUN_THESIS_MONTH, CC, 1, 12, "", "month of the date") \
-    X(INT, day, SNOW_SUN_THESIS_DAY, CC, 1, 31, "", "day of the month") \
+    SNOW_SUN_DATE_PARAMS(X) \
     X(DOUBLE, hour, SNOW_SUN_THESIS_START_HOUR, CO, 0, 24, "h", "clock time in the zone") \
-    X(DOUBLE, utc_offset, SNOW_SUN_THESIS_UTC_OFFSET, CC, -14, 14, "h", "the zone, hours east of UTC (JST 9, MST -7)") \
-    X(DOUBLE, latitude, SNOW_SUN_THESIS_LATITUDE, CC, -90, 90, "deg", "degrees north") \
-    X(DOUBLE, longitude, SNOW_SUN_THESIS_LONGITUDE, CC, -180, 180, "deg", "degrees east") \
+    SNOW_SUN_PLACE_PARAMS(X) \
     X(DOUBLE, elevation, 0.0, CC, -1e4, 1e5, "m", "observer above sea level (parallax)") \
     X(DOUBLE, pressure, 1010.0, OC, 0, 5000, "mbar", "air pressure (refraction)") \
     X(DOUBLE, temperature, 10.0, OC, -273, 1000, "C", "air temperature (refraction)") \
@@ -94,13 +99,9 @@ SNOW_API snow_status snow_sun_position(const snow_sun_def *def, double seconds, 
 #define SNOW_MELT_PARAMS(X) \
     X(INT, steps, 81, CC, 0, SNOW_MELT_STEPS_MAX, "", "steps to run") \
     X(DOUBLE, dt, 360.0, OC, 0, 1e7, "s", "step") \
-    X(INT, year, SNOW_SUN_THESIS_YEAR, CC, -2000, 6000, "", "year of the date at melt clock 0 in the zone utc_offset") \
-    X(INT, month, SNOW_SUN_THESIS_MONTH, CC, 1, 12, "", "month of that date") \
-    X(INT, day, SNOW_SUN_THESIS_DAY, CC, 1, 31, "", "day of the month of that date") \
+    SNOW_SUN_DATE_PARAMS(X) \
     X(DOUBLE, start_hour, SNOW_SUN_THESIS_START_HOUR, CO, 0, 24, "h", "clock time at melt clock 0 in that zone (08:44:37 JST is 09:00 solar time at Morioka)") \
-    X(DOUBLE, utc_offset, SNOW_SUN_THESIS_UTC_OFFSET, CC, -14, 14, "h", "the zone, hours east of UTC") \
-    X(DOUBLE, latitude, SNOW_SUN_THESIS_LATITUDE, CC, -90, 90, "deg", "degrees north") \
-    X(DOUBLE, longitude, SNOW_SUN_THESIS_LONGITUDE, CC, -180, 180, "deg", "degrees east") \
+    SNOW_SUN_PLACE_PARAMS(X) \
     X(BOOL, refraction, true, CC, 0, 1, "", "the sun's direction includes refraction (1010 mbar, 10 C)") \
     X(INT, sky_rays, 5, CC, 1, SNOW_MELT_RAYS_MAX, "", "n of eq. 8: sky weight n/(n+1) against the sun's 1/(n+1); sky rays with fresh_rays") \
     X(INT, object_rays, 5, CC, 1, SNOW_MELT_RAYS_MAX, "", "m of eq. 9: object rays with fresh_rays (eq. 9 is a mean, so m sets no weight)") \

@@ -52,7 +52,7 @@ static const struct {
     [STAGE_SCENE] = {"scene", 0x79c77920d431deabull},
     [STAGE_FALL] = {"fall", 0x73e438d4e6d8e64cull},
     [STAGE_ACCUMULATE] = {"accumulate", 0x294832ded7db51c8ull},
-    [STAGE_MELT] = {"melt", 0x3ced5cc70d5b943cull},
+    [STAGE_MELT] = {"melt", 0x46175d5c28bb9d65ull},
     [STAGE_RENDER_MESH] = {"render (triangles)", 0xc5ee77b35778ac89ull},
     [STAGE_RENDER_VOXELS] = {"render (voxels)", 0xa503054f4c24dfb7ull},
     [STAGE_FLAKE_RENDER] = {"flake render", 0x5ad7a1118d3b8204ull},

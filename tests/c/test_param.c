@@ -37,6 +37,7 @@ STAGE(mesh)
 STAGE(mesh_scene)
 STAGE(grid)
 STAGE(load)
+STAGE(contain)
 #undef STAGE
 #define ROW(stage) {#stage, snow_##stage##_param_count, snow_##stage##_param, sizeof(snow_##stage##_def), \
                     stage##_make, stage##_check}
@@ -58,6 +59,7 @@ static const stage_table stages[] = {
     ROW(mesh_scene),
     ROW(grid),
     ROW(load),
+    ROW(contain),
 };
 enum { STAGE_COUNT = sizeof stages / sizeof stages[0], DEF_BYTES_MAX = 4096 };
 
