@@ -190,15 +190,15 @@ CHILD = textwrap.dedent("""
     import signal, sys, time
     import libsnow
     signal.signal(signal.SIGINT, signal.default_int_handler)   # as in a terminal (a background job ignores it)
-    scene = libsnow.Scene.builtin("lantern", size=64, snow_depth=6)
-    before = scene.copy()
     stage = sys.argv[1]
+    scene = libsnow.Scene.builtin("lantern", size=96 if stage == "melt" else 64, snow_depth=6)
+    before = scene.copy()
     print("ready", flush=True)
     try:
         if stage == "render":
             libsnow.render(scene, width=960, height=720, quality="final", threads=1, progress=False)
         else:
-            libsnow.melt(scene, preset="sun", progress=False)
+            libsnow.melt(scene, preset="sun", progress=False, full_work=True)  # every ray every step: seconds, not one
         print("finished", time.monotonic(), flush=True)
     except KeyboardInterrupt:
         print("interrupted", time.monotonic(), flush=True)
