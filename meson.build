@@ -37,6 +37,7 @@ endif
 if get_option('tests')
   subdir('tests')
   subdir('bench/fall')
+  subdir('bench/melt')
 endif
 subdir('examples')
 subdir('bench/render')

@@ -342,8 +342,7 @@ snow_status snow_grid_set_array(snow_grid *g, const char *path, snow_dtype dtype
     return SNOW_OK;
 }
 
-const void *snow_grid_array(const snow_grid *g, const char *path, snow_dtype *dtype, int *ndim,
-                            int64_t shape[4])
+void *snow_grid_array_data(snow_grid *g, const char *path, snow_dtype *dtype, int *ndim, int64_t shape[4])
 {
     int i = path ? find_array(g, path) : -1;
     if (ndim) *ndim = i < 0 ? 0 : g->arrays[i].ndim;
@@ -351,6 +350,13 @@ const void *snow_grid_array(const snow_grid *g, const char *path, snow_dtype *dt
     if (dtype) *dtype = g->arrays[i].dtype;
     if (shape) memcpy(shape, g->arrays[i].shape, 4 * sizeof(int64_t));
     return g->arrays[i].data;
+}
+
+const void *snow_grid_array(const snow_grid *g, const char *path, snow_dtype *dtype, int *ndim,
+                            int64_t shape[4])
+{
+    /* The one lookup; this entry point hands the data out read-only. */
+    return snow_grid_array_data((snow_grid *)g, path, dtype, ndim, shape);
 }
 
 void snow_grid_drop_array(snow_grid *g, const char *path)

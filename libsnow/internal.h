@@ -71,6 +71,13 @@ struct snow_grid {
     snow_array *arrays;
 };
 
+/* A hint that *p will be read soon (nothing where the compiler has no such builtin). */
+#if defined(__GNUC__) || defined(__clang__)
+#define SNOW_PREFETCH(p) __builtin_prefetch(p)
+#else
+#define SNOW_PREFETCH(p) ((void)(p))
+#endif
+
 /* Linear index of (x, y, z) in the [z][y][x] layout. */
 static inline size_t snow_index(const snow_grid *g, int x, int y, int z)
 {
@@ -83,6 +90,9 @@ snow_status snow_check_dims(int64_t nx, int64_t ny, int64_t nz, int64_t max_voxe
 
 /* Adds an already-filled history entry (used by the reader). */
 snow_status snow_history_adopt(snow_grid *g, const char *name, snow_history_entry **out);
+/* snow_grid_array, writable: for a stage that keeps its state in the grid and
+ * updates it in place (the dtype, ndim and shape outputs may be NULL). */
+void *snow_grid_array_data(snow_grid *g, const char *path, snow_dtype *dtype, int *ndim, int64_t shape[4]);
 void snow_history_entry_clear(snow_history_entry *e);
 
 int snow_is_finite(double v);

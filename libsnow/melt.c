@@ -273,6 +273,7 @@ void snow_melt_free(snow_melt *m)
     free(m->brick_changed);
     free(m->changed);
     free(m->changed_list);
+    free(m->changed_bits);
     free(m->stamp);
     free(m->queue);
     free(m->members);

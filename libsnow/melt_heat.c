@@ -63,16 +63,41 @@ snow_status melt_heat_init(snow_melt *m)
 
 /* Writes the float64 state into the grid. Non-snow voxels hold no state (the
  * conduction only reads them with a zero factor, objects and ground from the
- * float32 voxels): they are set to their float32 value first, so that the
- * saved array is the same whenever it is saved. */
+ * float32 voxels): they are saved as their float32 value, so that the
+ * saved array is the same whenever it is saved. A sync right after the step
+ * that followed the previous one (the progress hook's, every step) writes
+ * into the grid's array in place, only what that step could change: the snow
+ * (its runs) and the voxels it melted or moved; any other, the whole array. */
 snow_status melt_heat_sync(snow_melt *m)
 {
     const uint8_t *mat = m->grid->material;
     const float *T = m->grid->temperature;
-    for (int64_t i = 0; i < m->count; ++i)
-        if (mat[i] != SNOW_SNOW) m->temp[i] = T[i];
-    const int64_t shape[3] = {m->nz, m->ny, m->nx};
-    return snow_grid_set_array(m->grid, STATE_PATH, SNOW_DTYPE_F64, 3, shape, m->temp);
+    snow_dtype dt;
+    int ndim;
+    int64_t shape[4];
+    double *saved = snow_grid_array_data(m->grid, STATE_PATH, &dt, &ndim, shape);
+    int in_place = saved != NULL && saved == m->synced_data && m->synced_step == m->melt_step - 1 &&
+                   dt == SNOW_DTYPE_F64 && ndim == 3 && shape[0] == m->nz && shape[1] == m->ny && shape[2] == m->nx;
+    if (in_place) {
+        for (int64_t i = 0; i < m->changed_count; ++i) {
+            int64_t idx = m->changed_list[i];
+            saved[idx] = mat[idx] == SNOW_SNOW ? m->temp[idx] : T[idx];
+        }
+        for (int64_t r = 0; r < m->run_count; ++r) {
+            const melt_run *run = &m->runs[r];
+            int64_t base = ((int64_t)run->z * m->ny + run->y) * m->nx;
+            memcpy(saved + base + run->x0, m->temp + base + run->x0, (size_t)(run->x1 - run->x0) * sizeof *saved);
+        }
+    } else {
+        for (int64_t i = 0; i < m->count; ++i)
+            if (mat[i] != SNOW_SNOW) m->temp[i] = T[i];
+        const int64_t dims[3] = {m->nz, m->ny, m->nx};
+        SNOW_FORWARD(snow_grid_set_array(m->grid, STATE_PATH, SNOW_DTYPE_F64, 3, dims, m->temp));
+        saved = snow_grid_array_data(m->grid, STATE_PATH, NULL, NULL, NULL);
+    }
+    m->synced_data = saved;
+    m->synced_step = m->melt_step;
+    return SNOW_OK;
 }
 
 static snow_status push_run(snow_melt *m, int x0, int x1, int y, int z)

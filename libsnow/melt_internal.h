@@ -26,6 +26,7 @@ typedef struct melt_span {
 typedef struct melt_surface {
     int64_t idx;       /* voxel index */
     int64_t pos;       /* position in the packed snow order */
+    int32_t x, y, z;   /* its coordinates (three divisions fewer per use) */
     int32_t slot;      /* its ray cache slot */
     uint8_t air_mask;  /* bit k: 6-neighbour k is air (k = -x,+x,-y,+y,-z,+z) */
     uint8_t n_air;     /* air 6-neighbours, 1..6 (the faces that exchange heat with the air) */
@@ -93,6 +94,8 @@ struct snow_melt {
     int64_t span_count, relax_cap;
     int64_t run_surf_cap;
     int snow_dirty;           /* the snow set changed: rebuild the runs */
+    const double *synced_data; /* the grid's /melt/temperature64 as the last sync left it (melt_heat_sync) */
+    int64_t synced_step;      /* melt_step at that sync */
 
     /* Surface voxels and their ray cache. */
     melt_surface *surf;
@@ -112,6 +115,7 @@ struct snow_melt {
 
     /* Change tracking of this step (for the cache and the labelling). */
     uint32_t *changed;        /* [count]: melt_step + 1 of the step that last changed the voxel */
+    uint8_t *changed_bits;    /* [count / 8 + 1]: bit set while the rays look at what the previous step changed */
     int64_t *changed_list;    /* voxels changed this step */
     int64_t changed_count, changed_cap;
     int filled_box[6];        /* bounds of voxels that became snow this step (x0,y0,z0,x1,y1,z1) */

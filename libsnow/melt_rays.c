@@ -33,6 +33,8 @@ enum { FRESH_SHIFT = 20 }; /* counter = generation << 20 | ray (samples <= 4096)
 static const uint64_t SET_COUNTER = (uint64_t)1 << 40;
 /* A cached ray not traced (its direction was never in the hemisphere). */
 enum { RAY_NONE = -3 };
+/* Surface voxels ahead whose cached hits are asked for (melt_rays_update). */
+enum { PREFETCH_AHEAD = 4 };
 
 /* Neighbour k (-x,+x,-y,+y,-z,+z) of voxel (x,y,z) for neighbourhoods:
  * mirror at the sides and the bottom (the voxel itself), air above the top. */
@@ -48,10 +50,10 @@ static uint8_t neighbour(const snow_melt *m, const uint8_t *mat, int64_t idx, in
     }
 }
 
-/* The ray origin of voxel idx: on its boundary along n, just inside. */
-static void ray_origin(int64_t idx, const snow_melt *m, const double n[3], double o[3])
+/* The ray origin of surface voxel sv: on its boundary along n, just inside. */
+static void ray_origin(const melt_surface *sv, const double n[3], double o[3])
 {
-    int x = (int)(idx % m->nx), y = (int)(idx / m->nx % m->ny), z = (int)(idx / m->plane);
+    int x = sv->x, y = sv->y, z = sv->z;
     double inf = fabs(n[0]);
     if (fabs(n[1]) > inf) inf = fabs(n[1]);
     if (fabs(n[2]) > inf) inf = fabs(n[2]);
@@ -77,11 +79,11 @@ static int origin_face(uint8_t mask, const double n[3])
 }
 
 /* The origin of the cached rays: just inside the centre of face k. */
-static void face_origin(int64_t idx, const snow_melt *m, int k, double o[3])
+static void face_origin(const melt_surface *sv, int k, double o[3])
 {
-    o[0] = (double)(idx % m->nx) + 0.5;
-    o[1] = (double)(idx / m->nx % m->ny) + 0.5;
-    o[2] = (double)(idx / m->plane) + 0.5;
+    o[0] = sv->x + 0.5;
+    o[1] = sv->y + 0.5;
+    o[2] = sv->z + 0.5;
     o[k >> 1] += k & 1 ? ORIGIN_OFFSET : -ORIGIN_OFFSET;
 }
 
@@ -133,15 +135,21 @@ static double fresh_direction(const snow_melt *m, int64_t idx, int j, const doub
     return ct;
 }
 
+/* Cached direction j turned about z by the frame's voxel's angle. */
+static inline void frame_turn(const ray_frame *f, int j, double dir[3])
+{
+    const double *d = f->m->dirs + 3 * j;
+    dir[0] = d[0] * f->c - d[1] * f->s;
+    dir[1] = d[1] * f->c + d[0] * f->s;
+    dir[2] = d[2];
+}
+
 /* Direction j of the frame's voxel and its cosine to n. */
 static double frame_direction(const ray_frame *f, int j, double dir[3])
 {
     const snow_melt *m = f->m;
     if (m->def.fresh_rays) return fresh_direction(m, f->idx, j, f->n, dir);
-    const double *d = m->dirs + 3 * j;
-    dir[0] = d[0] * f->c - d[1] * f->s;
-    dir[1] = d[1] * f->c + d[0] * f->s;
-    dir[2] = d[2];
+    frame_turn(f, j, dir);
     return frame_cos(f, j);
 }
 
@@ -254,11 +262,16 @@ void melt_bounds_free(melt_bounds *b)
 static void bounds_update(snow_melt *m)
 {
     melt_bounds *b = &m->bounds;
-    if (b->tile_top == NULL) return;
     int64_t count = m->changed_count;
+    if (b->tile_top == NULL) {
+        for (int64_t i = 0; i < count; ++i)
+            m->changed_bits[m->changed_list[i] >> 3] |= (uint8_t)(1u << (m->changed_list[i] & 7));
+        return;
+    }
     /* Bits and columns first, then the tiles holding them. */
     for (int64_t i = 0; i < count; ++i) {
         int64_t idx = m->changed_list[i], c = idx % m->plane;
+        m->changed_bits[idx >> 3] |= (uint8_t)(1u << (idx & 7));
         b->col_top[c] = column_top(m, c);
         if (b->occ == NULL) continue;
         uint8_t bit = (uint8_t)(1u << (idx & 7));
@@ -478,7 +491,10 @@ snow_status melt_rays_init(snow_melt *m)
     m->by = ((m->ny - 1) >> MELT_BRICK_SHIFT) + 1;
     m->bz = ((m->nz - 1) >> MELT_BRICK_SHIFT) + 1;
     m->brick_changed = calloc((size_t)m->bx * m->by * m->bz, sizeof *m->brick_changed);
-    SNOW_RETURN_IF(m->brick_changed == NULL, SNOW_ERR_NOMEM, "melt: out of memory for the normal cache");
+    /* One bit per voxel (8x smaller than the stamps, so the stale test of every cached hit stays in cache). */
+    m->changed_bits = calloc((size_t)(m->count >> 3) + 1, 1);
+    SNOW_RETURN_IF(m->brick_changed == NULL || m->changed_bits == NULL, SNOW_ERR_NOMEM,
+                   "melt: out of memory for the ray and normal caches");
     return SNOW_OK;
 }
 
@@ -511,6 +527,9 @@ static snow_status find_surface(snow_melt *m, float *min_t)
             }
             melt_surface *sv = &m->surf[m->surf_count++];
             sv->idx = idx;
+            sv->x = x;
+            sv->y = run->y;
+            sv->z = run->z;
             sv->pos = run->start + (x - run->x0);
             sv->air_mask = mask;
             sv->n_air = (uint8_t)n_air;
@@ -596,18 +615,29 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     /* Only a ray that hit a voxel can go stale. */
     if (!all && !turned && (m->changed_count == 0 || slot->voxel_hits == 0) && !m->filled_any) return 0;
     double o[3];
-    face_origin(sv->idx, m, face, o);
+    face_origin(sv, face, o);
     ray_frame f;
     frame_init(&f, m, sv->idx, n);
-    uint32_t now = (uint32_t)m->melt_step; /* stamp of the changes made by the previous step */
+    const uint8_t *changed = m->changed_bits; /* what the previous step changed */
+    const int fresh = m->def.fresh_rays;
     int64_t traced = 0;
     for (int j = 0; j < count; ++j) {
         int32_t h = hit[j];
-        int stale = all || (h >= 0 && m->changed[h] == now);
+        int stale = all || (h >= 0 && changed[h >> 3] >> (h & 7) & 1);
         /* Untraced directions come into the hemisphere only when n turns. */
         if (!stale && (h == RAY_NONE ? !turned : !m->filled_any)) continue;
-        double dir[3];
-        double ct = frame_direction(&f, j, dir);
+        double dir[3], ct;
+        if (fresh) {
+            ct = frame_direction(&f, j, dir);
+        } else {
+            /* The cosine first: half of a new voxel's directions lie outside its hemisphere. */
+            ct = frame_cos(&f, j);
+            if (ct <= 0 && (stale || h == RAY_NONE)) {
+                hit[j] = RAY_NONE;
+                continue;
+            }
+            frame_turn(&f, j, dir);
+        }
         if (!stale && h != RAY_NONE && !ray_meets_box(o, dir, m->filled_box)) continue;
         if (ct <= 0) {
             hit[j] = RAY_NONE; /* outside the hemisphere: traced if n turns toward it */
@@ -666,7 +696,7 @@ static int window_changed(const snow_melt *m, int x, int y, int z)
  * changed; returns whether it turned (or is new). */
 static int update_normal(snow_melt *m, const melt_surface *sv, melt_slot *slot)
 {
-    int x = (int)(sv->idx % m->nx), y = (int)(sv->idx / m->nx % m->ny), z = (int)(sv->idx / m->plane);
+    int x = sv->x, y = sv->y, z = sv->z;
     if (slot->normal_ok && !m->def.full_work && (m->changed_count == 0 || !window_changed(m, x, y, z))) return 0;
     double n[3];
     melt_normal(m->grid->material, m->rows, m->nx, m->ny, m->nz, x, y, z, n);
@@ -696,10 +726,19 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
     for (int64_t i = 0; i < count; ++i) {
         melt_surface *sv = &m->surf[i];
         melt_slot *slot = &m->slots[sv->slot];
+        /* The slots lie in the order they were taken, not the surface's:
+         * ask for a coming voxel's cached hits now, or every voxel waits on
+         * a memory latency for its first one. */
+        if (i + PREFETCH_AHEAD < count) {
+            const int32_t s_ahead = m->surf[i + PREFETCH_AHEAD].slot;
+            const int32_t *h_ahead = m->ray_hit + (size_t)s_ahead * m->samples;
+            for (int k = 0; k < m->samples; k += 16) SNOW_PREFETCH(h_ahead + k);
+            SNOW_PREFETCH(&m->slots[s_ahead]);
+        }
         int turned = update_normal(m, sv, slot);
         const double *n = slot->normal;
         double o[3];
-        ray_origin(sv->idx, m, n, o);
+        ray_origin(sv, n, o);
         double b = melt_exposure(sv->air_mask, n);
         sv->b = b;
         double t = temp[sv->idx];
@@ -736,5 +775,6 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
         sv->t_eq = g_sum > 0 ? (nu * sv->t_s + xi * tb + sv->n_air * h_face * d->t_air) / g_sum : t;
     }
     m->profile.rays += rays;
+    for (int64_t i = 0; i < m->changed_count; ++i) m->changed_bits[m->changed_list[i] >> 3] = 0;
     return SNOW_OK;
 }
