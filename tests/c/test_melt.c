@@ -6,6 +6,7 @@
  * and parameter checks. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <omp.h>
@@ -609,6 +610,58 @@ START_TEST(resume_equals_one_run)
 }
 END_TEST
 
+/* A hook that keeps a copy of the float64 state the grid holds after step `at`. */
+typedef struct state_copy {
+    const snow_grid *grid;
+    int64_t at;
+    double *copy;
+} state_copy;
+
+static int copy_state(void *user, const char *stage, int64_t done, int64_t total)
+{
+    (void)stage;
+    (void)total;
+    state_copy *c = user;
+    if (done != c->at) return 0;
+    snow_dtype t;
+    int ndim;
+    int64_t shape[4];
+    const double *a = snow_grid_array(c->grid, "melt/temperature64", &t, &ndim, shape);
+    ck_assert(a != NULL && t == SNOW_DTYPE_F64 && ndim == 3);
+    c->copy = malloc((size_t)c->grid->count * sizeof *c->copy);
+    ck_assert_ptr_nonnull(c->copy);
+    memcpy(c->copy, a, (size_t)c->grid->count * sizeof *c->copy);
+    return 0;
+}
+
+START_TEST(per_step_syncs_save_the_same_state)
+{
+    /* With a hook the float64 state is written into the grid after every
+     * step, in place and only where that step could change it (the snow and
+     * what melted or moved); the end of a run writes the whole array. What
+     * a hook sees after step k must be what a k-step run saves. */
+    snow_grid *hooked = test_scene_new("lantern", 32, 3), *plain = NULL;
+    ck_assert_int_eq(snow_grid_clone(hooked, &plain), SNOW_OK);
+    snow_melt_def d = snow_melt_def_default();
+    d.steps = 60;
+    state_copy c = {hooked, 45, NULL};
+    d.progress.fn = copy_state;
+    d.progress.user = &c;
+    ck_assert_msg(snow_melt_run(hooked, &d, NULL) == SNOW_OK, "%s", snow_last_error());
+    ck_assert_ptr_nonnull(c.copy);
+    d.progress.fn = NULL;
+    d.steps = 45;
+    snow_melt_profile p;
+    ck_assert_msg(snow_melt_run(plain, &d, &p) == SNOW_OK, "%s", snow_last_error());
+    ck_assert(p.melted > 0); /* voxels changed on the way */
+    const double *b = snow_grid_array(plain, "melt/temperature64", NULL, NULL, NULL);
+    ck_assert(b != NULL && memcmp(c.copy, b, (size_t)plain->count * sizeof *b) == 0);
+    free(c.copy);
+    snow_grid_free(hooked);
+    snow_grid_free(plain);
+}
+END_TEST
+
 START_TEST(same_result_for_any_thread_count)
 {
     snow_grid *one = test_scene_new("lantern", 40, 3), *two = NULL;
@@ -1073,6 +1126,7 @@ Suite *make_suite(void)
     tcase_add_test(tc, nothing_ends_inside_an_object);
     tcase_add_test(tc, shortcuts_equal_the_full_work);
     tcase_add_test(tc, resume_equals_one_run);
+    tcase_add_test(tc, per_step_syncs_save_the_same_state);
     tcase_add_test(tc, same_result_for_any_thread_count);
     tcase_add_test(tc, snow_is_conserved_with_or_without_latent_heat);
     tcase_add_test(tc, latent_heat_holds_the_snow_back);
