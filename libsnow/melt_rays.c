@@ -498,6 +498,19 @@ snow_status melt_rays_init(snow_melt *m)
     return SNOW_OK;
 }
 
+/* Gives the slot of voxel idx back if it has one and is no longer surface snow. */
+static void release_if_buried(snow_melt *m, int64_t idx)
+{
+    if (m->slot_of[idx] < 0) return;
+    const uint8_t *mat = m->grid->material;
+    if (mat[idx] == SNOW_SNOW) {
+        int x = (int)(idx % m->nx), y = (int)(idx / m->nx % m->ny), z = (int)(idx / m->plane);
+        for (int k = 0; k < 6; ++k)
+            if (neighbour(m, mat, idx, x, y, z, k) == SNOW_AIR) return;
+    }
+    melt_free_slot(m, idx);
+}
+
 /* Collects the surface voxels of the current snow and gives each a slot. */
 static snow_status find_surface(snow_melt *m, float *min_t)
 {
@@ -538,18 +551,22 @@ static snow_status find_surface(snow_melt *m, float *min_t)
             if (temp[idx] < *min_t) *min_t = temp[idx];
         }
     }
-    /* Slots of voxels that are no longer on the surface go back. */
-    for (int32_t s = 0; s < m->slot_count; ++s) {
-        int64_t idx = m->slots[s].idx;
-        if (idx < 0) continue;
-        if (mat[idx] != SNOW_SNOW) {
-            melt_free_slot(m, idx);
-            continue;
-        }
+    /* Slots of voxels that are no longer on the surface go back. Every slot
+     * held a surface voxel after the last call; only a voxel that changed,
+     * or one beside it, can have left the surface since. */
+    if (m->def.full_work) {
+        for (int32_t s = 0; s < m->slot_count; ++s)
+            if (m->slots[s].idx >= 0) release_if_buried(m, m->slots[s].idx);
+        return SNOW_OK;
+    }
+    const int64_t offset[6] = {-1, 1, -(int64_t)m->nx, m->nx, -m->plane, m->plane};
+    for (int64_t i = 0; i < m->changed_count; ++i) {
+        int64_t idx = m->changed_list[i];
         int x = (int)(idx % m->nx), y = (int)(idx / m->nx % m->ny), z = (int)(idx / m->plane);
-        int surface = 0;
-        for (int k = 0; k < 6 && !surface; ++k) surface = neighbour(m, mat, idx, x, y, z, k) == SNOW_AIR;
-        if (!surface) melt_free_slot(m, idx);
+        const int inside[6] = {x > 0, x < m->nx - 1, y > 0, y < m->ny - 1, z > 0, z < m->nz - 1};
+        release_if_buried(m, idx);
+        for (int k = 0; k < 6; ++k)
+            if (inside[k]) release_if_buried(m, idx + offset[k]);
     }
     return SNOW_OK;
 }
