@@ -57,6 +57,7 @@ typedef struct melt_slot {
     uint8_t normal_ok; /* normal holds for the current geometry unless its window changed */
     uint8_t rays_ok;   /* the cached rays hold for the current geometry, from face `face` */
     uint8_t face;      /* the open face (0..5: -x,+x,-y,+y,-z,+z) the cached rays start from */
+    double turn[2];    /* cos, sin of the voxel's turn of the cached directions about z */
     double sky;        /* mean over samples of cos(theta) for rays reaching the dome */
     double obj_sum;    /* sum over object rays hitting OBJECT/GROUND of weight * U (not yet divided) */
     float obj_min;     /* coldest U among those hits (INFINITY: none, -INFINITY: no sum); all count while T < obj_min */

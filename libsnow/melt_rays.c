@@ -96,16 +96,23 @@ typedef struct ray_frame {
     double nt[3];  /* n turned back by it: n . (turned d_j) = nt . d_j */
 } ray_frame;
 
-static void frame_init(ray_frame *f, const snow_melt *m, int64_t idx, const double n[3])
+/* The cos and sin of voxel idx's turn about z (Philox keyed by seed and idx). */
+static void voxel_turn(const snow_melt *m, int64_t idx, double turn[2])
+{
+    double u[2];
+    snow_rng_uniform2(m->def.seed, RAY_TAG ^ (uint64_t)idx, SET_COUNTER, u);
+    turn[0] = cos(2.0 * PI * u[0]);
+    turn[1] = sin(2.0 * PI * u[0]);
+}
+
+static void frame_init(ray_frame *f, const snow_melt *m, const melt_slot *slot, int64_t idx, const double n[3])
 {
     f->m = m;
     f->idx = idx;
     f->n = n;
     if (m->def.fresh_rays) return;
-    double u[2];
-    snow_rng_uniform2(m->def.seed, RAY_TAG ^ (uint64_t)idx, SET_COUNTER, u);
-    f->c = cos(2.0 * PI * u[0]);
-    f->s = sin(2.0 * PI * u[0]);
+    f->c = slot->turn[0];
+    f->s = slot->turn[1];
     f->nt[0] = f->c * n[0] + f->s * n[1];
     f->nt[1] = f->c * n[1] - f->s * n[0];
     f->nt[2] = n[2];
@@ -463,6 +470,7 @@ static snow_status take_slot(snow_melt *m, int64_t idx, int32_t *out)
     m->slots[s].normal_ok = 0; /* no normal yet: compute it and cast everything */
     m->slots[s].rays_ok = 0;
     m->slots[s].face = 0;
+    if (!m->def.fresh_rays) voxel_turn(m, idx, m->slots[s].turn); /* once per slot, not per visit */
     m->slot_of[idx] = s;
     *out = s;
     return SNOW_OK;
@@ -634,7 +642,7 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     double o[3];
     face_origin(sv, face, o);
     ray_frame f;
-    frame_init(&f, m, sv->idx, n);
+    frame_init(&f, m, slot, sv->idx, n);
     const uint8_t *changed = m->changed_bits; /* what the previous step changed */
     const int fresh = m->def.fresh_rays;
     int64_t traced = 0;
@@ -779,7 +787,7 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
             tb = b * slot->obj_sum / object_divisor(m); /* every object hit is warmer: the cached sum */
         } else if (need_objects) {
             ray_frame f;
-            frame_init(&f, m, sv->idx, n);
+            frame_init(&f, m, slot, sv->idx, n);
             float coldest;
             const size_t at = (size_t)sv->slot * m->samples;
             ray_sums(m, &f, m->ray_hit + at, m->ray_dist + at, t, NULL, &tb, &coldest);
