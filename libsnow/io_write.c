@@ -16,8 +16,11 @@
 #include "io_common.h"
 
 /* Target size of one chunk: big enough for deflate, small enough for the
- * default 1 MiB chunk cache of readers that take a slice. */
-enum { CHUNK_BYTES = 1 << 20, DEFLATE_LEVEL = 4 };
+ * default 1 MiB chunk cache of readers that take a slice. Deflate level 1:
+ * after shuffle the voxel arrays are long runs, and level 4 spent 0.5 s more
+ * on a 256^3 melt's file (temperatures in float32 and float64) for 22 %
+ * fewer bytes (3.6 -> 2.8 MB) (docs/format.md). */
+enum { CHUNK_BYTES = 1 << 20, DEFLATE_LEVEL = 1 };
 
 /* ---- paths ---- */
 
