@@ -644,13 +644,30 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     ray_frame f;
     frame_init(&f, m, slot, sv->idx, n);
     const uint8_t *changed = m->changed_bits; /* what the previous step changed */
-    const int fresh = m->def.fresh_rays;
+    const int fresh = m->def.fresh_rays, filled = m->filled_any;
     int64_t traced = 0;
-    for (int j = 0; j < count; ++j) {
+    if (!all && !turned && !filled) {
+        /* The common case, in a loop of its own: only the rays whose hit
+         * voxel the previous step changed are cast again. */
+        for (int j = 0; j < count; ++j) {
+            int32_t h = hit[j];
+            if (h < 0 || !(changed[h >> 3] >> (h & 7) & 1)) continue;
+            double ct = frame_cos(&f, j), dir[3], l;
+            if (ct <= 0) {
+                hit[j] = RAY_NONE;
+                continue;
+            }
+            frame_turn(&f, j, dir);
+            hit[j] = (int32_t)melt_trace(mat, m->nx, m->ny, m->nz, &m->bounds, o, dir, &l);
+            dist[j] = (float)l;
+            ++traced;
+        }
+    }
+    for (int j = 0; j < count && (all || turned || filled); ++j) {
         int32_t h = hit[j];
         int stale = all || (h >= 0 && changed[h >> 3] >> (h & 7) & 1);
         /* Untraced directions come into the hemisphere only when n turns. */
-        if (!stale && (h == RAY_NONE ? !turned : !m->filled_any)) continue;
+        if (!stale && (h == RAY_NONE ? !turned : !filled)) continue;
         double dir[3], ct;
         if (fresh) {
             ct = frame_direction(&f, j, dir);
