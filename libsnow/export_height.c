@@ -7,38 +7,23 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <png.h>
-
 #include "export_internal.h"
+#include "png_write.h"
 
 typedef struct png16_job {
     FILE *file;
     int width, height;
     const uint16_t *grey;     /* [height][width], row 0 north */
     const char *comment;
-    jmp_buf jump;
-    char message[160];
+    snow_png_failure failure;
 } png16_job;
-
-static void on_error(png_structp png, png_const_charp msg)
-{
-    png16_job *job = png_get_error_ptr(png);
-    snprintf(job->message, sizeof job->message, "%s", msg);
-    longjmp(job->jump, 1);
-}
-
-static void on_warning(png_structp png, png_const_charp msg)
-{
-    (void)png;
-    (void)msg;
-}
 
 static int encode16(png16_job *job)
 {
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, job, on_error, on_warning);
+    png_structp png = snow_png_create_write(&job->failure);
     if (png == NULL) return 0;
     png_infop info = png_create_info_struct(png);
-    if (info == NULL || setjmp(job->jump)) {
+    if (info == NULL || setjmp(job->failure.jump)) {
         png_destroy_write_struct(&png, info ? &info : NULL);
         return 0;
     }

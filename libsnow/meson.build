@@ -17,7 +17,7 @@ libsnow_sources = files(
   'melt_def.c', 'melt_sun.c', 'melt_normal.c', 'melt_rays.c', 'melt_heat.c', 'melt_collapse.c', 'melt.c',
   'accumulate.c', 'accumulate_world.c', 'accumulate_particle.c',
   'fall_def.c', 'fall_field.c', 'fall_flakes.c', 'fall_sim.c',
-  'render.c', 'render_def.c', 'render_camera.c', 'render_field.c', 'render_light.c', 'render_march.c', 'render_mesh.c', 'render_png.c',
+  'render.c', 'render_def.c', 'render_camera.c', 'render_field.c', 'render_light.c', 'render_march.c', 'render_mesh.c', 'render_png.c', 'png_write.c',
   'flake_def.c', 'flake_dir.c', 'flake_model.c', 'flake_register.c', 'flake_sample.c', 'flake_impostor.c', 'flake_texel.c', 'flake_render.c', 'flake_depth.c', 'flake_grid.c',
   'export_def.c', 'export_file.c', 'export_mesh.c', 'export_write.c', 'export_height.c', 'export.c',
 )

@@ -8,28 +8,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <png.h>
-
+#include "png_write.h"
 #include "render_internal.h"
-
-/* libpng reports errors by longjmp; the message is kept for ours. */
-typedef struct png_failure {
-    jmp_buf jump;
-    char message[160];
-} png_failure;
-
-static void on_error(png_structp png, png_const_charp msg)
-{
-    png_failure *f = png_get_error_ptr(png);
-    snprintf(f->message, sizeof f->message, "%s", msg);
-    longjmp(f->jump, 1);
-}
-
-static void on_warning(png_structp png, png_const_charp msg)
-{
-    (void)png;
-    (void)msg;
-}
 
 /* Everything libpng touches, so the longjmp target needs no volatile locals. */
 typedef struct png_job {
@@ -37,16 +17,13 @@ typedef struct png_job {
     int width, height;
     const uint8_t *rgb;
     const char *comment;
-    png_failure failure;
+    snow_png_failure failure;
 } png_job;
 
 static int encode(png_job *job)
 {
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &job->failure, on_error, on_warning);
-    if (png == NULL) {
-        snprintf(job->failure.message, sizeof job->failure.message, "libpng could not start");
-        return 0;
-    }
+    png_structp png = snow_png_create_write(&job->failure);
+    if (png == NULL) return 0;
     png_infop info = png_create_info_struct(png);
     if (info == NULL || setjmp(job->failure.jump)) {
         png_destroy_write_struct(&png, info ? &info : NULL);
