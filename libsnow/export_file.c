@@ -1,7 +1,9 @@
-/* Atomic output of the exporters: everything goes to a temporary file beside
- * the target ("<folder>/.<name>.tmp-XXXXXX", mkstemp), which is flushed,
- * synced and renamed over the target only when the whole file was written.
- * A failed export leaves the target as it was. */
+/* Atomic output of the exporters. The mesh and height-map writers print to
+ * a memory stream, written by snow_write_file_atomic (io_atomic.c) once it is
+ * complete, as scene files are. OpenVDB opens its file itself: it gets a
+ * temporary path beside the target ("<folder>/.<name>.tmp-XXXXXX", mkstemp),
+ * synced and renamed over the target when the whole file was written. A
+ * failed export leaves the target as it was. */
 #include <errno.h>
 #include <fcntl.h>
 #include <stdlib.h>
@@ -53,34 +55,21 @@ snow_status export_publish(const char *tmp, const char *path)
 snow_status export_file_open(export_file *out, const char *path)
 {
     memset(out, 0, sizeof *out);
-    SNOW_FORWARD(export_temp_path(path, &out->tmp));
+    SNOW_FORWARD(snow_check_output_path(path));
     out->path = path;
-    out->f = fopen(out->tmp, "wb");
-    if (out->f == NULL) {
-        snow_status rc = snow_fail(SNOW_ERR_IO, "export: cannot open '%s': %s", out->tmp, strerror(errno));
-        unlink(out->tmp);
-        free(out->tmp);
-        out->tmp = NULL;
+    snow_status rc = snow_output_open(&out->out);
+    if (rc != SNOW_OK) {
+        snow_error_prefix("export: '%s'", path);
         return rc;
     }
+    out->f = out->out.f;
     return SNOW_OK;
 }
 
 snow_status export_file_commit(export_file *out, int ok)
 {
-    snow_status rc = SNOW_OK;
-    int bad = ferror(out->f);
-    if (fclose(out->f) != 0) bad = 1;
+    snow_status rc = snow_output_commit(&out->out, ok, out->path);
     out->f = NULL;
-    if (!ok) {
-        unlink(out->tmp);
-    } else if (bad) {
-        rc = snow_fail(SNOW_ERR_IO, "export: writing '%s' failed: %s", out->path, strerror(errno));
-        unlink(out->tmp);
-    } else {
-        rc = export_publish(out->tmp, out->path);
-    }
-    free(out->tmp);
-    out->tmp = NULL;
+    if (rc != SNOW_OK) snow_error_prefix("export: cannot write '%s'", out->path);
     return rc;
 }

@@ -27,14 +27,18 @@ snow_status export_decimate(snow_export_mesh *mesh, int64_t faces);
 void export_mesh_y_up(snow_export_mesh *mesh);
 
 /* ---- export_file.c: atomic output ---- */
+/* The writers print to `f`, a memory stream (snow_output); commit writes the
+ * bytes with snow_write_file_atomic, so an export replaces its target as a
+ * scene file does (docs/format.md "Writing"). */
 typedef struct export_file {
-    FILE *f;
-    char *tmp;        /* the temporary file beside the target */
+    FILE *f;          /* = out.f */
+    snow_output out;
     const char *path;
 } export_file;
+/* Checks `path` (snow_check_output_path) and opens the stream. */
 snow_status export_file_open(export_file *out, const char *path);
-/* Flushes, syncs and renames over the target; on any failure (or if `ok` is 0)
- * removes the temporary file instead. Always closes. */
+/* Writes the file atomically; on any failure (or if `ok` is 0) leaves the
+ * target as it was. Always closes. */
 snow_status export_file_commit(export_file *out, int ok);
 /* The temporary path alone (for writers that open files themselves: OpenVDB):
  * *tmp is a fresh empty file beside `path`; rename or remove it. */

@@ -348,7 +348,7 @@ snow_status export_write_mesh(const char *path, snow_export_format format, const
     }
     if (!ok) {
         export_file_commit(&out, 0);
-        return snow_fail(SNOW_ERR_IO, "export: writing '%s' failed (disk full, or a mesh too large for the format)",
+        return snow_fail(SNOW_ERR_IO, "export: writing '%s' failed (out of memory, or a mesh too large for the format)",
                          path);
     }
     return export_file_commit(&out, 1);

@@ -4,6 +4,7 @@
 #define SNOW_INTERNAL_H
 
 #include <stddef.h>
+#include <stdio.h>
 #include <stdint.h>
 #include "snow/snow.h"
 
@@ -91,5 +92,22 @@ int snow_is_finite(double v);
  * outside the allowed range lo..hi<unit>" (unit: "" or e.g. " voxels"). */
 snow_status snow_check_range(const char *stage, const char *name, double v, double lo, double hi,
                              const char *unit);
+
+/* ---- output files (io_atomic.c) ----
+ * An output file gathered in memory (a stream from open_memstream) and
+ * written by snow_write_file_atomic only once every byte is there, for the
+ * writers that print to a FILE (exporters, PNG): they stream to `f`. */
+typedef struct snow_output {
+    FILE *f;
+    char *data;
+    size_t size;
+} snow_output;
+
+/* SNOW_ERR_NOMEM if the stream cannot be opened. */
+snow_status snow_output_open(snow_output *out);
+/* Closes the stream; if `ok` and every write reached it, replaces `path`
+ * with its bytes (snow_write_file_atomic), else leaves `path` as it was.
+ * Always frees. No path prefix in the message. */
+snow_status snow_output_commit(snow_output *out, int ok, const char *path);
 
 #endif

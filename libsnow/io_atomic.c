@@ -164,3 +164,26 @@ snow_status snow_write_file_atomic(const char *path, const void *data, size_t si
     free(target);
     return rc;
 }
+
+snow_status snow_output_open(snow_output *out)
+{
+    memset(out, 0, sizeof *out);
+    out->f = open_memstream(&out->data, &out->size);
+    SNOW_RETURN_IF(out->f == NULL, SNOW_ERR_NOMEM, "out of memory for an output stream");
+    return SNOW_OK;
+}
+
+snow_status snow_output_commit(snow_output *out, int ok, const char *path)
+{
+    /* A memory stream fails only for want of memory. */
+    int bad = ferror(out->f) != 0;
+    bad |= fclose(out->f) != 0;
+    out->f = NULL;
+    snow_status rc = SNOW_OK;
+    if (ok && bad) rc = snow_fail(SNOW_ERR_NOMEM, "out of memory for the file's bytes");
+    else if (ok) rc = snow_write_file_atomic(path, out->data, out->size);
+    free(out->data);
+    out->data = NULL;
+    out->size = 0;
+    return rc;
+}

@@ -1,12 +1,8 @@
-/* 8-bit sRGB PNG output through libpng, written atomically: a temporary
- * file beside the target, renamed over it only after a successful close. */
-#include <errno.h>
+/* 8-bit sRGB PNG output through libpng, encoded in memory and written
+ * atomically like every output (snow_write_file_atomic, io_atomic.c). */
 #include <setjmp.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include "png_write.h"
 #include "render_internal.h"
@@ -66,43 +62,18 @@ snow_status snow_png_save(const char *path, int width, int height, const uint8_t
     SNOW_RETURN_IF(width < 1 || width > SNOW_RENDER_SIZE_MAX || height < 1 || height > SNOW_RENDER_SIZE_MAX,
                    SNOW_ERR_ARGUMENT, "snow_png_save: image %d x %d is outside the allowed range 1..%d per axis",
                    width, height, SNOW_RENDER_SIZE_MAX);
-    size_t n = strlen(path);
-    char *tmp = malloc(n + 16);
-    SNOW_RETURN_IF(tmp == NULL, SNOW_ERR_NOMEM, "snow_png_save: out of memory");
-    snprintf(tmp, n + 16, "%s.tmp-XXXXXX", path);
-    int fd = mkstemp(tmp);
-    if (fd < 0) {
-        int err = errno;
-        free(tmp);
-        return snow_fail(SNOW_ERR_IO, "cannot create a temporary file beside '%s': %s", path, strerror(err));
-    }
-    /* mkstemp makes the file private; a picture is for everyone to read. */
-    mode_t mask = umask(0);
-    umask(mask);
-    fchmod(fd, 0666 & ~mask);
+    snow_output out;
+    SNOW_FORWARD(snow_output_open(&out));
     png_job job;
     memset(&job, 0, sizeof job);
-    job.file = fdopen(fd, "wb");
+    job.file = out.f;
     job.width = width;
     job.height = height;
     job.rgb = rgb;
     job.comment = comment;
-    if (job.file == NULL) {
-        int err = errno;
-        close(fd);
-        unlink(tmp);
-        free(tmp);
-        return snow_fail(SNOW_ERR_IO, "cannot write '%s': %s", path, strerror(err));
-    }
     int ok = encode(&job);
-    int closed = fclose(job.file) == 0;
-    if (!ok || !closed || rename(tmp, path) != 0) {
-        int err = errno;
-        unlink(tmp);
-        free(tmp);
-        if (!ok) return snow_fail(SNOW_ERR_IO, "cannot write PNG '%s': %s", path, job.failure.message);
-        return snow_fail(SNOW_ERR_IO, "cannot write PNG '%s': %s", path, strerror(err));
-    }
-    free(tmp);
-    return SNOW_OK;
+    snow_status rc = snow_output_commit(&out, ok, path);
+    if (!ok) return snow_fail(SNOW_ERR_IO, "cannot write PNG '%s': %s", path, job.failure.message);
+    if (rc != SNOW_OK) snow_error_prefix("cannot write PNG '%s'", path);
+    return rc;
 }
