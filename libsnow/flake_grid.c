@@ -90,41 +90,22 @@ snow_status snow_flake_grid_render_def(const snow_render_def *rdef, const snow_f
     return SNOW_OK;
 }
 
-/* /name with the given dtype and shape [n] or [n, 3]; *n is set by the
- * first array read (n < 0) and checked against by the others. */
-static snow_status flakes_array(const snow_grid *grid, const char *name, snow_dtype want, int columns, int64_t *n,
-                                const void **out)
-{
-    snow_dtype dtype;
-    int ndim;
-    int64_t shape[4];
-    *out = snow_grid_array(grid, name, &dtype, &ndim, shape);
-    SNOW_RETURN_IF(*out == NULL, SNOW_ERR_STATE,
-                   "flake grid: the grid has no /%s (run a snowfall first: snowtool fall)", name);
-    SNOW_RETURN_IF(dtype != want, SNOW_ERR_FORMAT, "flake grid: /%s has dtype %d, expected %s", name, (int)dtype,
-                   want == SNOW_DTYPE_F32 ? "f32" : "u8");
-    const int want_ndim = columns > 1 ? 2 : 1;
-    SNOW_RETURN_IF(ndim != want_ndim || (columns > 1 && shape[1] != columns), SNOW_ERR_FORMAT,
-                   "flake grid: /%s must have shape [n%s], got %d dimensions", name, columns > 1 ? ", 3" : "", ndim);
-    SNOW_RETURN_IF(*n >= 0 && shape[0] != *n, SNOW_ERR_FORMAT,
-                   "flake grid: /%s has %lld rows but /flakes/position has %lld", name, (long long)shape[0],
-                   (long long)*n);
-    *n = shape[0];
-    return SNOW_OK;
-}
-
 /* The falling flakes, packed: position and velocity [m][3] and their
  * index in /flakes as the id that keys each flake's rotation and radius, so
  * a flake keeps its look while others land. */
 static snow_status falling_flakes(const snow_grid *grid, float **pos, float **vel, int64_t **ids, int64_t *count)
 {
-    const void *p, *v, *l;
-    int64_t n = -1;
-    SNOW_FORWARD(flakes_array(grid, "flakes/position", SNOW_DTYPE_F32, 3, &n, &p));
-    SNOW_FORWARD(flakes_array(grid, "flakes/velocity", SNOW_DTYPE_F32, 3, &n, &v));
-    SNOW_FORWARD(flakes_array(grid, "flakes/landed", SNOW_DTYPE_U8, 1, &n, &l));
-    const float *ps = p, *vs = v;
-    const uint8_t *landed = l;
+    snow_flakes_view f;
+    snow_status rc = snow_flakes_get(grid, &f);
+    if (rc != SNOW_OK) {
+        snow_error_prefix("flake grid");
+        return rc;
+    }
+    SNOW_RETURN_IF(!f.present, SNOW_ERR_STATE,
+                   "flake grid: the grid has no /flakes/position (run a snowfall first: snowtool fall)");
+    const int64_t n = f.count;
+    const float *ps = f.position, *vs = f.velocity;
+    const uint8_t *landed = f.landed;
     int64_t m = 0;
     for (int64_t i = 0; i < n; ++i) m += landed[i] == 0;
     size_t bytes = (size_t)(m > 0 ? m : 1) * 3 * sizeof(float);

@@ -368,3 +368,65 @@ const char *snow_grid_array_path(const snow_grid *g, int index)
 {
     return index >= 0 && index < g->array_count ? g->arrays[index].path : NULL;
 }
+
+static const char *dtype_name(snow_dtype d)
+{
+    switch (d) {
+    case SNOW_DTYPE_U8: return "u8";
+    case SNOW_DTYPE_I32: return "i32";
+    case SNOW_DTYPE_U32: return "u32";
+    case SNOW_DTYPE_I64: return "i64";
+    case SNOW_DTYPE_F32: return "f32";
+    case SNOW_DTYPE_F64: return "f64";
+    }
+    return "unknown";
+}
+
+snow_status snow_grid_typed_array(const snow_grid *g, const char *path, snow_dtype want, int columns,
+                                  const void **data, int64_t *rows)
+{
+    snow_dtype dtype = SNOW_DTYPE_U8;
+    int ndim = 0;
+    int64_t shape[4] = {0, 0, 0, 0};
+    *data = snow_grid_array(g, path, &dtype, &ndim, shape);
+    *rows = 0;
+    if (*data == NULL) return SNOW_OK;
+    const int want_ndim = columns > 0 ? 2 : 1;
+    if (dtype != want || ndim != want_ndim || (columns > 0 && shape[1] != columns)) {
+        char has[96] = "";
+        size_t used = 0;
+        for (int k = 0; k < ndim && k < 4 && used < sizeof has; ++k)
+            used += (size_t)snprintf(has + used, sizeof has - used, "[%lld]", (long long)shape[k]);
+        char wants[32];
+        snprintf(wants, sizeof wants, columns > 0 ? "[n][%d]" : "[n]", columns);
+        *data = NULL;
+        return snow_fail(SNOW_ERR_FORMAT, "/%s has dtype %s and shape %s, expected dtype %s and shape %s", path,
+                         dtype_name(dtype), ndim > 0 ? has : "[] (a scalar)", dtype_name(want), wants);
+    }
+    *rows = shape[0];
+    return SNOW_OK;
+}
+
+snow_status snow_flakes_get(const snow_grid *g, snow_flakes_view *out)
+{
+    memset(out, 0, sizeof *out);
+    for (int i = 0; i < g->array_count && !out->present; ++i)
+        out->present = strncmp(g->arrays[i].path, "flakes/", 7) == 0;
+    if (!out->present) return SNOW_OK;
+    static const char *const names[3] = {"flakes/position", "flakes/velocity", "flakes/landed"};
+    const void *data[3];
+    for (int a = 0; a < 3; ++a) {
+        int64_t rows;
+        SNOW_FORWARD(snow_grid_typed_array(g, names[a], a < 2 ? SNOW_DTYPE_F32 : SNOW_DTYPE_U8, a < 2 ? 3 : 0,
+                                           &data[a], &rows));
+        SNOW_RETURN_IF(data[a] == NULL, SNOW_ERR_FORMAT,
+                       "/%s is missing; a /flakes group holds position, velocity and landed", names[a]);
+        SNOW_RETURN_IF(a > 0 && rows != out->count, SNOW_ERR_FORMAT, "/%s has %lld rows but /%s has %lld", names[a],
+                       (long long)rows, names[0], (long long)out->count);
+        out->count = rows;
+    }
+    out->position = data[0];
+    out->velocity = data[1];
+    out->landed = data[2];
+    return SNOW_OK;
+}

@@ -93,6 +93,28 @@ int snow_is_finite(double v);
 snow_status snow_check_range(const char *stage, const char *name, double v, double lo, double hi,
                              const char *unit);
 
+/* ---- typed extra arrays (grid.c) ----
+ * The extra array at `path` if its dtype is `want` and its shape [n]
+ * (columns 0) or [n][columns]: *data and *rows (n). An absent array is
+ * *data = NULL and SNOW_OK: what a missing array means (a broken file, a
+ * stage not run yet) is the caller's to say. A wrong dtype or shape is
+ * SNOW_ERR_FORMAT naming "/path", what it has and what is expected. */
+snow_status snow_grid_typed_array(const snow_grid *g, const char *path, snow_dtype want, int columns,
+                                  const void **data, int64_t *rows);
+
+/* The snowfall's state (/flakes, docs/format.md): position and velocity f32
+ * [count][3], landed u8 [count]. No array under flakes/ at all: SNOW_OK with
+ * present = 0 (the caller says whether that is an error). Any under it:
+ * all three, of those dtypes and shapes, with the same rows, else
+ * SNOW_ERR_FORMAT naming the dataset. The values are not checked. */
+typedef struct snow_flakes_view {
+    int present;
+    int64_t count;
+    const float *position, *velocity;
+    const uint8_t *landed;
+} snow_flakes_view;
+snow_status snow_flakes_get(const snow_grid *g, snow_flakes_view *out);
+
 /* ---- output files (io_atomic.c) ----
  * An output file gathered in memory (a stream from open_memstream) and
  * written by snow_write_file_atomic only once every byte is there, for the

@@ -569,26 +569,6 @@ static snow_status read_arrays(reader *r, const snow_h5_names *top)
 
 /* ---- /flakes: the snowfall's state, used by fall and render ---- */
 
-/* A /flakes array of `dtype` and shape [n] (columns 1) or [n][3]. */
-static snow_status flake_array(const snow_grid *g, const char *name, snow_dtype want, int columns,
-                               int64_t *n, const void **out)
-{
-    snow_dtype dtype;
-    int ndim;
-    int64_t shape[4];
-    *out = snow_grid_array(g, name, &dtype, &ndim, shape);
-    SNOW_RETURN_IF(*out == NULL, SNOW_ERR_FORMAT,
-                   "/%s is missing; a /flakes group holds position, velocity and landed", name);
-    const int want_ndim = columns > 1 ? 2 : 1;
-    SNOW_RETURN_IF(dtype != want || ndim != want_ndim || (columns > 1 && shape[1] != columns), SNOW_ERR_FORMAT,
-                   "/%s: expected %s of shape [n%s]", name, want == SNOW_DTYPE_F32 ? "f32" : "u8",
-                   columns > 1 ? ", 3" : "");
-    SNOW_RETURN_IF(*n >= 0 && shape[0] != *n, SNOW_ERR_FORMAT,
-                   "/%s has %lld rows but /flakes/position has %lld", name, (long long)shape[0], (long long)*n);
-    *n = shape[0];
-    return SNOW_OK;
-}
-
 static snow_status check_flake_values(const float *v, int64_t n, const char *name, double limit,
                                       const char *unit)
 {
@@ -599,23 +579,18 @@ static snow_status check_flake_values(const float *v, int64_t n, const char *nam
     return SNOW_OK;
 }
 
-/* Either no /flakes at all, or all three arrays, consistent and in range. */
+/* Either no /flakes at all, or all three arrays, consistent (snow_flakes_get)
+ * and in range. */
 static snow_status check_flakes(const snow_grid *g)
 {
-    int any = 0;
-    for (int i = 0; i < g->array_count && !any; ++i) any = strncmp(g->arrays[i].path, "flakes/", 7) == 0;
-    if (!any) return SNOW_OK;
-    const void *p, *v, *l;
-    int64_t n = -1;
-    SNOW_FORWARD(flake_array(g, "flakes/position", SNOW_DTYPE_F32, 3, &n, &p));
-    SNOW_FORWARD(flake_array(g, "flakes/velocity", SNOW_DTYPE_F32, 3, &n, &v));
-    SNOW_FORWARD(flake_array(g, "flakes/landed", SNOW_DTYPE_U8, 1, &n, &l));
-    SNOW_FORWARD(check_flake_values(p, n, "flakes/position", SNOW_FILE_COORD_MAX, "m"));
-    SNOW_FORWARD(check_flake_values(v, n, "flakes/velocity", SNOW_FILE_SPEED_MAX, "m/s"));
-    const uint8_t *landed = l;
-    for (int64_t i = 0; i < n; ++i)
-        SNOW_RETURN_IF(landed[i] > 1, SNOW_ERR_FORMAT, "/flakes/landed: flake %lld is %u, expected 0 or 1",
-                       (long long)i, (unsigned)landed[i]);
+    snow_flakes_view f;
+    SNOW_FORWARD(snow_flakes_get(g, &f));
+    if (!f.present) return SNOW_OK;
+    SNOW_FORWARD(check_flake_values(f.position, f.count, "flakes/position", SNOW_FILE_COORD_MAX, "m"));
+    SNOW_FORWARD(check_flake_values(f.velocity, f.count, "flakes/velocity", SNOW_FILE_SPEED_MAX, "m/s"));
+    for (int64_t i = 0; i < f.count; ++i)
+        SNOW_RETURN_IF(f.landed[i] > 1, SNOW_ERR_FORMAT, "/flakes/landed: flake %lld is %u, expected 0 or 1",
+                       (long long)i, (unsigned)f.landed[i]);
     return SNOW_OK;
 }
 

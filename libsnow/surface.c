@@ -21,22 +21,13 @@ int snow_surface_present(const snow_grid *g)
     return 0;
 }
 
-/* One array of the expected type and rank, with its trailing dimension if `inner` > 0. */
-static snow_status fetch(const snow_grid *g, const char *path, snow_dtype want, int want_ndim, int64_t inner,
-                         const void **data, int64_t *rows)
+/* One array of the expected type, shape [n] (columns 0) or [n][columns]. */
+static snow_status fetch(const snow_grid *g, const char *path, snow_dtype want, int columns, const void **data,
+                         int64_t *rows)
 {
-    snow_dtype dt;
-    int nd;
-    int64_t shape[4];
-    *data = snow_grid_array(g, path, &dt, &nd, shape);
+    SNOW_FORWARD(snow_grid_typed_array(g, path, want, columns, data, rows));
     SNOW_RETURN_IF(*data == NULL, SNOW_ERR_FORMAT,
                    "/%s is missing (a surface needs all of vertices, normals, triangles, part, part_material)", path);
-    SNOW_RETURN_IF(dt != want, SNOW_ERR_FORMAT, "/%s: element type %d, expected %s", path, (int)dt,
-                   want == SNOW_DTYPE_F32 ? "f32" : want == SNOW_DTYPE_I32 ? "i32" : "u8");
-    SNOW_RETURN_IF(nd != want_ndim || (inner > 0 && shape[1] != inner), SNOW_ERR_FORMAT,
-                   "/%s: rank %d%s, expected [n]%s", path, nd, nd == 2 && shape[1] != inner ? " with a wrong last dimension" : "",
-                   inner > 0 ? "[3]" : "");
-    *rows = shape[0];
     return SNOW_OK;
 }
 
@@ -77,11 +68,11 @@ static snow_status view_of(const snow_grid *g, snow_surface_view *s)
     memset(s, 0, sizeof *s);
     const void *p[5];
     int64_t rows[5];
-    SNOW_FORWARD(fetch(g, paths[0], SNOW_DTYPE_F32, 2, 3, &p[0], &rows[0]));
-    SNOW_FORWARD(fetch(g, paths[1], SNOW_DTYPE_F32, 2, 3, &p[1], &rows[1]));
-    SNOW_FORWARD(fetch(g, paths[2], SNOW_DTYPE_I32, 2, 3, &p[2], &rows[2]));
-    SNOW_FORWARD(fetch(g, paths[3], SNOW_DTYPE_I32, 1, 0, &p[3], &rows[3]));
-    SNOW_FORWARD(fetch(g, paths[4], SNOW_DTYPE_U8, 1, 0, &p[4], &rows[4]));
+    SNOW_FORWARD(fetch(g, paths[0], SNOW_DTYPE_F32, 3, &p[0], &rows[0]));
+    SNOW_FORWARD(fetch(g, paths[1], SNOW_DTYPE_F32, 3, &p[1], &rows[1]));
+    SNOW_FORWARD(fetch(g, paths[2], SNOW_DTYPE_I32, 3, &p[2], &rows[2]));
+    SNOW_FORWARD(fetch(g, paths[3], SNOW_DTYPE_I32, 0, &p[3], &rows[3]));
+    SNOW_FORWARD(fetch(g, paths[4], SNOW_DTYPE_U8, 0, &p[4], &rows[4]));
     SNOW_RETURN_IF(rows[1] != rows[0], SNOW_ERR_FORMAT, "/%s has %lld rows, /%s %lld: one normal per vertex",
                    paths[1], (long long)rows[1], paths[0], (long long)rows[0]);
     SNOW_RETURN_IF(rows[3] != rows[2], SNOW_ERR_FORMAT, "/%s has %lld rows, /%s %lld: one part per triangle",

@@ -480,6 +480,15 @@ START_TEST(broken_surfaces_are_refused_by_name)
     snow_grid_drop_array(g, SNOW_SURFACE_NORMALS);
     ck_assert_int_eq(snow_surface_validate(g), SNOW_ERR_FORMAT);
     ck_assert_ptr_nonnull(strstr(snow_last_error(), "surface/normals is missing"));
+    /* A wrong shape: the dataset, what it has and what is expected. */
+    float *wide = calloc((size_t)v.vertex_count * 4, sizeof *wide);
+    const int64_t shape4[2] = {v.vertex_count, 4};
+    ck_assert_int_eq(snow_grid_set_array(g, SNOW_SURFACE_NORMALS, SNOW_DTYPE_F32, 2, shape4, wide), SNOW_OK);
+    free(wide);
+    ck_assert_int_eq(snow_surface_validate(g), SNOW_ERR_FORMAT);
+    ck_assert_msg(strstr(snow_last_error(), "/surface/normals has dtype f32 and shape [") != NULL
+                      && strstr(snow_last_error(), "][4], expected dtype f32 and shape [n][3]") != NULL,
+                  "%s", snow_last_error());
     snow_surface_drop(g);
     ck_assert_int_eq(snow_surface_validate(g), SNOW_OK);
     remove(path);
