@@ -37,64 +37,25 @@ void render_mesh_free(render_mesh *m)
     free(m);
 }
 
-/* An extra array of the grid with the expected type and rank, or NULL. */
-static const void *surface_array(const snow_grid *grid, const char *path, snow_dtype want, int rank,
-                                 int64_t shape[4], snow_status *rc)
-{
-    snow_dtype dtype;
-    int ndim;
-    const void *data = snow_grid_array(grid, path, &dtype, &ndim, shape);
-    if (data == NULL) {
-        *rc = snow_fail(SNOW_ERR_FORMAT, "render: the scene has surface arrays but no %s", path);
-        return NULL;
-    }
-    if (dtype != want || ndim != rank || (rank == 2 && shape[1] != 3)) {
-        *rc = snow_fail(SNOW_ERR_FORMAT, "render: %s must be %s of shape %s (it has type %d, %d dimensions)", path,
-                        want == SNOW_DTYPE_F32 ? "float32" : (want == SNOW_DTYPE_I32 ? "int32" : "uint8"),
-                        rank == 2 ? "[n][3]" : "[n]", (int)dtype, ndim);
-        return NULL;
-    }
-    return data;
-}
-
 snow_status render_mesh_build(snow_render_ctx *c, const snow_grid *grid)
 {
     c->mesh = NULL;
-    snow_dtype dtype;
-    int ndim;
-    int64_t shape[4];
-    if (snow_grid_array(grid, "surface/triangles", &dtype, &ndim, shape) == NULL &&
-        snow_grid_array(grid, "surface/vertices", &dtype, &ndim, shape) == NULL)
-        return SNOW_OK; /* voxel objects */
-    snow_status rc = SNOW_OK;
-    int64_t sv[4], sn[4], st[4], sp[4], sm[4];
-    const float *v = surface_array(grid, "surface/vertices", SNOW_DTYPE_F32, 2, sv, &rc);
-    const float *nrm = v ? surface_array(grid, "surface/normals", SNOW_DTYPE_F32, 2, sn, &rc) : NULL;
-    const int32_t *tri = nrm ? surface_array(grid, "surface/triangles", SNOW_DTYPE_I32, 2, st, &rc) : NULL;
-    const int32_t *part = tri ? surface_array(grid, "surface/part", SNOW_DTYPE_I32, 1, sp, &rc) : NULL;
-    const uint8_t *pmat = part ? surface_array(grid, "surface/part_material", SNOW_DTYPE_U8, 1, sm, &rc) : NULL;
-    if (pmat == NULL) return rc;
-    const int64_t nv = sv[0], nt = st[0], np = sm[0];
-    SNOW_RETURN_IF(sn[0] != nv, SNOW_ERR_FORMAT, "render: surface/normals has %lld rows, surface/vertices %lld",
-                   (long long)sn[0], (long long)nv);
-    SNOW_RETURN_IF(sp[0] != nt, SNOW_ERR_FORMAT, "render: surface/part has %lld entries for %lld triangles",
-                   (long long)sp[0], (long long)nt);
-    SNOW_RETURN_IF(nt > 0x7fffffff || nv > 0x7fffffff, SNOW_ERR_LIMIT, "render: %lld triangles, %lld vertices: too many",
+    if (!snow_surface_present(grid)) return SNOW_OK; /* voxel objects */
+    /* snow_surface_validate's checks (types, shapes, rows, finite vertices,
+     * unit normals, indices, materials), and the arrays. */
+    snow_surface_view s;
+    snow_status rc = snow_surface_get(grid, &s);
+    if (rc != SNOW_OK) {
+        snow_error_prefix("render");
+        return rc;
+    }
+    const int64_t nv = s.vertex_count, nt = s.triangle_count;
+    const float *v = s.vertices, *nrm = s.normals;
+    const int32_t *tri = s.triangles, *part = s.part;
+    const uint8_t *pmat = s.part_material;
+    /* Embree counts triangles in 32 bits (the vertices are checked above). */
+    SNOW_RETURN_IF(nt > 0x7fffffff, SNOW_ERR_LIMIT, "render: %lld triangles, %lld vertices: too many",
                    (long long)nt, (long long)nv);
-    for (int64_t i = 0; i < 3 * nv; ++i)
-        SNOW_RETURN_IF(!isfinite(v[i]) || !isfinite(nrm[i]), SNOW_ERR_FORMAT,
-                       "render: surface vertex or normal %lld is not finite", (long long)(i / 3));
-    for (int64_t i = 0; i < 3 * nt; ++i)
-        SNOW_RETURN_IF(tri[i] < 0 || tri[i] >= nv, SNOW_ERR_FORMAT,
-                       "render: surface/triangles[%lld] = %d is outside 0..%lld", (long long)(i / 3), tri[i],
-                       (long long)nv - 1);
-    for (int64_t i = 0; i < nt; ++i)
-        SNOW_RETURN_IF(part[i] < 0 || part[i] >= np, SNOW_ERR_FORMAT,
-                       "render: surface/part[%lld] = %d is outside 0..%lld", (long long)i, part[i], (long long)np - 1);
-    for (int64_t i = 0; i < np; ++i)
-        SNOW_RETURN_IF(pmat[i] != SNOW_OBJECT && pmat[i] != SNOW_GROUND, SNOW_ERR_FORMAT,
-                       "render: surface/part_material[%lld] = %d is not OBJECT (2) or GROUND (3)", (long long)i,
-                       pmat[i]);
 
     render_mesh *m = calloc(1, sizeof *m);
     SNOW_RETURN_IF(m == NULL, SNOW_ERR_NOMEM, "render: out of memory for the surface");
