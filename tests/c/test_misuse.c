@@ -46,63 +46,76 @@ static snow_grid *broken_scene(void)
     return g;
 }
 
-START_TEST(clone_refuses_a_broken_grid)
+/* Each stage's entry point on a broken grid, with whatever it made freed:
+ * one table, one test, so a new stage is one row. */
+static snow_status clone_broken(snow_grid *g)
 {
-    snow_grid *g = broken_scene(), *copy = NULL;
-    expect_bad_code(snow_grid_clone(g, &copy));
+    snow_grid *copy = NULL;
+    snow_status rc = snow_grid_clone(g, &copy);
     ck_assert_ptr_null(copy);
-    snow_grid_free(g);
+    return rc;
 }
-END_TEST
 
-START_TEST(save_refuses_a_broken_grid)
+static snow_status save_broken(snow_grid *g)
 {
-    snow_grid *g = broken_scene();
     const char *path = SNOW_TEST_PATH("misuse_broken.h5");
     unlink(path);
-    expect_bad_code(snow_grid_save(g, path));
+    snow_status rc = snow_grid_save(g, path);
     ck_assert_int_ne(access(path, F_OK), 0);
-    snow_grid_free(g);
+    return rc;
 }
-END_TEST
 
-START_TEST(accumulate_refuses_a_broken_grid)
+static snow_status accumulate_broken(snow_grid *g)
 {
-    snow_grid *g = broken_scene();
     snow_accumulate_def ad = snow_accumulate_def_default();
     ad.particles = 10;
     snow_accumulate_result ar;
-    expect_bad_code(snow_accumulate(g, &ad, &ar));
-    snow_grid_free(g);
+    return snow_accumulate(g, &ad, &ar);
 }
-END_TEST
 
-START_TEST(fall_refuses_a_broken_grid)
+static snow_status fall_broken(snow_grid *g)
 {
-    snow_grid *g = broken_scene();
     snow_fall_def fd = snow_fall_def_default();
     snow_fall *sim = NULL;
-    expect_bad_code(snow_fall_create(g, &fd, &sim));
-    snow_grid_free(g);
+    snow_status rc = snow_fall_create(g, &fd, &sim);
+    snow_fall_free(sim);
+    return rc;
 }
-END_TEST
 
-START_TEST(render_refuses_a_broken_grid)
+static snow_status render_broken(snow_grid *g)
 {
-    snow_grid *g = broken_scene();
     snow_render_def rd = snow_render_def_default();
     snow_render_ctx *ctx = NULL;
-    expect_bad_code(snow_render_prepare(g, &rd, &ctx));
-    snow_grid_free(g);
+    snow_status rc = snow_render_prepare(g, &rd, &ctx);
+    snow_render_free(ctx);
+    return rc;
 }
-END_TEST
 
-START_TEST(melt_refuses_a_broken_grid)
+static snow_status melt_broken(snow_grid *g)
 {
-    snow_grid *g = broken_scene();
     snow_melt_def md = snow_melt_def_default();
     snow_melt *m = NULL;
-    expect_bad_code(snow_melt_create(g, &md, &m));
+    snow_status rc = snow_melt_create(g, &md, &m);
+    snow_melt_free(m);
+    return rc;
+}
+
+static const struct {
+    const char *name;
+    snow_status (*run)(snow_grid *g);
+} BROKEN_GRID_STAGES[] = {
+    {"clone", clone_broken}, {"save", save_broken},     {"accumulate", accumulate_broken},
+    {"fall", fall_broken},   {"render", render_broken}, {"melt", melt_broken},
+};
+enum { BROKEN_GRID_STAGE_COUNT = sizeof BROKEN_GRID_STAGES / sizeof BROKEN_GRID_STAGES[0] };
+
+START_TEST(every_stage_refuses_a_broken_grid)
+{
+    snow_grid *g = broken_scene();
+    snow_status rc = BROKEN_GRID_STAGES[_i].run(g);
+    ck_assert_msg(rc == SNOW_ERR_FORMAT, "%s: status %d (%s)", BROKEN_GRID_STAGES[_i].name, (int)rc,
+                  snow_last_error());
+    expect_bad_code(rc);
     snow_grid_free(g);
 }
 END_TEST
@@ -210,12 +223,7 @@ Suite *make_suite(void)
     TCase *tc = tcase_create("misuse");
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, validate_names_the_first_bad_voxel);
-    tcase_add_test(tc, clone_refuses_a_broken_grid);
-    tcase_add_test(tc, save_refuses_a_broken_grid);
-    tcase_add_test(tc, accumulate_refuses_a_broken_grid);
-    tcase_add_test(tc, fall_refuses_a_broken_grid);
-    tcase_add_test(tc, render_refuses_a_broken_grid);
-    tcase_add_test(tc, melt_refuses_a_broken_grid);
+    tcase_add_loop_test(tc, every_stage_refuses_a_broken_grid, 0, BROKEN_GRID_STAGE_COUNT);
     tcase_add_test(tc, melt_step_after_a_broken_write_fails_at_once);
     tcase_add_test(tc, fall_advance_after_a_broken_write_fails);
     tcase_add_test(tc, block_advection_equals_the_per_vortex_lookup_bitwise);
