@@ -3,7 +3,6 @@
  * 32-bit float TIFF in metres. One pixel per voxel column, seen from above:
  * image row 0 is the north edge (y = ny - 1), column 0 the west edge. */
 #include <math.h>
-#include <setjmp.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -11,23 +10,15 @@
 #include "png_write.h"
 
 typedef struct png16_job {
-    FILE *file;
     int width, height;
     const uint16_t *grey;     /* [height][width], row 0 north */
     const char *comment;
-    snow_png_failure failure;
+    unsigned char *row;       /* width * 2 bytes */
 } png16_job;
 
-static int encode16(png16_job *job)
+static void encode16(png_structp png, png_infop info, void *arg)
 {
-    png_structp png = snow_png_create_write(&job->failure);
-    if (png == NULL) return 0;
-    png_infop info = png_create_info_struct(png);
-    if (info == NULL || setjmp(job->failure.jump)) {
-        png_destroy_write_struct(&png, info ? &info : NULL);
-        return 0;
-    }
-    png_init_io(png, job->file);
+    png16_job *job = arg;
     png_set_IHDR(png, info, (png_uint_32)job->width, (png_uint_32)job->height, 16, PNG_COLOR_TYPE_GRAY,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_text text;
@@ -37,11 +28,7 @@ static int encode16(png16_job *job)
     text.text = (char *)job->comment;
     png_set_text(png, info, &text, 1);
     png_write_info(png, info);
-    unsigned char *row = malloc((size_t)job->width * 2);
-    if (row == NULL) {
-        png_destroy_write_struct(&png, &info);
-        return 0;
-    }
+    unsigned char *row = job->row;
     for (int y = 0; y < job->height; ++y) {
         /* PNG samples are big-endian. */
         for (int x = 0; x < job->width; ++x) {
@@ -51,10 +38,6 @@ static int encode16(png16_job *job)
         }
         png_write_row(png, row);
     }
-    free(row);
-    png_write_end(png, info);
-    png_destroy_write_struct(&png, &info);
-    return 1;
 }
 
 static void put16(unsigned char *p, uint16_t v)
@@ -161,12 +144,14 @@ snow_status export_write_height(const char *path, snow_export_format format, con
     } else {
         png16_job job;
         memset(&job, 0, sizeof job);
-        job.file = out.f;
         job.width = nx;
         job.height = ny;
         job.grey = rows;
         job.comment = comment;
-        ok = encode16(&job);
+        job.row = malloc((size_t)nx * 2);
+        char why[160];
+        ok = job.row != NULL && snow_png_write(out.f, encode16, &job, why, sizeof why);
+        free(job.row);
     }
     free(rows);
     if (!ok) {

@@ -1,23 +1,21 @@
 /* Private to the two PNG writers (render_png.c, export_height.c): libpng's
- * error and warning handlers, set up once. */
+ * set-up, error handling and clean-up, written once. */
 #ifndef SNOW_PNG_WRITE_H
 #define SNOW_PNG_WRITE_H
 
-#include <setjmp.h>
+#include <stddef.h>
+#include <stdio.h>
 
 #include <png.h>
 
-/* libpng reports errors by longjmp; the message is kept for ours. */
-typedef struct snow_png_failure {
-    jmp_buf jump;
-    char message[160];
-} snow_png_failure;
+/* Sets the header and text chunks and writes the info and every row of one
+ * image. It may fail only through png_error (which does not return), so it
+ * must hold nothing that needs freeing: the job owns all buffers. */
+typedef void (*snow_png_body)(png_structp png, png_infop info, void *job);
 
-/* A libpng write struct whose errors copy their text to f->message and
- * longjmp to f->jump, and whose warnings are dropped (they never change the
- * pixels). The caller setjmp()s f->jump before its first libpng call, in its
- * own frame: a longjmp cannot return into a frame that has ended. NULL, with
- * f->message set, when libpng cannot start. */
-png_structp snow_png_create_write(snow_png_failure *f);
+/* Writes one PNG to `file` by `body`: 1 on success; 0 with libpng's reason
+ * in message[size] on any libpng error (warnings are dropped: they never
+ * change the pixels). */
+int snow_png_write(FILE *file, snow_png_body body, void *job, char *message, size_t size);
 
 #endif

@@ -1,31 +1,20 @@
 /* 8-bit sRGB PNG output through libpng, encoded in memory and written
  * atomically like every output (snow_write_file_atomic, io_atomic.c). */
-#include <setjmp.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "png_write.h"
 #include "render_internal.h"
 
-/* Everything libpng touches, so the longjmp target needs no volatile locals. */
 typedef struct png_job {
-    FILE *file;
     int width, height;
     const uint8_t *rgb;
     const char *comment;
-    snow_png_failure failure;
 } png_job;
 
-static int encode(png_job *job)
+static void encode(png_structp png, png_infop info, void *arg)
 {
-    png_structp png = snow_png_create_write(&job->failure);
-    if (png == NULL) return 0;
-    png_infop info = png_create_info_struct(png);
-    if (info == NULL || setjmp(job->failure.jump)) {
-        png_destroy_write_struct(&png, info ? &info : NULL);
-        return 0;
-    }
-    png_init_io(png, job->file);
+    const png_job *job = arg;
     /* zlib level 3 instead of the default 6: a 1280x720 frame is 3 % larger
      * and writes in half the time (0.032 s instead of 0.067 s), which
      * counts against a draft frame's second. The pixels are the same. */
@@ -51,9 +40,6 @@ static int encode(png_job *job)
     png_write_info(png, info);
     for (int y = 0; y < job->height; ++y)
         png_write_row(png, job->rgb + (size_t)y * (size_t)job->width * 3);
-    png_write_end(png, info);
-    png_destroy_write_struct(&png, &info);
-    return 1;
 }
 
 snow_status snow_png_save(const char *path, int width, int height, const uint8_t *rgb, const char *comment)
@@ -64,16 +50,11 @@ snow_status snow_png_save(const char *path, int width, int height, const uint8_t
                    width, height, SNOW_RENDER_SIZE_MAX);
     snow_output out;
     SNOW_FORWARD(snow_output_open(&out));
-    png_job job;
-    memset(&job, 0, sizeof job);
-    job.file = out.f;
-    job.width = width;
-    job.height = height;
-    job.rgb = rgb;
-    job.comment = comment;
-    int ok = encode(&job);
+    png_job job = {width, height, rgb, comment};
+    char why[160];
+    int ok = snow_png_write(out.f, encode, &job, why, sizeof why);
     snow_status rc = snow_output_commit(&out, ok, path);
-    if (!ok) return snow_fail(SNOW_ERR_IO, "cannot write PNG '%s': %s", path, job.failure.message);
+    if (!ok) return snow_fail(SNOW_ERR_IO, "cannot write PNG '%s': %s", path, why);
     if (rc != SNOW_OK) snow_error_prefix("cannot write PNG '%s'", path);
     return rc;
 }
