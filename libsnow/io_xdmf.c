@@ -104,16 +104,12 @@ static void write_grid(FILE *f, const grid_info *g, const char *h5_name, const c
     fprintf(f, "%.*s</Grid>\n", n, pad);
 }
 
-/* Closes the memory stream `f` and writes its text to `xmf_path` like a
- * scene file: exclusive temporary, mode kept, symlink written through,
- * rename (io_atomic.c). */
-static snow_status finish(FILE *f, char **text, size_t *text_size, const char *xmf_path)
+/* Writes the text gathered in `out` to `xmf_path` like a scene file:
+ * exclusive temporary, mode kept, symlink written through, rename
+ * (snow_output_commit, io_atomic.c). */
+static snow_status finish(snow_output *out, int ok, const char *xmf_path)
 {
-    int bad = ferror(f) != 0;
-    bad |= fclose(f) != 0;
-    snow_status rc = bad ? snow_fail(SNOW_ERR_NOMEM, "out of memory for the XDMF text")
-                         : snow_write_file_atomic(xmf_path, *text, *text_size);
-    free(*text);
+    snow_status rc = snow_output_commit(out, ok, xmf_path);
     if (rc != SNOW_OK) snow_error_prefix("%s", xmf_path);
     return rc;
 }
@@ -129,17 +125,19 @@ snow_status snow_write_xdmf(const snow_grid *g, const char *h5_path, const char 
      * working directory: name it relative to that folder. */
     char *h5_name = NULL;
     SNOW_FORWARD(relative_to_folder_of(xmf_path, h5_path, &h5_name));
-    char *text = NULL;
-    size_t text_size = 0;
-    FILE *f = open_memstream(&text, &text_size);
-    if (f == NULL) free(h5_name);
-    SNOW_RETURN_IF(f == NULL, SNOW_ERR_NOMEM, "%s: out of memory for the XDMF text", xmf_path);
-    fputs(HEAD, f);
+    snow_output out;
+    snow_status rc = snow_output_open(&out);
+    if (rc != SNOW_OK) {
+        free(h5_name);
+        snow_error_prefix("%s", xmf_path);
+        return rc;
+    }
+    fputs(HEAD, out.f);
     const grid_info info = info_of(g);
-    write_grid(f, &info, h5_name, "scene", 2);
-    fputs(TAIL, f);
+    write_grid(out.f, &info, h5_name, "scene", 2);
+    fputs(TAIL, out.f);
     free(h5_name);
-    return finish(f, &text, &text_size, xmf_path);
+    return finish(&out, 1, xmf_path);
 }
 
 /* A state of a temporal collection: its path and time. */
@@ -191,13 +189,12 @@ snow_status snow_write_xdmf_series(const char *const *h5_paths, int count, const
             rc = snow_fail(SNOW_ERR_FORMAT,
                            "%s: '%s' and '%s' are both at time %.17g s: a temporal collection needs one state a time",
                            xmf_path, items[i - 1].path, items[i].path, items[i].info.time);
-    char *text = NULL;
-    size_t text_size = 0;
-    FILE *f = NULL;
+    snow_output out = {NULL, NULL, 0};
     if (rc == SNOW_OK) {
-        f = open_memstream(&text, &text_size);
-        if (f == NULL) rc = snow_fail(SNOW_ERR_NOMEM, "%s: out of memory for the XDMF text", xmf_path);
+        rc = snow_output_open(&out);
+        if (rc != SNOW_OK) snow_error_prefix("%s", xmf_path);
     }
+    FILE *f = out.f;
     if (rc == SNOW_OK) {
         fputs(HEAD, f);
         fputs("    <Grid Name=\"states\" GridType=\"Collection\" CollectionType=\"Temporal\">\n", f);
@@ -215,11 +212,10 @@ snow_status snow_write_xdmf_series(const char *const *h5_paths, int count, const
     free(items);
     if (f == NULL) return rc;
     if (rc != SNOW_OK) {
-        fclose(f);
-        free(text);
+        finish(&out, 0, xmf_path); /* frees; the first failure's message stands */
         return rc;
     }
     fputs("    </Grid>\n", f);
     fputs(TAIL, f);
-    return finish(f, &text, &text_size, xmf_path);
+    return finish(&out, 1, xmf_path);
 }
