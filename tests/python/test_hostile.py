@@ -424,6 +424,28 @@ def test_symlink_output_is_written_through(snowtool, tmp_path, scene_file):
     assert proc.returncode == 2 and "symlink to a missing file" in proc.stderr
 
 
+
+@pytest.mark.parametrize("name,args,magic", [
+    ("snow.ply", ["export"], b"ply"),
+    ("depth.png", ["export"], b"\x89PNG"),
+    ("view.png", ["render", "--width", 16, "--height", 12, "--no-flakes"], b"\x89PNG"),
+])
+def test_export_and_render_outputs_replace_like_scene_files(snowtool, tmp_path, scene_file, name, args, magic):
+    """Meshes, height maps and pictures go through the scene files' atomic
+    writer: a symlink is written through and the replaced file keeps its mode."""
+    real_dir = tmp_path / "real"
+    real_dir.mkdir()
+    real = real_dir / name
+    real.write_bytes(b"old")
+    os.chmod(real, 0o640)
+    link = tmp_path / name
+    os.symlink(real, link)
+    snowtool(args[0], scene_file, link, *args[1:], "--quiet", check=0)
+    assert link.is_symlink() and os.readlink(link) == str(real)
+    assert real.read_bytes().startswith(magic)
+    assert stat.S_IMODE(real.stat().st_mode) == 0o640
+    assert sorted(os.listdir(real_dir)) == [name]   # no temporaries left
+
 # ---- issue 18.6: history entry names never collide ----
 
 def test_history_without_its_first_entry_gets_a_fresh_name(snowtool, tmp_path):
