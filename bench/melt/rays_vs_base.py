@@ -7,10 +7,12 @@ Builds the lantern scene (snow depth 10) once per size, then runs
 venv's) and with BASE_SNOWTOOL (e.g. the previous commit built beside it:
 git archive <commit> | tar -x -C /tmp/base && meson setup ... && meson install),
 alternating, and reads the phase breakdown they print. Writes
-size, steps, build, run, total_s, rays_s, rays, remaining, cpu_s to
-bench/results/melt_rays.csv (default sizes 128:81 and 256:81); cpu_s is the
-run's user + system CPU time (on a machine shared with other jobs the wall
-times of the phases swing with the load, the CPU time much less).
+size, steps, build, run, total_s, rays_s, rays, remaining, cpu_s, wall_s to
+bench/results/melt_rays.csv (default sizes 128:81 and 256:81): total_s and
+rays_s the melt's own steps and their rays phase (its summary line), cpu_s
+the whole process's user + system CPU time, wall_s its wall time (load,
+steps, save). On a machine shared with other jobs the wall times swing with
+the load, the CPU time much less.
 """
 import argparse
 import os
@@ -19,6 +21,7 @@ import resource
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,13 +33,15 @@ COUNTS = re.compile(r"snow voxels (\d+) -> (\d+)")
 def melt(tool, src, steps, out):
     env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "2")}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
     p = subprocess.run([str(tool), "melt", str(src), str(out), "--preset", "sun", "--steps", str(steps)],
                        capture_output=True, text=True, env=env, check=True)
+    wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
     out = p.stdout + p.stderr  # the summary moved to stdout after 4c01183
     m, c = LINE.search(out), COUNTS.search(out)
-    return float(m.group(2)), float(m.group(3)), int(m.group(4)), int(c.group(2)), cpu
+    return float(m.group(2)), float(m.group(3)), int(m.group(4)), int(c.group(2)), cpu, wall
 
 
 def main():
@@ -46,7 +51,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "melt_rays.csv"))
     a = ap.parse_args()
-    rows = ["size,steps,build,run,total_s,rays_s,rays,remaining,cpu_s"]
+    rows = ["size,steps,build,run,total_s,rays_s,rays,remaining,cpu_s,wall_s"]
     with tempfile.TemporaryDirectory() as tmp:
         for spec in a.sizes:
             size, steps = map(int, spec.split(":"))
@@ -55,8 +60,9 @@ def main():
                             "-o", str(src)], check=True)
             for r in range(a.repeat):
                 for build, tool in (("base", a.base), ("new", NEW)):
-                    total, rays_s, rays, remaining, cpu = melt(tool, src, steps, Path(tmp) / "out.h5")
-                    rows.append(f"{size},{steps},{build},{r},{total:.3f},{rays_s:.3f},{rays},{remaining},{cpu:.3f}")
+                    total, rays_s, rays, remaining, cpu, wall = melt(tool, src, steps, Path(tmp) / "out.h5")
+                    rows.append(f"{size},{steps},{build},{r},{total:.3f},{rays_s:.3f},{rays},{remaining},{cpu:.3f},"
+                                f"{wall:.3f}")
                     print(rows[-1], flush=True)
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text("\n".join(rows) + "\n")
