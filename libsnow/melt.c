@@ -262,6 +262,7 @@ void snow_melt_free(snow_melt *m)
     free(m->fix_g);
     free(m->fix_t);
     free(m->surf);
+    free(m->scan_mask);
     free(m->slot_of);
     free(m->slots);
     free(m->ray_hit);

@@ -101,6 +101,8 @@ struct snow_melt {
     /* Surface voxels and their ray cache. */
     melt_surface *surf;
     int64_t surf_count, surf_cap;
+    uint8_t *scan_mask;       /* [snow_count]: air faces of each packed snow voxel (find_surface's scratch) */
+    int64_t scan_cap;
     int32_t *slot_of;         /* [count]: cache slot of a voxel, -1 none */
     melt_slot *slots;
     int32_t *ray_hit;         /* [slot * samples + j]: hit voxel, MELT_RAY_* or not traced (melt_rays.c) */

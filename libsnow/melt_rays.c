@@ -270,15 +270,13 @@ static void bounds_update(snow_melt *m)
 {
     melt_bounds *b = &m->bounds;
     int64_t count = m->changed_count;
-    if (b->tile_top == NULL) {
-        for (int64_t i = 0; i < count; ++i)
-            m->changed_bits[m->changed_list[i] >> 3] |= (uint8_t)(1u << (m->changed_list[i] & 7));
-        return;
-    }
+    /* What the rays' stale test looks up; cleared at the end of melt_rays_update. */
+    for (int64_t i = 0; i < count; ++i)
+        m->changed_bits[m->changed_list[i] >> 3] |= (uint8_t)(1u << (m->changed_list[i] & 7));
+    if (b->tile_top == NULL) return;
     /* Bits and columns first, then the tiles holding them. */
     for (int64_t i = 0; i < count; ++i) {
         int64_t idx = m->changed_list[i], c = idx % m->plane;
-        m->changed_bits[idx >> 3] |= (uint8_t)(1u << (idx & 7));
         b->col_top[c] = column_top(m, c);
         if (b->occ == NULL) continue;
         uint8_t bit = (uint8_t)(1u << (idx & 7));
@@ -526,18 +524,35 @@ static snow_status find_surface(snow_melt *m, float *min_t)
     const float *temp = m->grid->temperature;
     m->surf_count = 0;
     *min_t = INFINITY;
+    /* The air faces of every snow voxel, in packed order, on all threads
+     * (the neighbour loads are the cost); then the surface list, serially. */
+    if (m->snow_count > m->scan_cap) {
+        uint8_t *p = realloc(m->scan_mask, (size_t)m->snow_count);
+        SNOW_RETURN_IF(p == NULL, SNOW_ERR_NOMEM, "melt: out of memory for %lld snow voxels",
+                       (long long)m->snow_count);
+        m->scan_mask = p;
+        m->scan_cap = m->snow_count;
+    }
+    uint8_t *air = m->scan_mask;
+#pragma omp parallel for schedule(static) if (m->snow_count > 4096)
+    for (int64_t r = 0; r < m->run_count; ++r) {
+        const melt_run *run = &m->runs[r];
+        int64_t idx = ((int64_t)run->z * m->ny + run->y) * m->nx + run->x0;
+        for (int x = run->x0; x < run->x1; ++x, ++idx) {
+            uint8_t mask = 0;
+            for (int k = 0; k < 6; ++k)
+                if (neighbour(m, mat, idx, x, run->y, run->z, k) == SNOW_AIR) mask |= (uint8_t)(1u << k);
+            air[run->start + (x - run->x0)] = mask;
+        }
+    }
     for (int64_t r = 0; r < m->run_count; ++r) {
         const melt_run *run = &m->runs[r];
         for (int x = run->x0; x < run->x1; ++x) {
+            uint8_t mask = air[run->start + (x - run->x0)];
+            if (mask == 0) continue;
             int64_t idx = ((int64_t)run->z * m->ny + run->y) * m->nx + x;
-            uint8_t mask = 0;
             int n_air = 0;
-            for (int k = 0; k < 6; ++k)
-                if (neighbour(m, mat, idx, x, run->y, run->z, k) == SNOW_AIR) {
-                    mask |= (uint8_t)(1u << k);
-                    ++n_air;
-                }
-            if (n_air == 0) continue;
+            for (int k = 0; k < 6; ++k) n_air += mask >> k & 1;
             if (m->surf_count == m->surf_cap) {
                 int64_t cap = m->surf_cap ? 2 * m->surf_cap : 4096;
                 melt_surface *s = realloc(m->surf, (size_t)cap * sizeof *s);
@@ -624,13 +639,20 @@ static int32_t ray_sums(const snow_melt *m, const ray_frame *f, const int32_t *h
     return voxels;
 }
 
+/* Traces one cached ray into its hit and distance slots. */
+static void cast(const snow_melt *m, const double o[3], const double dir[3], int32_t *hit, float *dist)
+{
+    double l;
+    *hit = (int32_t)melt_trace(m->grid->material, m->nx, m->ny, m->nz, &m->bounds, o, dir, &l);
+    *dist = (float)l;
+}
+
 /* Brings the cached rays of one surface voxel up to date with the current
  * geometry and its normal n (`turned`: n changed since the last step), and
  * its sky and object sums with them; returns the number of rays traced. */
 static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slot, const double n[3], int turned,
                             int need_objects)
 {
-    const uint8_t *mat = m->grid->material;
     int count = m->samples;
     int32_t *hit = m->ray_hit + (size_t)sv->slot * count;
     float *dist = m->ray_dist + (size_t)sv->slot * count;
@@ -652,14 +674,13 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
         for (int j = 0; j < count; ++j) {
             int32_t h = hit[j];
             if (h < 0 || !(changed[h >> 3] >> (h & 7) & 1)) continue;
-            double ct = frame_cos(&f, j), dir[3], l;
+            double ct = frame_cos(&f, j), dir[3];
             if (ct <= 0) {
                 hit[j] = RAY_NONE;
                 continue;
             }
             frame_turn(&f, j, dir);
-            hit[j] = (int32_t)melt_trace(mat, m->nx, m->ny, m->nz, &m->bounds, o, dir, &l);
-            dist[j] = (float)l;
+            cast(m, o, dir, hit + j, dist + j);
             ++traced;
         }
     }
@@ -685,9 +706,7 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
             hit[j] = RAY_NONE; /* outside the hemisphere: traced if n turns toward it */
             continue;
         }
-        double l;
-        hit[j] = (int32_t)melt_trace(mat, m->nx, m->ny, m->nz, &m->bounds, o, dir, &l);
-        dist[j] = (float)l;
+        cast(m, o, dir, hit + j, dist + j);
         ++traced;
     }
     if (traced == 0 && !all && !turned) return 0; /* the sums still hold */
