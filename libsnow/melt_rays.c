@@ -798,8 +798,6 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
         }
         int turned = update_normal(m, sv, slot);
         const double *n = slot->normal;
-        double o[3];
-        ray_origin(sv, n, o);
         double b = melt_exposure(sv->air_mask, n);
         sv->b = b;
         double t = temp[sv->idx];
@@ -810,7 +808,8 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
         if (sun_up) {
             double ct = n[0] * sun[0] + n[1] * sun[1] + n[2] * sun[2];
             if (ct > 0) {
-                double l;
+                double o[3], l; /* the sun ray's origin: only for a voxel facing the sun */
+                ray_origin(sv, n, o);
                 ++rays;
                 if (melt_trace(mat, m->nx, m->ny, m->nz, &m->bounds, o, sun, &l) == MELT_RAY_SKY) seen += d->t_sun * ct;
             }
