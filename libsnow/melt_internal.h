@@ -48,6 +48,12 @@ typedef struct melt_bounds {
     int32_t *tile_top, *col_top;
     int tnx, tny;
     uint8_t *occ; /* bit i & 7 of byte i >> 3: voxel i is not air (kept every step); NULL: read the bytes */
+    /* Per layer z: the columns whose top is above z, as the rectangle
+     * x0, y0, x1, y1 ([x0, x1) x [y0, y1); empty: x0 >= x1), kept every
+     * step: a rising ray in layer z outside it and not heading back has
+     * nothing left to hit (every solid voxel at or above z lies in such a
+     * column). NULL: not kept. */
+    int32_t (*layer)[4];
 } melt_bounds;
 
 /* Cached hemisphere samples of one surface voxel. */

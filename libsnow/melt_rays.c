@@ -203,6 +203,38 @@ static void tile_update(snow_melt *m, int tx, int ty)
     b->tile_top[ty * b->tnx + tx] = t;
 }
 
+/* The rectangle of the columns taller than each layer, from the column tops. */
+static void layers_update(snow_melt *m)
+{
+    melt_bounds *b = &m->bounds;
+    if (b->layer == NULL) return;
+    for (int z = 0; z < m->nz; ++z) {
+        b->layer[z][0] = m->nx;
+        b->layer[z][1] = m->ny;
+        b->layer[z][2] = 0;
+        b->layer[z][3] = 0;
+    }
+    /* A column joins the layer below its top, then every layer below that. */
+    for (int y = 0; y < m->ny; ++y)
+        for (int x = 0; x < m->nx; ++x) {
+            int32_t top = b->col_top[(int64_t)y * m->nx + x];
+            if (top == 0) continue;
+            int32_t *r = b->layer[top - 1];
+            if (x < r[0]) r[0] = x;
+            if (y < r[1]) r[1] = y;
+            if (x + 1 > r[2]) r[2] = x + 1;
+            if (y + 1 > r[3]) r[3] = y + 1;
+        }
+    for (int z = m->nz - 2; z >= 0; --z) {
+        int32_t *r = b->layer[z];
+        const int32_t *up = b->layer[z + 1];
+        if (up[0] < r[0]) r[0] = up[0];
+        if (up[1] < r[1]) r[1] = up[1];
+        if (up[2] > r[2]) r[2] = up[2];
+        if (up[3] > r[3]) r[3] = up[3];
+    }
+}
+
 void melt_bounds_init(snow_melt *m)
 {
     /* za: the median column top, so that the box holds only what rises
@@ -235,6 +267,8 @@ void melt_bounds_init(snow_melt *m)
     }
     for (int ty = 0; ty < b->tny; ++ty)
         for (int tx = 0; tx < b->tnx; ++tx) tile_update(m, tx, ty);
+    b->layer = malloc((size_t)m->nz * sizeof *b->layer);
+    layers_update(m);
     int64_t seen = 0;
     int za = 0;
     while (za < m->nz && (seen += hist[za]) * 2 < m->plane) ++za;
@@ -262,6 +296,7 @@ void melt_bounds_free(melt_bounds *b)
     free(b->col_top);
     free(b->tile_top);
     free(b->occ);
+    free(b->layer);
 }
 
 /* Column tops and tile tops after the changes of the previous step (snow
@@ -287,6 +322,7 @@ static void bounds_update(snow_melt *m)
         int64_t c = m->changed_list[i] % m->plane;
         tile_update(m, (int)(c % m->nx) >> MELT_TILE_SHIFT, (int)(c / m->nx) >> MELT_TILE_SHIFT);
     }
+    if (count > 0) layers_update(m);
 }
 
 /* Voxel idx is not air: from the bit grid (8 times smaller, so more of it
@@ -334,6 +370,14 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
     const int32_t *tiles = step[2] > 0 ? b->tile_top : NULL;
     const int tnx = b->tnx;
     const uint8_t *occ = b->occ;
+    /* A rising ray outside its layer's rectangle, on an axis it does not
+     * head back along, has escaped (melt_bounds.layer). */
+    const int32_t(*layer)[4] = step[2] >= 0 ? (const int32_t(*)[4])b->layer : NULL;
+    const int back_x0 = step[0] > 0, back_x1 = step[0] < 0, back_y0 = step[1] > 0, back_y1 = step[1] < 0;
+/* One branch: the four sides as bits. */
+#define ESCAPED(x, y, z)                                                                                              \
+    (layer != NULL && ((((x) < layer[z][0]) & !back_x0) | (((x) >= layer[z][2]) & !back_x1) |                         \
+                       (((y) < layer[z][1]) & !back_y0) | (((y) >= layer[z][3]) & !back_y1)))
     enum { TS = MELT_TILE_SHIFT, TILE = 1 << MELT_TILE_SHIFT };
     double t = 0.0;
     for (;;) {
@@ -364,7 +408,9 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
                 int xn = (int)floor(o[0] + t * dir[0]);
                 x = xn < x0 ? x0 : xn > x0 + TILE - 1 ? x0 + TILE - 1 : xn;
             }
-            if ((unsigned)x >= (unsigned)nx || (unsigned)y >= (unsigned)ny || (z >= za && t >= t_escape)) break;
+            if ((unsigned)x >= (unsigned)nx || (unsigned)y >= (unsigned)ny || (z >= za && t >= t_escape) ||
+                ESCAPED(x, y, z))
+                break;
             tx = step[0] ? (x + (step[0] > 0) - o[0]) * inv[0] : INFINITY;
             ty = step[1] ? (y + (step[1] > 0) - o[1]) * inv[1] : INFINITY;
             tz = (z + 1 - o[2]) * inv[2];
@@ -396,7 +442,7 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
                 *dist = t;
                 return z < 0 ? MELT_RAY_BOTTOM : MELT_RAY_SKY;
             }
-            if (z >= za && t >= t_escape) break;
+            if ((z >= za && t >= t_escape) || ESCAPED(x, y, z)) break;
             idx += sz;
         }
         if (solid(mat, occ, idx)) {
@@ -404,6 +450,7 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
             return idx;
         }
     }
+#undef ESCAPED
     /* Left through a side, or escaped: the dome. */
     *dist = t;
     return MELT_RAY_SKY;
