@@ -371,7 +371,9 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
     const int tnx = b->tnx;
     const uint8_t *occ = b->occ;
     /* A rising ray outside its layer's rectangle, on an axis it does not
-     * head back along, has escaped (melt_bounds.layer). */
+     * head back along, has escaped (melt_bounds.layer). Tested where it
+     * enters a layer (a z step or a jump): one that leaves the rectangle
+     * sideways is caught at its next, without a test on every step. */
     const int32_t(*layer)[4] = step[2] >= 0 ? (const int32_t(*)[4])b->layer : NULL;
     const int back_x0 = step[0] > 0, back_x1 = step[0] < 0, back_y0 = step[1] > 0, back_y1 = step[1] < 0;
 /* One branch: the four sides as bits. */
