@@ -325,6 +325,16 @@ static void bounds_update(snow_melt *m)
     if (count > 0) layers_update(m);
 }
 
+/* A rising ray in voxel (x, y) of a layer whose rectangle is r, stepping
+ * step[0], step[1]: outside r on an axis it does not head back along, it
+ * has nothing left to hit (melt_bounds.layer). One branch: the four sides
+ * as bits. */
+static inline int escaped(const int32_t r[4], const int step[3], int x, int y)
+{
+    return ((x < r[0]) & (step[0] <= 0)) | ((x >= r[2]) & (step[0] >= 0)) | ((y < r[1]) & (step[1] <= 0)) |
+           ((y >= r[3]) & (step[1] >= 0));
+}
+
 /* Voxel idx is not air: from the bit grid (8 times smaller, so more of it
  * stays in cache) where there is one. */
 static inline int solid(const uint8_t *mat, const uint8_t *occ, int64_t idx)
@@ -370,16 +380,9 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
     const int32_t *tiles = step[2] > 0 ? b->tile_top : NULL;
     const int tnx = b->tnx;
     const uint8_t *occ = b->occ;
-    /* A rising ray outside its layer's rectangle, on an axis it does not
-     * head back along, has escaped (melt_bounds.layer). Tested where it
-     * enters a layer (a z step or a jump): one that leaves the rectangle
-     * sideways is caught at its next, without a test on every step. */
+    /* Tested where a rising ray enters a layer (a z step or a jump): one
+     * that leaves the rectangle sideways is caught at its next. */
     const int32_t(*layer)[4] = step[2] >= 0 ? (const int32_t(*)[4])b->layer : NULL;
-    const int back_x0 = step[0] > 0, back_x1 = step[0] < 0, back_y0 = step[1] > 0, back_y1 = step[1] < 0;
-/* One branch: the four sides as bits. */
-#define ESCAPED(x, y, z)                                                                                              \
-    (layer != NULL && ((((x) < layer[z][0]) & !back_x0) | (((x) >= layer[z][2]) & !back_x1) |                         \
-                       (((y) < layer[z][1]) & !back_y0) | (((y) >= layer[z][3]) & !back_y1)))
     enum { TS = MELT_TILE_SHIFT, TILE = 1 << MELT_TILE_SHIFT };
     double t = 0.0;
     for (;;) {
@@ -411,7 +414,7 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
                 x = xn < x0 ? x0 : xn > x0 + TILE - 1 ? x0 + TILE - 1 : xn;
             }
             if ((unsigned)x >= (unsigned)nx || (unsigned)y >= (unsigned)ny || (z >= za && t >= t_escape) ||
-                ESCAPED(x, y, z))
+                (layer != NULL && escaped(layer[z], step, x, y)))
                 break;
             tx = step[0] ? (x + (step[0] > 0) - o[0]) * inv[0] : INFINITY;
             ty = step[1] ? (y + (step[1] > 0) - o[1]) * inv[1] : INFINITY;
@@ -444,7 +447,7 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
                 *dist = t;
                 return z < 0 ? MELT_RAY_BOTTOM : MELT_RAY_SKY;
             }
-            if ((z >= za && t >= t_escape) || ESCAPED(x, y, z)) break;
+            if ((z >= za && t >= t_escape) || (layer != NULL && escaped(layer[z], step, x, y))) break;
             idx += sz;
         }
         if (solid(mat, occ, idx)) {
@@ -452,7 +455,6 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
             return idx;
         }
     }
-#undef ESCAPED
     /* Left through a side, or escaped: the dome. */
     *dist = t;
     return MELT_RAY_SKY;
