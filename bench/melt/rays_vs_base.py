@@ -1,6 +1,6 @@
 """The rays phase against an older build, measured in the same run (issue 13, point 4).
 
-    python bench/melt/rays_vs_base.py BASE_SNOWTOOL [SIZE:STEPS ...] [--repeat N] [--out CSV]
+    python bench/melt/rays_vs_base.py BASE_SNOWTOOL [SIZE:STEPS ...] [--repeat N] [--samples N] [--out CSV]
 
 Builds the lantern scene (snow depth 10) once per size, then runs
 `snowtool melt --preset sun --steps STEPS` with this tree's snowtool (the
@@ -12,7 +12,8 @@ bench/results/melt_rays.csv (default sizes 128:81 and 256:81): total_s and
 rays_s the melt's own steps and their rays phase (its summary line), cpu_s
 the whole process's user + system CPU time, wall_s its wall time (load,
 steps, save). On a machine shared with other jobs the wall times swing with
-the load, the CPU time much less.
+the load, the CPU time much less. --samples N runs this tree's build with that
+many cached samples (the base at its default; build "new_sN" in the CSV).
 """
 import argparse
 import os
@@ -30,11 +31,11 @@ LINE = re.compile(r"melt: (\d+) steps .* in ([\d.]+) s: rays ([\d.]+) s .*; (\d+
 COUNTS = re.compile(r"snow voxels (\d+) -> (\d+)")
 
 
-def melt(tool, src, steps, out):
+def melt(tool, src, steps, out, extra=()):
     env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "2")}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    p = subprocess.run([str(tool), "melt", str(src), str(out), "--preset", "sun", "--steps", str(steps)],
+    p = subprocess.run([str(tool), "melt", str(src), str(out), "--preset", "sun", "--steps", str(steps), *extra],
                        capture_output=True, text=True, env=env, check=True)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -49,6 +50,7 @@ def main():
     ap.add_argument("base")
     ap.add_argument("sizes", nargs="*", default=["128:81", "256:81"])
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--samples", type=int, help="this tree's build only: --samples N (the base keeps its default)")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "melt_rays.csv"))
     a = ap.parse_args()
     rows = ["size,steps,build,run,total_s,rays_s,rays,remaining,cpu_s,wall_s"]
@@ -59,8 +61,10 @@ def main():
             subprocess.run([str(NEW), "scene", "lantern", "--size", str(size), "--snow-depth", "10", "--quiet",
                             "-o", str(src)], check=True)
             for r in range(a.repeat):
-                for build, tool in (("base", a.base), ("new", NEW)):
-                    total, rays_s, rays, remaining, cpu, wall = melt(tool, src, steps, Path(tmp) / "out.h5")
+                extra = ("--samples", str(a.samples)) if a.samples else ()
+                new = f"new_s{a.samples}" if a.samples else "new"
+                for build, tool, args in (("base", a.base, ()), (new, NEW, extra)):
+                    total, rays_s, rays, remaining, cpu, wall = melt(tool, src, steps, Path(tmp) / "out.h5", args)
                     rows.append(f"{size},{steps},{build},{r},{total:.3f},{rays_s:.3f},{rays},{remaining},{cpu:.3f},"
                                 f"{wall:.3f}")
                     print(rows[-1], flush=True)
