@@ -309,14 +309,26 @@ static void bounds_update(snow_melt *m)
     for (int64_t i = 0; i < count; ++i)
         m->changed_bits[m->changed_list[i] >> 3] |= (uint8_t)(1u << (m->changed_list[i] & 7));
     if (b->tile_top == NULL) return;
-    /* Bits and columns first, then the tiles holding them. */
+    /* Bits and columns first, then the tiles holding them. A column's top
+     * rises only to a changed voxel that is now solid; after that, if the
+     * voxel below the top is air (the top melted or fell), the new top is
+     * found by walking down from there, a voxel or two, not down the whole
+     * column from the grid's top (a cache miss per layer: 4 % of a 256^3 melt). */
+    const uint8_t *mat = m->grid->material;
     for (int64_t i = 0; i < count; ++i) {
         int64_t idx = m->changed_list[i], c = idx % m->plane;
-        b->col_top[c] = column_top(m, c);
+        int32_t z = (int32_t)(idx / m->plane);
+        if (mat[idx] != SNOW_AIR && z + 1 > b->col_top[c]) b->col_top[c] = z + 1;
         if (b->occ == NULL) continue;
         uint8_t bit = (uint8_t)(1u << (idx & 7));
-        if (m->grid->material[idx] != SNOW_AIR) b->occ[idx >> 3] |= bit;
+        if (mat[idx] != SNOW_AIR) b->occ[idx >> 3] |= bit;
         else b->occ[idx >> 3] &= (uint8_t)~bit;
+    }
+    for (int64_t i = 0; i < count; ++i) {
+        int64_t c = m->changed_list[i] % m->plane;
+        int32_t top = b->col_top[c];
+        while (top > 0 && mat[(int64_t)(top - 1) * m->plane + c] == SNOW_AIR) --top;
+        b->col_top[c] = top;
     }
     for (int64_t i = 0; i < count; ++i) {
         int64_t c = m->changed_list[i] % m->plane;

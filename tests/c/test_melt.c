@@ -488,6 +488,47 @@ static snow_melt_def hot_sun(void)
     return d;
 }
 
+/* The rays' bounds kept step by step (column tops, tile tops, the layers'
+ * rectangles) are those a fresh scan of the geometry `mat` gives. */
+static void bounds_match(const snow_melt *m, const uint8_t *mat)
+{
+    const melt_bounds *b = &m->bounds;
+    int32_t rect[64][4];
+    ck_assert_int_le(m->nz, 64);
+    for (int z = 0; z < m->nz; ++z) {
+        rect[z][0] = m->nx;
+        rect[z][1] = m->ny;
+        rect[z][2] = rect[z][3] = 0;
+    }
+    for (int y = 0; y < m->ny; ++y)
+        for (int x = 0; x < m->nx; ++x) {
+            int64_t c = (int64_t)y * m->nx + x;
+            int32_t top = 0;
+            for (int z = m->nz - 1; z >= 0 && top == 0; --z)
+                if (mat[z * m->plane + c] != SNOW_AIR) top = z + 1;
+            ck_assert_int_eq(b->col_top[c], top);
+            int32_t tile = b->tile_top[(y >> MELT_TILE_SHIFT) * b->tnx + (x >> MELT_TILE_SHIFT)];
+            ck_assert_int_ge(tile, top);
+            for (int z = 0; z < top; ++z) {
+                if (x < rect[z][0]) rect[z][0] = x;
+                if (y < rect[z][1]) rect[z][1] = y;
+                if (x + 1 > rect[z][2]) rect[z][2] = x + 1;
+                if (y + 1 > rect[z][3]) rect[z][3] = y + 1;
+            }
+        }
+    for (int z = 0; z < m->nz; ++z)
+        for (int k = 0; k < 4; ++k) ck_assert_int_eq(b->layer[z][k], rect[z][k]);
+    /* Each tile's top is its tallest column's, not just a bound. */
+    for (int ty = 0; ty < b->tny; ++ty)
+        for (int tx = 0; tx < b->tnx; ++tx) {
+            int32_t most = 0;
+            for (int y = ty << MELT_TILE_SHIFT; y < m->ny && y < (ty + 1) << MELT_TILE_SHIFT; ++y)
+                for (int x = tx << MELT_TILE_SHIFT; x < m->nx && x < (tx + 1) << MELT_TILE_SHIFT; ++x)
+                    if (b->col_top[(int64_t)y * m->nx + x] > most) most = b->col_top[(int64_t)y * m->nx + x];
+            ck_assert_int_eq(b->tile_top[ty * b->tnx + tx], most);
+        }
+}
+
 START_TEST(nothing_ends_inside_an_object)
 {
     for (int trial = 0; trial < 3; ++trial) {
@@ -541,11 +582,17 @@ static void compare_full_work(snow_grid *g, snow_melt_def d, int steps, int save
     snow_melt *a = NULL, *b = NULL;
     ck_assert_int_eq(snow_melt_create(g, &d, &a), SNOW_OK);
     ck_assert_int_eq(snow_melt_create(h, &full, &b), SNOW_OK);
+    uint8_t *before = malloc((size_t)g->count);
+    ck_assert_ptr_nonnull(before);
     for (int s = 0; s < steps; ++s) {
+        memcpy(before, g->material, (size_t)g->count);
         ck_assert_int_eq(snow_melt_step(a), SNOW_OK);
         ck_assert_int_eq(snow_melt_step(b), SNOW_OK);
         ck_assert_msg(same_state(g, h), "shortcut and full work differ at step %d", s + 1);
+        /* The step's rays saw the bounds of the geometry it started from. */
+        bounds_match(a, before);
     }
+    free(before);
     snow_melt_profile pa, pb;
     snow_melt_get_profile(a, &pa);
     snow_melt_get_profile(b, &pb);

@@ -148,7 +148,7 @@ def test_fig12_the_lantern_is_bare_by_step_80(fig12_lost):
 
 
 def test_fig12_snow_still_lies_in_the_lanterns_own_shade_at_step_80(fig12_lost):
-    # The roof faces away from the sun keep the last of it (26 of 14 284
+    # The roof faces away from the sun keep the last of it (18 of 10 280
     # voxels of the north half; the sunlit south half is bare, above).
     assert fig12_lost["north", 80] < 1.0, fig12_lost
 
