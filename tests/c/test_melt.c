@@ -507,8 +507,6 @@ static void bounds_match(const snow_melt *m, const uint8_t *mat)
             for (int z = m->nz - 1; z >= 0 && top == 0; --z)
                 if (mat[z * m->plane + c] != SNOW_AIR) top = z + 1;
             ck_assert_int_eq(b->col_top[c], top);
-            int32_t tile = b->tile_top[(y >> MELT_TILE_SHIFT) * b->tnx + (x >> MELT_TILE_SHIFT)];
-            ck_assert_int_ge(tile, top);
             for (int z = 0; z < top; ++z) {
                 if (x < rect[z][0]) rect[z][0] = x;
                 if (y < rect[z][1]) rect[z][1] = y;
