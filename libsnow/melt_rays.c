@@ -309,7 +309,7 @@ static void bounds_update(snow_melt *m)
     for (int64_t i = 0; i < count; ++i)
         m->changed_bits[m->changed_list[i] >> 3] |= (uint8_t)(1u << (m->changed_list[i] & 7));
     if (b->tile_top == NULL) return;
-    /* Bits and columns first, then the tiles holding them. A column's top
+    /* Bits and column tops first, then the walks down and the tiles. A column's top
      * rises only to a changed voxel that is now solid; after that, if the
      * voxel below the top is air (the top melted or fell), the new top is
      * found by walking down from there, a voxel or two, not down the whole
@@ -324,14 +324,13 @@ static void bounds_update(snow_melt *m)
         if (mat[idx] != SNOW_AIR) b->occ[idx >> 3] |= bit;
         else b->occ[idx >> 3] &= (uint8_t)~bit;
     }
+    /* A tile is made again after each of its changed columns is final, so
+     * its last update sees them all. */
     for (int64_t i = 0; i < count; ++i) {
         int64_t c = m->changed_list[i] % m->plane;
         int32_t top = b->col_top[c];
         while (top > 0 && mat[(int64_t)(top - 1) * m->plane + c] == SNOW_AIR) --top;
         b->col_top[c] = top;
-    }
-    for (int64_t i = 0; i < count; ++i) {
-        int64_t c = m->changed_list[i] % m->plane;
         tile_update(m, (int)(c % m->nx) >> MELT_TILE_SHIFT, (int)(c / m->nx) >> MELT_TILE_SHIFT);
     }
     if (count > 0) layers_update(m);
