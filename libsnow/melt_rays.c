@@ -387,8 +387,11 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
     /* A rising ray escapes once above za and out of the box: t >= t_escape there. */
     const double t_escape = step[2] >= 0 ? box_out : INFINITY;
     const int za = b->za;
-    /* A rising ray at or above a tile's top stays above everything in it. */
-    const int32_t *tiles = step[2] > 0 ? b->tile_top : NULL;
+    /* A rising ray at or above a tile's top stays above everything in it; a
+     * falling one that is still at or above it where it leaves the tile's
+     * columns (its lowest point there) meets nothing in it either. */
+    const int32_t *tiles = step[2] > 0 || (step[2] < 0 && (step[0] != 0 || step[1] != 0)) ? b->tile_top : NULL;
+    int no_jump = -1; /* the tile a falling ray dips into */
     const int tnx = b->tnx;
     const uint8_t *occ = b->occ;
     /* Tested where a rising ray enters a layer (a z step or a jump): one
@@ -397,46 +400,47 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
     enum { TS = MELT_TILE_SHIFT, TILE = 1 << MELT_TILE_SHIFT };
     double t = 0.0;
     for (;;) {
-        if (tiles != NULL && z >= tiles[(y >> TS) * tnx + (x >> TS)]) {
-            /* Jump to where the ray leaves the tile's columns. */
+        const int tile = (y >> TS) * tnx + (x >> TS);
+        if (tiles != NULL && z >= tiles[tile] && tile != no_jump) {
+            /* Where the ray leaves the tile's columns. */
             int x0 = x >> TS << TS, y0 = y >> TS << TS;
             double ex = step[0] > 0 ? (x0 + TILE - o[0]) * inv[0] : step[0] < 0 ? (x0 - o[0]) * inv[0] : INFINITY;
             double ey = step[1] > 0 ? (y0 + TILE - o[1]) * inv[1] : step[1] < 0 ? (y0 - o[1]) * inv[1] : INFINITY;
-            t = ex <= ey ? ex : ey;
-            /* Straight up (no side to leave by), or above the grid when it leaves: the dome. */
-            double zf = o[2] + t * dir[2];
-            if (!(zf < nz)) {
-                *dist = t < INFINITY ? t : (nz - o[2]) * inv[2];
-                return MELT_RAY_SKY;
-            }
-            int zn = (int)floor(zf);
-            z = zn > z ? zn : z;
-            if (z >= nz) {
-                *dist = t;
-                return MELT_RAY_SKY;
-            }
-            if (ex <= ey) {
-                x = step[0] > 0 ? x0 + TILE : x0 - 1;
-                int yn = (int)floor(o[1] + t * dir[1]);
-                y = yn < y0 ? y0 : yn > y0 + TILE - 1 ? y0 + TILE - 1 : yn;
+            double te = ex <= ey ? ex : ey, zf = o[2] + te * dir[2];
+            if (step[2] < 0 && !(zf >= tiles[tile])) {
+                no_jump = tile; /* a falling ray that dips below the top in this tile steps through it */
             } else {
-                y = step[1] > 0 ? y0 + TILE : y0 - 1;
-                int xn = (int)floor(o[0] + t * dir[0]);
-                x = xn < x0 ? x0 : xn > x0 + TILE - 1 ? x0 + TILE - 1 : xn;
+                t = te;
+                /* Straight up (no side to leave by), or above the grid when it leaves: the dome. */
+                if (!(zf < nz)) {
+                    *dist = t < INFINITY ? t : (nz - o[2]) * inv[2];
+                    return MELT_RAY_SKY;
+                }
+                int zn = (int)floor(zf);
+                z = step[2] > 0 ? (zn > z ? zn : z) : (zn < z ? zn : z);
+                if (ex <= ey) {
+                    x = step[0] > 0 ? x0 + TILE : x0 - 1;
+                    int yn = (int)floor(o[1] + t * dir[1]);
+                    y = yn < y0 ? y0 : yn > y0 + TILE - 1 ? y0 + TILE - 1 : yn;
+                } else {
+                    y = step[1] > 0 ? y0 + TILE : y0 - 1;
+                    int xn = (int)floor(o[0] + t * dir[0]);
+                    x = xn < x0 ? x0 : xn > x0 + TILE - 1 ? x0 + TILE - 1 : xn;
+                }
+                if ((unsigned)x >= (unsigned)nx || (unsigned)y >= (unsigned)ny || (z >= za && t >= t_escape) ||
+                    (layer != NULL && escaped(layer[z], step, x, y)))
+                    break;
+                tx = step[0] ? (x + (step[0] > 0) - o[0]) * inv[0] : INFINITY;
+                ty = step[1] ? (y + (step[1] > 0) - o[1]) * inv[1] : INFINITY;
+                tz = (z + (step[2] > 0) - o[2]) * inv[2];
+                idx = ((int64_t)z * ny + y) * nx + x;
+                /* At or above the next tile's top it is air too: jump again without the load. */
+                if (z < tiles[(y >> TS) * tnx + (x >> TS)] && solid(mat, occ, idx)) {
+                    *dist = t;
+                    return idx;
+                }
+                continue;
             }
-            if ((unsigned)x >= (unsigned)nx || (unsigned)y >= (unsigned)ny || (z >= za && t >= t_escape) ||
-                (layer != NULL && escaped(layer[z], step, x, y)))
-                break;
-            tx = step[0] ? (x + (step[0] > 0) - o[0]) * inv[0] : INFINITY;
-            ty = step[1] ? (y + (step[1] > 0) - o[1]) * inv[1] : INFINITY;
-            tz = (z + 1 - o[2]) * inv[2];
-            idx = ((int64_t)z * ny + y) * nx + x;
-            /* At or above the next tile's top it is air too: jump again without the load. */
-            if (z < tiles[(y >> TS) * tnx + (x >> TS)] && solid(mat, occ, idx)) {
-                *dist = t;
-                return idx;
-            }
-            continue;
         }
         if (tx < ty && tx < tz) {
             t = tx;
