@@ -54,6 +54,12 @@ typedef struct melt_bounds {
      * nothing left to hit (every solid voxel at or above z lies in such a
      * column). NULL: not kept. */
     int32_t (*layer)[4];
+    /* Per block of 2^MELT_BLOCK_SHIFT voxels a side (x fastest, bnx by bny
+     * per layer of blocks): how many of its voxels are solid, kept every
+     * step with occ; a ray in an empty block jumps to where it leaves it.
+     * NULL: no blocks. */
+    uint16_t *block_solid;
+    int bnx, bny;
 } melt_bounds;
 
 /* Cached hemisphere samples of one surface voxel. */
@@ -150,7 +156,7 @@ struct snow_melt {
  * +-MELT_NORMAL_RADIUS), pointing into the air; straight up where it
  * vanishes. Depends only on the voxels of that cube (sides and bottom
  * mirrored, air above the top). */
-enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3, MELT_TILE_SHIFT = 3 };
+enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3, MELT_TILE_SHIFT = 3, MELT_BLOCK_SHIFT = 4 };
 #define MELT_NORMAL_SIGMA 2.0
 /* Row sums of the window for every pattern of 2R + 1 solid flags, read
  * from the occupancy bit grid `occ` (melt_bounds.occ): the same normal,

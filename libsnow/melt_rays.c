@@ -180,6 +180,14 @@ static double box_exit(const double o[3], const double dir[3], const double inv[
 }
 
 /* One above the highest solid voxel of column c (0: none). */
+/* The block (melt_bounds.block_solid) that voxel idx lies in. */
+static int64_t block_of(const snow_melt *m, int64_t idx)
+{
+    enum { S = MELT_BLOCK_SHIFT };
+    int x = (int)(idx % m->nx), y = (int)(idx / m->nx % m->ny), z = (int)(idx / m->plane);
+    return ((int64_t)(z >> S) * m->bounds.bny + (y >> S)) * m->bounds.bnx + (x >> S);
+}
+
 static int32_t column_top(const snow_melt *m, int64_t c)
 {
     const uint8_t *mat = m->grid->material;
@@ -256,11 +264,19 @@ void melt_bounds_init(snow_melt *m)
         return;
     }
     b->col_top = top;
-    /* The bit grid (none without memory: the traversal reads the bytes). */
+    /* The bit grid and the blocks' counts (none without memory: the
+     * traversal reads the bytes and steps through every voxel). */
     b->occ = calloc((size_t)(m->count >> 3) + 1, 1);
+    b->bnx = ((m->nx - 1) >> MELT_BLOCK_SHIFT) + 1;
+    b->bny = ((m->ny - 1) >> MELT_BLOCK_SHIFT) + 1;
+    size_t blocks = (size_t)b->bnx * b->bny * (((m->nz - 1) >> MELT_BLOCK_SHIFT) + 1);
+    b->block_solid = b->occ != NULL ? calloc(blocks, sizeof *b->block_solid) : NULL;
     if (b->occ != NULL)
-        for (int64_t i = 0; i < m->count; ++i)
-            if (m->grid->material[i] != SNOW_AIR) b->occ[i >> 3] |= (uint8_t)(1u << (i & 7));
+        for (int64_t i = 0; i < m->count; ++i) {
+            if (m->grid->material[i] == SNOW_AIR) continue;
+            b->occ[i >> 3] |= (uint8_t)(1u << (i & 7));
+            if (b->block_solid != NULL) b->block_solid[block_of(m, i)] += 1;
+        }
     for (int64_t c = 0; c < m->plane; ++c) {
         top[c] = column_top(m, c);
         hist[top[c]] += 1;
@@ -297,6 +313,7 @@ void melt_bounds_free(melt_bounds *b)
     free(b->tile_top);
     free(b->occ);
     free(b->layer);
+    free(b->block_solid);
 }
 
 /* Column tops and tile tops after the changes of the previous step (snow
@@ -321,8 +338,11 @@ static void bounds_update(snow_melt *m)
         if (mat[idx] != SNOW_AIR && z + 1 > b->col_top[c]) b->col_top[c] = z + 1;
         if (b->occ == NULL) continue;
         uint8_t bit = (uint8_t)(1u << (idx & 7));
-        if (mat[idx] != SNOW_AIR) b->occ[idx >> 3] |= bit;
+        int was = (b->occ[idx >> 3] & bit) != 0, now = mat[idx] != SNOW_AIR;
+        if (now) b->occ[idx >> 3] |= bit;
         else b->occ[idx >> 3] &= (uint8_t)~bit;
+        /* By the bit's change: a voxel listed twice counts once. */
+        if (b->block_solid != NULL && was != now) b->block_solid[block_of(m, idx)] += now ? 1 : -1;
     }
     /* A tile is made again after each of its changed columns is final, so
      * its last update sees them all. */
@@ -351,6 +371,29 @@ static inline int escaped(const int32_t r[4], const int step[3], int x, int y)
 static inline int solid(const uint8_t *mat, const uint8_t *occ, int64_t idx)
 {
     return occ != NULL ? occ[idx >> 3] >> (idx & 7) & 1 : mat[idx] != SNOW_AIR;
+}
+
+/* Where the ray o + t dir (inv: 1 / dir, step: its signs) leaves the box
+ * of voxels lo..hi (inclusive) it is in: returns t, and in v the voxel it
+ * enters there: beyond the box on the axis it leaves by (x before y before
+ * z on a tie), where it is then on the others, kept in the box (rounding). */
+static inline double leave_box(const double o[3], const double dir[3], const double inv[3], const int step[3],
+                               const int lo[3], const int hi[3], int v[3])
+{
+    double e[3];
+    for (int a = 0; a < 3; ++a)
+        e[a] = step[a] > 0 ? (hi[a] + 1 - o[a]) * inv[a] : step[a] < 0 ? (lo[a] - o[a]) * inv[a] : INFINITY;
+    int axis = e[0] <= e[1] ? (e[0] <= e[2] ? 0 : 2) : (e[1] <= e[2] ? 1 : 2);
+    double t = e[axis];
+    for (int a = 0; a < 3; ++a) {
+        if (a == axis) {
+            v[a] = step[a] > 0 ? hi[a] + 1 : lo[a] - 1;
+            continue;
+        }
+        int n = (int)floor(o[a] + t * dir[a]);
+        v[a] = n < lo[a] ? lo[a] : n > hi[a] ? hi[a] : n;
+    }
+    return t;
 }
 
 int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
@@ -392,55 +435,65 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
      * columns (its lowest point there) meets nothing in it either. */
     const int32_t *tiles = step[2] > 0 || (step[2] < 0 && (step[0] != 0 || step[1] != 0)) ? b->tile_top : NULL;
     int no_jump = -1; /* the tile a falling ray dips into */
+    const uint16_t *blocks = b->block_solid;
+    const int bnx = b->bnx, bny = b->bny;
     const int tnx = b->tnx;
     const uint8_t *occ = b->occ;
     /* Tested where a rising ray enters a layer (a z step or a jump): one
      * that leaves the rectangle sideways is caught at its next. */
     const int32_t(*layer)[4] = step[2] >= 0 ? (const int32_t(*)[4])b->layer : NULL;
-    enum { TS = MELT_TILE_SHIFT, TILE = 1 << MELT_TILE_SHIFT };
+    enum { TS = MELT_TILE_SHIFT, TILE = 1 << MELT_TILE_SHIFT, BS = MELT_BLOCK_SHIFT, BLOCK = 1 << MELT_BLOCK_SHIFT };
+    enum { FAR = 1 << 28 }; /* a box side no ray reaches: a tile's columns have no top or bottom */
     double t = 0.0;
     for (;;) {
+        /* Jumps through empty space: over a tile's columns (below the ray),
+         * or across an empty block; v: the voxel the ray enters then. */
+        int v[3], jump = 0;
+        double te = 0.0;
         const int tile = (y >> TS) * tnx + (x >> TS);
         if (tiles != NULL && z >= tiles[tile] && tile != no_jump) {
-            /* Where the ray leaves the tile's columns. */
-            int x0 = x >> TS << TS, y0 = y >> TS << TS;
-            double ex = step[0] > 0 ? (x0 + TILE - o[0]) * inv[0] : step[0] < 0 ? (x0 - o[0]) * inv[0] : INFINITY;
-            double ey = step[1] > 0 ? (y0 + TILE - o[1]) * inv[1] : step[1] < 0 ? (y0 - o[1]) * inv[1] : INFINITY;
-            double te = ex <= ey ? ex : ey, zf = o[2] + te * dir[2];
-            if (step[2] < 0 && !(zf >= tiles[tile])) {
-                no_jump = tile; /* a falling ray that dips below the top in this tile steps through it */
-            } else {
-                t = te;
-                /* Straight up (no side to leave by), or above the grid when it leaves: the dome. */
-                if (!(zf < nz)) {
-                    *dist = t < INFINITY ? t : (nz - o[2]) * inv[2];
-                    return MELT_RAY_SKY;
-                }
-                int zn = (int)floor(zf);
-                z = step[2] > 0 ? (zn > z ? zn : z) : (zn < z ? zn : z);
-                if (ex <= ey) {
-                    x = step[0] > 0 ? x0 + TILE : x0 - 1;
-                    int yn = (int)floor(o[1] + t * dir[1]);
-                    y = yn < y0 ? y0 : yn > y0 + TILE - 1 ? y0 + TILE - 1 : yn;
-                } else {
-                    y = step[1] > 0 ? y0 + TILE : y0 - 1;
-                    int xn = (int)floor(o[0] + t * dir[0]);
-                    x = xn < x0 ? x0 : xn > x0 + TILE - 1 ? x0 + TILE - 1 : xn;
-                }
-                if ((unsigned)x >= (unsigned)nx || (unsigned)y >= (unsigned)ny || (z >= za && t >= t_escape) ||
-                    (layer != NULL && escaped(layer[z], step, x, y)))
-                    break;
-                tx = step[0] ? (x + (step[0] > 0) - o[0]) * inv[0] : INFINITY;
-                ty = step[1] ? (y + (step[1] > 0) - o[1]) * inv[1] : INFINITY;
-                tz = (z + (step[2] > 0) - o[2]) * inv[2];
-                idx = ((int64_t)z * ny + y) * nx + x;
-                /* At or above the next tile's top it is air too: jump again without the load. */
-                if (z < tiles[(y >> TS) * tnx + (x >> TS)] && solid(mat, occ, idx)) {
-                    *dist = t;
-                    return idx;
-                }
-                continue;
+            /* The tile's columns from z up (rising) or down (falling). */
+            const int lo[3] = {x >> TS << TS, y >> TS << TS, step[2] > 0 ? z : -FAR},
+                      hi[3] = {lo[0] + TILE - 1, lo[1] + TILE - 1, step[2] > 0 ? FAR : z};
+            te = leave_box(o, dir, inv, step, lo, hi, v);
+            jump = step[2] > 0 || v[2] >= tiles[tile];
+            if (!jump) no_jump = tile; /* a falling ray that dips below the top in this tile steps through it */
+            /* Straight up (no side to leave by), or above the grid when it leaves: the dome. */
+            if (jump && v[2] >= nz) {
+                double top = (nz - o[2]) * inv[2];
+                *dist = te < top ? te : top;
+                return MELT_RAY_SKY;
             }
+        }
+        if (!jump && blocks != NULL && blocks[((z >> BS) * bny + (y >> BS)) * bnx + (x >> BS)] == 0) {
+            const int lo[3] = {x >> BS << BS, y >> BS << BS, z >> BS << BS},
+                      hi[3] = {lo[0] + BLOCK - 1, lo[1] + BLOCK - 1, lo[2] + BLOCK - 1};
+            te = leave_box(o, dir, inv, step, lo, hi, v);
+            jump = 1;
+            if ((unsigned)v[2] >= (unsigned)nz) {
+                *dist = te;
+                return v[2] < 0 ? MELT_RAY_BOTTOM : MELT_RAY_SKY;
+            }
+        }
+        if (jump) {
+            t = te;
+            x = v[0];
+            y = v[1];
+            z = v[2];
+            if ((unsigned)x >= (unsigned)nx || (unsigned)y >= (unsigned)ny || (z >= za && t >= t_escape) ||
+                (layer != NULL && escaped(layer[z], step, x, y)))
+                break;
+            /* The crossings from here, computed (not summed). */
+            tx = step[0] ? (x + (step[0] > 0) - o[0]) * inv[0] : INFINITY;
+            ty = step[1] ? (y + (step[1] > 0) - o[1]) * inv[1] : INFINITY;
+            tz = step[2] ? (z + (step[2] > 0) - o[2]) * inv[2] : INFINITY;
+            idx = ((int64_t)z * ny + y) * nx + x;
+            /* At or above the next tile's top it is air too: jump again without the load. */
+            if ((tiles == NULL || z < tiles[(y >> TS) * tnx + (x >> TS)]) && solid(mat, occ, idx)) {
+                *dist = t;
+                return idx;
+            }
+            continue;
         }
         if (tx < ty && tx < tz) {
             t = tx;

@@ -1,13 +1,17 @@
 /* The melt's ray traversal alone (issue 13 point 4): nanoseconds per ray of
- * melt_trace (bit grid, tile-top jumps, escape box) against a plain
- * Amanatides-Woo loop over the material bytes, on the same rays in the same
- * run: the 64 upper cached directions of every snow voxel under air of the
- * built-in lantern with a 10-voxel layer, from its top face, one thread.
- * Both must give the same hit voxel for every ray (the run fails if not).
+ * melt_trace (bit grid, tile-top jumps, empty-block jumps, escape box)
+ * against the same traversal without the empty-block jumps and against a
+ * plain Amanatides-Woo loop over the material bytes, on the same rays in the
+ * same run, one thread. Rays "up": the 64 upper cached directions of every
+ * snow voxel under air of the built-in lantern with a 10-voxel layer, from
+ * its top face; "surface": every cached direction in the hemisphere of the
+ * open face of every snow voxel with air beside it (+z first, then the
+ * sides, then -z), from that face (what a newly exposed voxel casts).
+ * All three must give the same hit voxel for every ray (the run fails if not).
  *
- * usage: bench_trace SIZE REPEATS [MELT_STEPS]
+ * usage: bench_trace SIZE REPEATS [MELT_STEPS [up|surface]]
  * MELT_STEPS: sun-preset melt steps first (the pitted surface of a melt).
- * prints "size,melt_steps,rays,trace_ns,plain_ns,speedup,mismatches"
+ * prints "size,melt_steps,rays,trace_ns,plain_ns,speedup,mismatches,set,noblock_ns"
  * (medians over REPEATS). */
 #include <math.h>
 #include <omp.h>
@@ -48,13 +52,55 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* The rays of set `surface` (see the top): origins o[3 * k], directions dirs[k]. */
+static int64_t surface_rays(const snow_melt *m, const uint8_t *mat, double **o_out, const double ***d_out)
+{
+    static const int order[6] = {5, 0, 1, 2, 3, 4}; /* +z, -x, +x, -y, +y, -z */
+    static const int off[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+    int64_t cap = 1 << 16, n = 0;
+    double *o = malloc((size_t)cap * 3 * sizeof *o);
+    const double **d = malloc((size_t)cap * sizeof *d);
+    for (int z = 0; z < m->nz; ++z)
+        for (int y = 0; y < m->ny; ++y)
+            for (int x = 0; x < m->nx; ++x) {
+                if (o == NULL || d == NULL || mat[((int64_t)z * m->ny + y) * m->nx + x] != SNOW_SNOW) continue;
+                int face = -1;
+                for (int q = 0; q < 6 && face < 0; ++q) {
+                    int k = order[q], a = x + off[k][0], b = y + off[k][1], c = z + off[k][2];
+                    if (a < 0 || b < 0 || c < 0 || a >= m->nx || b >= m->ny || c >= m->nz) continue;
+                    if (mat[((int64_t)c * m->ny + b) * m->nx + a] == SNOW_AIR) face = k;
+                }
+                if (face < 0) continue;
+                double at[3] = {x + 0.5, y + 0.5, z + 0.5};
+                at[face >> 1] += face & 1 ? 0.499 : -0.499;
+                for (int j = 0; j < m->samples; ++j) {
+                    const double *dj = m->dirs + 3 * j;
+                    if ((face & 1 ? dj[face >> 1] : -dj[face >> 1]) <= 0) continue;
+                    if (n == cap) {
+                        cap *= 2;
+                        double *o2 = realloc(o, (size_t)cap * 3 * sizeof *o);
+                        const double **d2 = realloc(d, (size_t)cap * sizeof *d);
+                        if (o2 != NULL) o = o2;
+                        if (d2 != NULL) d = d2;
+                        if (o2 == NULL || d2 == NULL) return -1;
+                    }
+                    memcpy(o + 3 * n, at, sizeof at);
+                    d[n++] = dj;
+                }
+            }
+    *o_out = o;
+    *d_out = d;
+    return o != NULL && d != NULL ? n : -1;
+}
+
 int main(int argc, char **argv)
 {
-    if (argc != 3 && argc != 4) {
-        fprintf(stderr, "usage: bench_trace SIZE REPEATS [MELT_STEPS]\n");
+    if (argc < 3 || argc > 5 || (argc == 5 && strcmp(argv[4], "up") != 0 && strcmp(argv[4], "surface") != 0)) {
+        fprintf(stderr, "usage: bench_trace SIZE REPEATS [MELT_STEPS [up|surface]]\n");
         return 2;
     }
-    int size = atoi(argv[1]), repeats = atoi(argv[2]), melt_steps = argc == 4 ? atoi(argv[3]) : 0;
+    int size = atoi(argv[1]), repeats = atoi(argv[2]), melt_steps = argc >= 4 ? atoi(argv[3]) : 0;
+    const char *set = argc == 5 ? argv[4] : "up";
     snow_scene_def sd = snow_scene_def_default();
     sd.name = "lantern";
     sd.size = size;
@@ -73,51 +119,65 @@ int main(int argc, char **argv)
     }
     const uint8_t *mat = g->material;
     int nx = g->nx, ny = g->ny, nz = g->nz;
-    int64_t n_orig = 0;
-    for (int64_t i = 0; i + m->plane < g->count; ++i)
-        if (mat[i] == SNOW_SNOW && mat[i + m->plane] == SNOW_AIR) ++n_orig;
-    const int half = m->samples / 2; /* directions half..samples-1 point up */
-    int64_t n_rays = n_orig * half;
-    double *o = malloc((size_t)n_orig * 3 * sizeof *o);
-    int64_t *hit = malloc((size_t)n_rays * sizeof *hit), *ref = malloc((size_t)n_rays * sizeof *ref);
-    double *t_trace = malloc((size_t)repeats * sizeof *t_trace), *t_plain = malloc((size_t)repeats * sizeof *t_plain);
-    if (!o || !hit || !ref || !t_trace || !t_plain) return 1;
-    int64_t k = 0;
-    for (int64_t i = 0; i + m->plane < g->count; ++i) {
-        if (mat[i] != SNOW_SNOW || mat[i + m->plane] != SNOW_AIR) continue;
-        o[3 * k] = (double)(i % nx) + 0.5;
-        o[3 * k + 1] = (double)(i / nx % ny) + 0.5;
-        o[3 * k + 2] = (double)(i / m->plane) + 0.999;
-        ++k;
-    }
-    for (int r = 0; r < repeats; ++r) {
-        double t0 = omp_get_wtime();
-        for (int64_t v = 0; v < n_orig; ++v)
-            for (int j = 0; j < half; ++j) {
-                double dist;
-                hit[v * half + j] = melt_trace(mat, nx, ny, nz, &m->bounds, o + 3 * v, m->dirs + 3 * (half + j), &dist);
+    double *o = NULL;
+    const double **dir = NULL;
+    int64_t n_rays = 0;
+    if (strcmp(set, "surface") == 0) {
+        n_rays = surface_rays(m, mat, &o, &dir);
+    } else {
+        const int half = m->samples / 2; /* directions half..samples-1 point up */
+        for (int64_t i = 0; i + m->plane < g->count; ++i)
+            n_rays += (mat[i] == SNOW_SNOW && mat[i + m->plane] == SNOW_AIR) * half;
+        o = malloc((size_t)n_rays * 3 * sizeof *o);
+        dir = malloc((size_t)n_rays * sizeof *dir);
+        int64_t k = 0;
+        for (int64_t i = 0; o != NULL && dir != NULL && i + m->plane < g->count; ++i) {
+            if (mat[i] != SNOW_SNOW || mat[i + m->plane] != SNOW_AIR) continue;
+            for (int j = 0; j < half; ++j, ++k) {
+                o[3 * k] = (double)(i % nx) + 0.5;
+                o[3 * k + 1] = (double)(i / nx % ny) + 0.5;
+                o[3 * k + 2] = (double)(i / m->plane) + 0.999;
+                dir[k] = m->dirs + 3 * (half + j);
             }
+        }
+    }
+    int64_t *hit = malloc((size_t)n_rays * sizeof *hit), *ref = malloc((size_t)n_rays * sizeof *ref),
+            *nob = malloc((size_t)n_rays * sizeof *nob);
+    double *t_trace = malloc((size_t)repeats * sizeof *t_trace), *t_plain = malloc((size_t)repeats * sizeof *t_plain),
+           *t_nob = malloc((size_t)repeats * sizeof *t_nob);
+    if (n_rays <= 0 || !o || !dir || !hit || !ref || !nob || !t_trace || !t_plain || !t_nob) return 1;
+    melt_bounds no_blocks = m->bounds;
+    no_blocks.block_solid = NULL;
+    for (int r = 0; r < repeats; ++r) {
+        double dist, t0 = omp_get_wtime();
+        for (int64_t i = 0; i < n_rays; ++i) hit[i] = melt_trace(mat, nx, ny, nz, &m->bounds, o + 3 * i, dir[i], &dist);
         double t1 = omp_get_wtime();
-        for (int64_t v = 0; v < n_orig; ++v)
-            for (int j = 0; j < half; ++j)
-                ref[v * half + j] = plain_trace(mat, nx, ny, nz, o + 3 * v, m->dirs + 3 * (half + j));
+        for (int64_t i = 0; i < n_rays; ++i) nob[i] = melt_trace(mat, nx, ny, nz, &no_blocks, o + 3 * i, dir[i], &dist);
         double t2 = omp_get_wtime();
+        for (int64_t i = 0; i < n_rays; ++i) ref[i] = plain_trace(mat, nx, ny, nz, o + 3 * i, dir[i]);
+        double t3 = omp_get_wtime();
         t_trace[r] = t1 - t0;
-        t_plain[r] = t2 - t1;
+        t_nob[r] = t2 - t1;
+        t_plain[r] = t3 - t2;
     }
     int64_t mismatches = 0;
-    for (int64_t i = 0; i < n_rays; ++i) mismatches += hit[i] != ref[i];
+    for (int64_t i = 0; i < n_rays; ++i) mismatches += hit[i] != ref[i] || nob[i] != ref[i];
     qsort(t_trace, (size_t)repeats, sizeof *t_trace, cmp_double);
     qsort(t_plain, (size_t)repeats, sizeof *t_plain, cmp_double);
-    double a = 1e9 * t_trace[repeats / 2] / (double)n_rays, b = 1e9 * t_plain[repeats / 2] / (double)n_rays;
-    printf("%d,%d,%lld,%.1f,%.1f,%.2f,%lld\n", size, melt_steps, (long long)n_rays, a, b, b / a,
-           (long long)mismatches);
+    qsort(t_nob, (size_t)repeats, sizeof *t_nob, cmp_double);
+    double a = 1e9 * t_trace[repeats / 2] / (double)n_rays, b = 1e9 * t_plain[repeats / 2] / (double)n_rays,
+           c = 1e9 * t_nob[repeats / 2] / (double)n_rays;
+    printf("%d,%d,%lld,%.1f,%.1f,%.2f,%lld,%s,%.1f\n", size, melt_steps, (long long)n_rays, a, b, b / a,
+           (long long)mismatches, set, c);
     snow_melt_free(m);
     snow_grid_free(g);
     free(o);
+    free(dir);
     free(hit);
     free(ref);
+    free(nob);
     free(t_trace);
     free(t_plain);
+    free(t_nob);
     return mismatches != 0;
 }

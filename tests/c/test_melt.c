@@ -278,7 +278,7 @@ START_TEST(traversal_is_exact)
         double ct = 2 * v[1] - 1, st = sqrt(1 - ct * ct), phi = 2 * PI * u[0] * 7.3;
         double dir[3] = {st * cos(phi), st * sin(phi), ct};
         double dist;
-        melt_bounds b = {9, {0, 0, 9}, {0, 0, 9}, NULL, NULL, 0, 0, NULL, NULL};
+        melt_bounds b = {9, {0, 0, 9}, {0, 0, 9}, NULL, NULL, 0, 0, NULL, NULL, NULL, 0, 0};
         int64_t hit = melt_trace(g->material, 12, 10, 9, &b, o, dir, &dist);
         int64_t start = (int64_t)snow_index(g, (int)o[0], (int)o[1], (int)o[2]), ref = MELT_RAY_SKY;
         for (double t = 0; t < 40; t += 1e-4) {
@@ -305,7 +305,7 @@ START_TEST(traversal_is_exact)
     snow_melt *m = NULL;
     ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
     ck_assert(m->bounds.za < 10 && m->bounds.hi[2] > 30 && m->bounds.hi[0] - m->bounds.lo[0] < 30);
-    melt_bounds none = {40, {0, 0, 40}, {0, 0, 40}, NULL, NULL, 0, 0, NULL, NULL};
+    melt_bounds none = {40, {0, 0, 40}, {0, 0, 40}, NULL, NULL, 0, 0, NULL, NULL, NULL, 0, 0};
     /* The same bounds without the layers' rectangles: those end a rising
      * ray earlier (a shorter distance to the dome), never change a hit. */
     melt_bounds no_layers = m->bounds;
@@ -333,6 +333,34 @@ START_TEST(traversal_is_exact)
     ck_assert_int_eq(melt_trace(g->material, 40, 40, 40, &m->bounds, field, up, &d1), MELT_RAY_SKY);
     int64_t roof = melt_trace(g->material, 40, 40, 40, &none, eaves, up, &d1);
     ck_assert_int_eq(melt_trace(g->material, 40, 40, 40, &m->bounds, eaves, up, &d1), roof);
+    snow_melt_free(m);
+    snow_grid_free(g);
+    /* Across empty blocks: single voxels scattered in the air, so that
+     * many blocks hold one or two, over a field of snow (rays from the
+     * field and from the air, rising and falling). */
+    g = test_grid_new(48, 40, 44, 1.0);
+    for (int64_t i = 0; i < g->count; ++i) {
+        uint32_t w[4];
+        snow_rng_u32x4(9, 4, (uint64_t)i, w);
+        g->material[i] = i < 3 * 48 * 40 ? SNOW_SNOW : w[0] % 1500 == 0 ? SNOW_OBJECT : SNOW_AIR;
+    }
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
+    ck_assert(m->bounds.block_solid != NULL);
+    melt_bounds open = {44, {0, 0, 44}, {0, 0, 44}, NULL, NULL, 0, 0, NULL, NULL, NULL, 0, 0};
+    int hits = 0;
+    for (int r = 0; r < 4000; ++r) {
+        double u[2], v[2];
+        snow_rng_uniform2(6, 2, (uint64_t)r, u);
+        snow_rng_uniform2(6, 3, (uint64_t)r, v);
+        double o[3] = {48 * u[0], 40 * u[1], r % 2 ? 3.5 : 3 + 40 * v[0]};
+        double ct = 2 * v[1] - 1, st = sqrt(1 - ct * ct), phi = 2 * PI * u[1] * 3.7;
+        double dir[3] = {st * cos(phi), st * sin(phi), ct}, d1, d2;
+        int64_t a = melt_trace(g->material, 48, 40, 44, &m->bounds, o, dir, &d1);
+        ck_assert_int_eq(a, melt_trace(g->material, 48, 40, 44, &open, o, dir, &d2));
+        if (a >= 0) ck_assert_double_eq_tol(d1, d2, 1e-9 * d2);
+        hits += a >= 3 * 48 * 40; /* one of the scattered voxels */
+    }
+    ck_assert_msg(hits > 30, "only %d rays met a scattered voxel", hits);
     snow_melt_free(m);
     snow_grid_free(g);
 }
@@ -525,6 +553,19 @@ static void bounds_match(const snow_melt *m, const uint8_t *mat)
                     if (b->col_top[(int64_t)y * m->nx + x] > most) most = b->col_top[(int64_t)y * m->nx + x];
             ck_assert_int_eq(b->tile_top[ty * b->tnx + tx], most);
         }
+    /* Each block's count is its solid voxels. */
+    enum { S = MELT_BLOCK_SHIFT };
+    int bnz = ((m->nz - 1) >> S) + 1;
+    for (int bz = 0; bz < bnz; ++bz)
+        for (int by = 0; by < b->bny; ++by)
+            for (int bx = 0; bx < b->bnx; ++bx) {
+                int solid = 0;
+                for (int z = bz << S; z < m->nz && z < (bz + 1) << S; ++z)
+                    for (int y = by << S; y < m->ny && y < (by + 1) << S; ++y)
+                        for (int x = bx << S; x < m->nx && x < (bx + 1) << S; ++x)
+                            solid += mat[(int64_t)z * m->plane + (int64_t)y * m->nx + x] != SNOW_AIR;
+                ck_assert_int_eq(b->block_solid[((int64_t)bz * b->bny + by) * b->bnx + bx], solid);
+            }
 }
 
 START_TEST(nothing_ends_inside_an_object)
