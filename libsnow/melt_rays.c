@@ -637,6 +637,25 @@ static void release_if_buried(snow_melt *m, int64_t idx)
 }
 
 /* Collects the surface voxels of the current snow and gives each a slot. */
+/* The air faces (bit k: neighbour k, as neighbour() sees it) of the snow
+ * voxels of one run, into air[0 .. x1 - x0): whole rows at a time (the
+ * compiler vectorises them); along x only the run's two ends can meet air. */
+static void run_air_faces(const snow_melt *m, const uint8_t *mat, const melt_run *run, uint8_t *air)
+{
+    int y = run->y, z = run->z, n = run->x1 - run->x0;
+    if (n <= 0) return;
+    const uint8_t *row = mat + ((int64_t)z * m->ny + y) * m->nx + run->x0;
+    /* Mirrored at the sides and the bottom: the row itself, snow. */
+    const uint8_t *ym = y > 0 ? row - m->nx : row, *yp = y < m->ny - 1 ? row + m->nx : row;
+    const uint8_t *zm = z > 0 ? row - m->plane : row, *zp = z < m->nz - 1 ? row + m->plane : row;
+    const uint8_t top = z == m->nz - 1 ? 1u << 5 : 0; /* air above the top */
+    for (int i = 0; i < n; ++i)
+        air[i] = (uint8_t)((ym[i] == SNOW_AIR) << 2 | (yp[i] == SNOW_AIR) << 3 | (zm[i] == SNOW_AIR) << 4 |
+                           (zp[i] == SNOW_AIR) << 5 | top);
+    if (run->x0 > 0 && row[-1] == SNOW_AIR) air[0] |= 1u << 0;
+    if (run->x1 < m->nx && row[n] == SNOW_AIR) air[n - 1] |= 1u << 1;
+}
+
 static snow_status find_surface(snow_melt *m, float *min_t)
 {
     const uint8_t *mat = m->grid->material;
@@ -654,20 +673,19 @@ static snow_status find_surface(snow_melt *m, float *min_t)
     }
     uint8_t *air = m->scan_mask;
 #pragma omp parallel for schedule(static) if (m->snow_count > 4096)
+    for (int64_t r = 0; r < m->run_count; ++r)
+        run_air_faces(m, mat, &m->runs[r], air + m->runs[r].start);
     for (int64_t r = 0; r < m->run_count; ++r) {
         const melt_run *run = &m->runs[r];
-        int64_t idx = ((int64_t)run->z * m->ny + run->y) * m->nx + run->x0;
-        for (int x = run->x0; x < run->x1; ++x, ++idx) {
-            uint8_t mask = 0;
-            for (int k = 0; k < 6; ++k)
-                if (neighbour(m, mat, idx, x, run->y, run->z, k) == SNOW_AIR) mask |= (uint8_t)(1u << k);
-            air[run->start + (x - run->x0)] = mask;
-        }
-    }
-    for (int64_t r = 0; r < m->run_count; ++r) {
-        const melt_run *run = &m->runs[r];
+        const uint8_t *run_air = air + run->start;
         for (int x = run->x0; x < run->x1; ++x) {
-            uint8_t mask = air[run->start + (x - run->x0)];
+            /* Most snow is buried: eight masks at a time while they are all zero. */
+            uint64_t eight;
+            if (x + 8 <= run->x1 && (memcpy(&eight, run_air + (x - run->x0), 8), eight == 0)) {
+                x += 7;
+                continue;
+            }
+            uint8_t mask = run_air[x - run->x0];
             if (mask == 0) continue;
             int64_t idx = ((int64_t)run->z * m->ny + run->y) * m->nx + x;
             int n_air = 0;
