@@ -28,6 +28,7 @@ static const double PI = 3.14159265358979323846;
 static const uint64_t RAY_TAG = (uint64_t)0x4d454c54u << 32; /* "MELT" in the stream's high bits */
 /* The ray starts on the voxel's boundary along the normal, just inside. */
 static const double ORIGIN_OFFSET = 0.499;
+static const float SNOW_HIT = -1.0f; /* a cached ray's length slot when it hit snow (cast) */
 enum { FRESH_SHIFT = 20 }; /* counter = generation << 20 | ray (samples <= 4096) */
 /* The per-voxel key of the world-fixed set, beside the rays' counters. */
 static const uint64_t SET_COUNTER = (uint64_t)1 << 40;
@@ -744,7 +745,6 @@ static double object_divisor(const snow_melt *m) { return m->def.fresh_rays ? m-
 static int32_t ray_sums(const snow_melt *m, const ray_frame *f, const int32_t *hit, const float *dist, double above,
                         double *sky, double *obj, float *coldest)
 {
-    const uint8_t *mat = m->grid->material;
     const float *temp = m->grid->temperature;
     const int fresh = m->def.fresh_rays;
     int count = m->samples, n_sky = fresh ? m->def.sky_rays : count, n_obj = fresh ? m->def.object_rays : count;
@@ -761,7 +761,7 @@ static int32_t ray_sums(const snow_melt *m, const ray_frame *f, const int32_t *h
         }
         if (h < 0) continue;
         ++voxels;
-        if (obj == NULL || j >= n_obj || mat[h] == SNOW_SNOW || !(temp[h] > above)) continue;
+        if (obj == NULL || j >= n_obj || dist[j] == SNOW_HIT || !(temp[h] > above)) continue;
         double ct = fresh ? frame_direction(f, j, dir) : frame_cos(f, j);
         if (ct <= 0) continue;
         double l = dist[j];
@@ -776,12 +776,15 @@ static int32_t ray_sums(const snow_melt *m, const ray_frame *f, const int32_t *h
     return voxels;
 }
 
-/* Traces one cached ray into its hit and distance slots. */
+/* Traces one cached ray into its hit and distance slots; a hit on snow
+ * keeps SNOW_HIT for its length (it never has an object weight, and stays
+ * snow while cached: a change recasts it), so that the sums need not load
+ * the hit voxel's material, a cache miss per hit on every refresh. */
 static void cast(const snow_melt *m, const double o[3], const double dir[3], int32_t *hit, float *dist)
 {
     double l;
     *hit = (int32_t)melt_trace(m->grid->material, m->nx, m->ny, m->nz, &m->bounds, o, dir, &l);
-    *dist = (float)l;
+    *dist = *hit >= 0 && m->grid->material[*hit] == SNOW_SNOW ? SNOW_HIT : (float)l;
 }
 
 /* Brings the cached rays of one surface voxel up to date with the current
