@@ -2,11 +2,11 @@
 error against cost on the Fig. 12 preset, next to the Monte Carlo noise of
 the outcome itself.
 
-    python bench/melt/samples_error.py [--size N] [--seeds K] [--out CSV]
+    python bench/melt/samples_error.py [--size N] [--seeds K] [--samples 16,32,64,128] [--out CSV]
 
 Preset sun on the lantern (snow depth 10), 81 steps, this tree's build, the
 threads OMP_NUM_THREADS gives (2 by default). A reference run with 512
-samples (seed 101); then samples 16, 32, 64, 128 with seeds 11, 12, ...
+samples (seed 101); then samples 16, 32, 64, 128 (or the --samples list) with seeds 11, 12, ...
 Per run: the melt steps' seconds and rays, the state error at steps 35 and
 81 (initial snow voxels whose state, snow or not, differs from the
 reference's), the RMS temperature difference over voxels that are snow in
@@ -63,6 +63,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--size", type=int, default=128)
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--samples", default="16,32,64,128", help="the sample counts, comma-separated")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "melt_samples_error.csv"))
     a = ap.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "2")
@@ -72,7 +73,7 @@ def main():
     rows = ["size,samples,seed,steps_s,rays,state_error_35,temp_rms_35_C,state_error_81,temp_rms_81_C,"
             "south_lost_35,north_lost_35,snow_left_81"]
     spread = []
-    for samples in (16, 32, 64, 128):
+    for samples in (int(c) for c in a.samples.split(",")):
         runs = {}
         for seed in range(11, 11 + a.seeds):
             p, kept = run(a.size, samples=samples, seed=seed)

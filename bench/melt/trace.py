@@ -5,9 +5,13 @@ same rays in the same run, one thread:
     python bench/melt/trace.py [BUILD_DIR] [--out CSV]
 
 Sizes 128 and 256, on the fresh lantern (10-voxel layer) and after 30 steps
-of the sun preset (a pitted, half-melted surface); medians of 5. Writes
-bench/results/melt_trace.csv: size, melt_steps, rays, trace_ns, plain_ns,
-speedup (plain / trace), mismatches (rays whose hit differs: must be 0).
+of the sun preset (a pitted, half-melted surface), both ray sets of
+bench_trace ("up": the upper cached directions from the top faces;
+"surface": every cached direction in the hemisphere of each surface voxel's
+open face); medians of 5. Writes bench/results/melt_trace.csv: size,
+melt_steps, rays, trace_ns, plain_ns, speedup (plain / trace), mismatches
+(rays whose hit differs: must be 0), set, noblock_ns (the same traversal
+without the empty-block jumps).
 """
 import argparse
 import os
@@ -23,14 +27,15 @@ def main():
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "melt_trace.csv"))
     a = ap.parse_args()
     tool = Path(a.build) / "bench" / "melt" / "bench_trace"
-    rows = ["size,melt_steps,rays,trace_ns,plain_ns,speedup,mismatches"]
+    rows = ["size,melt_steps,rays,trace_ns,plain_ns,speedup,mismatches,set,noblock_ns"]
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     for size in (128, 256):
         for steps in (0, 30):
-            out = subprocess.run([str(tool), str(size), "5", str(steps)], capture_output=True, text=True, env=env,
-                                 check=True).stdout.strip()
-            rows.append(out)
-            print(out, flush=True)
+            for rays in ("up", "surface"):
+                out = subprocess.run([str(tool), str(size), "5", str(steps), rays], capture_output=True, text=True,
+                                     env=env, check=True).stdout.strip()
+                rows.append(out)
+                print(out, flush=True)
     Path(a.out).write_text("\n".join(rows) + "\n")
 
 
