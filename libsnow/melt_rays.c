@@ -180,7 +180,6 @@ static double box_exit(const double o[3], const double dir[3], const double inv[
     return t0 <= t1 ? t1 : -1.0;
 }
 
-/* One above the highest solid voxel of column c (0: none). */
 /* The block (melt_bounds.block_solid) that voxel idx lies in. */
 static int64_t block_of(const snow_melt *m, int64_t idx)
 {
@@ -189,6 +188,7 @@ static int64_t block_of(const snow_melt *m, int64_t idx)
     return ((int64_t)(z >> S) * m->bounds.bny + (y >> S)) * m->bounds.bnx + (x >> S);
 }
 
+/* One above the highest solid voxel of column c (0: none). */
 static int32_t column_top(const snow_melt *m, int64_t c)
 {
     const uint8_t *mat = m->grid->material;
@@ -637,7 +637,6 @@ static void release_if_buried(snow_melt *m, int64_t idx)
     melt_free_slot(m, idx);
 }
 
-/* Collects the surface voxels of the current snow and gives each a slot. */
 /* The air faces (bit k: neighbour k, as neighbour() sees it) of the snow
  * voxels of one run, into air[0 .. x1 - x0): whole rows at a time (the
  * compiler vectorises them); along x only the run's two ends can meet air. */
@@ -657,6 +656,7 @@ static void run_air_faces(const snow_melt *m, const uint8_t *mat, const melt_run
     if (run->x1 < m->nx && row[n] == SNOW_AIR) air[n - 1] |= 1u << 1;
 }
 
+/* Collects the surface voxels of the current snow and gives each a slot. */
 static snow_status find_surface(snow_melt *m, float *min_t)
 {
     const uint8_t *mat = m->grid->material;
