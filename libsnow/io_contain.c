@@ -164,11 +164,15 @@ static const char *signal_name(int sig)
     }
 }
 
-/* The verdict on a child that sent no complete record. */
+/* The verdict on a child that sent no complete record. The HDF5 version
+ * comes from the headers, not H5get_libversion: any HDF5 call takes HDF5's
+ * global lock, and another thread forking its own contained load while this
+ * one holds it leaves that child waiting on it for good (a false timeout at
+ * max_seconds; seen with three threads loading at once under load). HDF5's
+ * own check at its first call aborts when the library is not the headers'. */
 static snow_status child_died(int wstatus, double seconds, long long as_budget)
 {
-    unsigned maj = 0, min = 0, rel = 0;
-    H5get_libversion(&maj, &min, &rel);
+    const unsigned maj = H5_VERS_MAJOR, min = H5_VERS_MINOR, rel = H5_VERS_RELEASE;
     if (WIFSIGNALED(wstatus) && WTERMSIG(wstatus) == SIGXCPU)
         return snow_fail(SNOW_ERR_LIMIT, "reading it took more than %.0f s of CPU in HDF5 %u.%u.%u "
                          "(snow_contain_def.max_seconds); the file is damaged or hostile", seconds, maj, min, rel);
