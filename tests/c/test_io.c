@@ -1394,11 +1394,29 @@ START_TEST(contained_load_rules)
 }
 END_TEST
 
+/* The parent of a contained load must not enter HDF5 (docs/security.md):
+ * each call takes HDF5's global lock, and a fork by another thread while
+ * it is held leaves that child waiting on it until max_seconds. The crash
+ * messages once asked H5get_libversion; this definition takes the place of
+ * HDF5's in this executable (the library's own calls included) and counts
+ * the calls this process makes. */
+static int libversion_calls;
+
+herr_t H5get_libversion(unsigned *majnum, unsigned *minnum, unsigned *relnum)
+{
+    ++libversion_calls;
+    *majnum = H5_VERS_MAJOR;
+    *minnum = H5_VERS_MINOR;
+    *relnum = H5_VERS_RELEASE;
+    return 0;
+}
+
 /* Every kept input that crashes HDF5 1.10.8 itself (fuzz/hdf5_1.10_crashes/)
  * is a clean failure naming the file; the one that segfaults without a
  * sanitizer is reported as HDF5's crash. */
 START_TEST(hdf5_crashes_are_contained)
 {
+    const int calls_before = libversion_calls;
     const char *root = getenv("SNOW_SOURCE_ROOT");
     ck_assert_msg(root != NULL, "SNOW_SOURCE_ROOT is not set (tests/meson.build)");
     char dir[4096], path[4096 + 260];
@@ -1414,6 +1432,8 @@ START_TEST(hdf5_crashes_are_contained)
     }
     closedir(d);
     ck_assert_int_ge(files, 5);
+    /* Children that crashed or were refused, and no HDF5 call here in the parent. */
+    ck_assert_int_eq(libversion_calls, calls_before);
     /* One class is refused before HDF5 reads it, contained or not: an attribute storing fewer
      * bytes than its values need (H5A__read would copy past them in 1.10.8 and 1.14.6). */
     snprintf(path, sizeof path, "%s/fuzz/corpus/fixed_attr_short_storage_H5A__read_overflow.h5", root);
