@@ -680,12 +680,6 @@ static snow_status find_surface(snow_melt *m, float *min_t)
         const melt_run *run = &m->runs[r];
         const uint8_t *run_air = air + run->start;
         for (int x = run->x0; x < run->x1; ++x) {
-            /* Most snow is buried: eight masks at a time while they are all zero. */
-            uint64_t eight;
-            if (x + 8 <= run->x1 && (memcpy(&eight, run_air + (x - run->x0), 8), eight == 0)) {
-                x += 7;
-                continue;
-            }
             uint8_t mask = run_air[x - run->x0];
             if (mask == 0) continue;
             int64_t idx = ((int64_t)run->z * m->ny + run->y) * m->nx + x;
