@@ -374,6 +374,15 @@ static inline int solid(const uint8_t *mat, const uint8_t *occ, int64_t idx)
     return occ != NULL ? occ[idx >> 3] >> (idx & 7) & 1 : mat[idx] != SNOW_AIR;
 }
 
+/* floor(x) for |x| < 2^31: a truncation and a correction, where the
+ * baseline x86-64 floor() (no SSE4.1 round) is an 18-instruction sequence,
+ * three to five times per ray. */
+static inline int floor_int(double x)
+{
+    int i = (int)x;
+    return i - (x < i);
+}
+
 /* Where the ray o + t dir (inv: 1 / dir, step: its signs) leaves the box
  * of voxels lo..hi (inclusive) it is in: returns t, and in v the voxel it
  * enters there: beyond the box on the axis it leaves by (x before y before
@@ -391,7 +400,7 @@ static inline double leave_box(const double o[3], const double dir[3], const dou
             v[a] = step[a] > 0 ? hi[a] + 1 : lo[a] - 1;
             continue;
         }
-        int n = (int)floor(o[a] + t * dir[a]);
+        int n = floor_int(o[a] + t * dir[a]);
         v[a] = n < lo[a] ? lo[a] : n > hi[a] ? hi[a] : n;
     }
     return t;
@@ -407,19 +416,12 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
     int v[3], step[3];
     double t_max[3], t_delta[3];
     for (int a = 0; a < 3; ++a) {
-        v[a] = (int)floor(o[a]);
-        if (dir[a] > 0) {
-            step[a] = 1;
-            t_delta[a] = inv[a];
-            t_max[a] = (v[a] + 1 - o[a]) * inv[a];
-        } else if (dir[a] < 0) {
-            step[a] = -1;
-            t_delta[a] = -inv[a];
-            t_max[a] = (v[a] - o[a]) * inv[a];
-        } else {
-            step[a] = 0;
-            t_delta[a] = t_max[a] = INFINITY;
-        }
+        /* Arithmetic on the sign, not a branch: it is random from ray to ray. */
+        v[a] = floor_int(o[a]);
+        int up = dir[a] > 0;
+        step[a] = up - (dir[a] < 0);
+        t_delta[a] = fabs(inv[a]);
+        t_max[a] = dir[a] != 0 ? (v[a] + up - o[a]) * inv[a] : INFINITY;
     }
     /* The same steps as a loop over axis indices, in scalars: the compiler
      * keeps them in registers (about 1.5x faster, the same bits). */
@@ -731,43 +733,58 @@ static snow_status find_surface(snow_melt *m, float *min_t)
 static double sky_divisor(const snow_melt *m) { return m->def.fresh_rays ? m->def.sky_rays : m->def.samples; }
 static double object_divisor(const snow_melt *m) { return m->def.fresh_rays ? m->def.object_rays : m->def.samples; }
 
-/* The sums of eq. 8 and 9 over a voxel's rays: in *sky (NULL: not
- * wanted) cos(theta) of those that reach the dome; in *obj (NULL: not
- * wanted) weight * U of those that hit an object or the ground warmer than
- * `above`, weight = c / (c + l^2) cos(theta), and the coldest such U in
- * *coldest. Returns how many hit a voxel (rays that can go stale). */
-static int32_t ray_sums(const snow_melt *m, const ray_frame *f, const int32_t *hit, const float *dist, double above,
-                        double *sky, double *obj, float *coldest)
+/* The sums of eq. 8 and 9 over a voxel's rays, one ray at a time (a
+ * refresh adds each ray as it passes it, ray_sums where nothing else does):
+ * sky, cos(theta) of those that reach the dome; obj (when wanted), weight * U
+ * of those that hit an object or the ground warmer than `above`, weight =
+ * c / (c + l^2) cos(theta), and the coldest such U; voxels, how many hit a
+ * voxel (rays that can go stale). */
+typedef struct ray_acc {
+    double sky, obj, above;
+    float coldest;
+    int32_t voxels;
+    int want_sky, want_obj, n_sky, n_obj;
+} ray_acc;
+
+static ray_acc acc_init(const snow_melt *m, int want_sky, int want_obj, double above)
 {
-    const float *temp = m->grid->temperature;
     const int fresh = m->def.fresh_rays;
-    int count = m->samples, n_sky = fresh ? m->def.sky_rays : count, n_obj = fresh ? m->def.object_rays : count;
-    double s = 0.0, sum = 0.0, dir[3];
-    float cold = INFINITY;
-    int32_t voxels = 0;
-    for (int j = 0; j < count; ++j) {
+    ray_acc a = {0.0, 0.0, above, INFINITY, 0, want_sky, want_obj, fresh ? m->def.sky_rays : m->samples,
+                 fresh ? m->def.object_rays : m->samples};
+    return a;
+}
+
+/* Adds ray j (hit h, length slot l, cosine ct to the normal). */
+static inline void acc_ray(const snow_melt *m, ray_acc *a, int j, int32_t h, float l, double ct)
+{
+    if (h == MELT_RAY_SKY) {
+        if (a->want_sky && j < a->n_sky && ct > 0) a->sky += ct;
+        return;
+    }
+    if (h < 0) return;
+    ++a->voxels;
+    const float *temp = m->grid->temperature;
+    if (!a->want_obj || j >= a->n_obj || l == SNOW_HIT || !(temp[h] > a->above) || ct <= 0) return;
+    a->obj += m->def.c / (m->def.c + (double)l * l) * ct * temp[h];
+    if (temp[h] < a->coldest) a->coldest = temp[h];
+}
+
+static ray_acc ray_sums(const snow_melt *m, const ray_frame *f, const int32_t *hit, const float *dist, double above,
+                        int want_sky, int want_obj)
+{
+    ray_acc a = acc_init(m, want_sky, want_obj, above);
+    double dir[3];
+    for (int j = 0; j < m->samples; ++j) {
         int32_t h = hit[j];
-        if (h == MELT_RAY_SKY) {
-            if (sky == NULL || j >= n_sky) continue;
-            double ct = fresh ? frame_direction(f, j, dir) : frame_cos(f, j);
-            if (ct > 0) s += ct;
+        /* The cosine only where it counts. */
+        if (h == MELT_RAY_SKY ? !want_sky || j >= a.n_sky : h < 0 || !want_obj || j >= a.n_obj || dist[j] == SNOW_HIT) {
+            a.voxels += h >= 0;
             continue;
         }
-        if (h < 0) continue;
-        ++voxels;
-        if (obj == NULL || j >= n_obj || dist[j] == SNOW_HIT || !(temp[h] > above)) continue;
-        double ct = fresh ? frame_direction(f, j, dir) : frame_cos(f, j);
-        if (ct <= 0) continue;
-        double l = dist[j];
-        sum += m->def.c / (m->def.c + l * l) * ct * temp[h];
-        if (temp[h] < cold) cold = temp[h];
+        double ct = m->def.fresh_rays ? frame_direction(f, j, dir) : frame_cos(f, j);
+        acc_ray(m, &a, j, h, dist[j], ct);
     }
-    if (sky != NULL) *sky = s;
-    if (obj != NULL) {
-        *obj = sum;
-        *coldest = cold;
-    }
-    return voxels;
+    return a;
 }
 
 /* Traces one cached ray into its hit and distance slots; a hit on snow
@@ -818,40 +835,40 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
             ++traced;
         }
     }
+    /* Otherwise every ray is visited: each is added to the sums as it is
+     * passed (its cosine is needed for both). */
+    ray_acc acc = acc_init(m, 1, need_objects, -INFINITY);
     for (int j = 0; j < count && (all || turned || filled); ++j) {
         int32_t h = hit[j];
         int stale = all || (h >= 0 && changed[h >> 3] >> (h & 7) & 1);
+        double dir[3];
+        double ct = fresh ? frame_direction(&f, j, dir) : frame_cos(&f, j);
         /* Untraced directions come into the hemisphere only when n turns. */
-        if (!stale && (h == RAY_NONE ? !turned : !filled)) continue;
-        double dir[3], ct;
-        if (fresh) {
-            ct = frame_direction(&f, j, dir);
-        } else {
-            /* The cosine first: half of a new voxel's directions lie outside its hemisphere. */
-            ct = frame_cos(&f, j);
-            if (ct <= 0 && (stale || h == RAY_NONE)) {
-                hit[j] = RAY_NONE;
-                continue;
+        if (stale || (h == RAY_NONE ? turned : filled)) {
+            /* Half of a new voxel's directions lie outside its hemisphere. */
+            if (!fresh && !(ct <= 0 && (stale || h == RAY_NONE))) frame_turn(&f, j, dir);
+            if (ct <= 0 && (fresh || stale || h == RAY_NONE)) {
+                hit[j] = RAY_NONE; /* outside the hemisphere: traced if n turns toward it */
+            } else if (stale || h == RAY_NONE || ray_meets_box(o, dir, m->filled_box)) {
+                if (ct <= 0) {
+                    hit[j] = RAY_NONE;
+                } else {
+                    cast(m, o, dir, hit + j, dist + j);
+                    ++traced;
+                }
             }
-            frame_turn(&f, j, dir);
         }
-        if (!stale && h != RAY_NONE && !ray_meets_box(o, dir, m->filled_box)) continue;
-        if (ct <= 0) {
-            hit[j] = RAY_NONE; /* outside the hemisphere: traced if n turns toward it */
-            continue;
-        }
-        cast(m, o, dir, hit + j, dist + j);
-        ++traced;
+        acc_ray(m, &acc, j, hit[j], dist[j], ct);
     }
     if (traced == 0 && !all && !turned) return 0; /* the sums still hold */
+    if (!(all || turned || filled)) acc = ray_sums(m, &f, hit, dist, -INFINITY, 1, need_objects);
     /* Objects keep their temperatures, so their sum holds until a ray
      * changes; without object rays this step none (obj_min -inf: summed
      * when used). */
-    double sky;
-    slot->obj_sum = 0.0;
-    slot->obj_min = -INFINITY;
-    slot->voxel_hits = ray_sums(m, &f, hit, dist, -INFINITY, &sky, need_objects ? &slot->obj_sum : NULL, &slot->obj_min);
-    slot->sky = sky / sky_divisor(m);
+    slot->obj_sum = need_objects ? acc.obj : 0.0;
+    slot->obj_min = need_objects ? acc.coldest : -INFINITY;
+    slot->voxel_hits = acc.voxels;
+    slot->sky = acc.sky / sky_divisor(m);
     slot->rays_ok = 1;
     slot->face = (uint8_t)face;
     return traced;
@@ -957,10 +974,8 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
         } else if (need_objects) {
             ray_frame f;
             frame_init(&f, m, slot, sv->idx, n);
-            float coldest;
             const size_t at = (size_t)sv->slot * m->samples;
-            ray_sums(m, &f, m->ray_hit + at, m->ray_dist + at, t, NULL, &tb, &coldest);
-            tb = b * tb / object_divisor(m);
+            tb = b * ray_sums(m, &f, m->ray_hit + at, m->ray_dist + at, t, 0, 1).obj / object_divisor(m);
         }
         sv->t_b = tb;
         /* Eq. 10 and 11 as one relaxation toward t_eq at rate k_relax. */
