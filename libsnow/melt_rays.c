@@ -172,10 +172,13 @@ static double box_exit(const double o[3], const double dir[3], const double inv[
             if (o[a] < lo[a] || o[a] >= hi[a]) { t0 = 1; t1 = -1; break; }
             continue;
         }
-        double ta = (lo[a] - o[a]) * inv[a], tb = (hi[a] - o[a]) * inv[a];
-        if (ta > tb) { double s = ta; ta = tb; tb = s; }
-        if (ta > t0) t0 = ta;
-        if (tb < t1) t1 = tb;
+        /* The near side by the sign (lo <= hi), as an index: a branch on the
+         * sign, random from ray to ray, mispredicts one ray in three. */
+        const double side[2] = {lo[a], hi[a]};
+        const int up = dir[a] > 0;
+        double near = (side[!up] - o[a]) * inv[a], far = (side[up] - o[a]) * inv[a];
+        if (near > t0) t0 = near;
+        if (far < t1) t1 = far;
     }
     return t0 <= t1 ? t1 : -1.0;
 }

@@ -7,6 +7,9 @@
  * its top face; "surface": every cached direction in the hemisphere of the
  * open face of every snow voxel with air beside it (+z first, then the
  * sides, then -z), from that face (what a newly exposed voxel casts).
+ * Every voxel's directions are turned about z by an angle of its own, as the
+ * melt turns them (so the signs of a voxel's rays follow no pattern a branch
+ * predictor could learn from the voxel before it).
  * All three must give the same hit voxel for every ray (the run fails if not).
  *
  * usage: bench_trace SIZE REPEATS [MELT_STEPS [up|surface]]
@@ -46,6 +49,20 @@ static int64_t plain_trace(const uint8_t *mat, int nx, int ny, int nz, const dou
 }
 
 
+/* Direction d turned about z by voxel i's angle (a hash of i: any angle
+ * will do, it need only differ from voxel to voxel as the melt's does). */
+static void turned(const double d[3], int64_t i, double out[3])
+{
+    uint64_t h = (uint64_t)i * 0x9e3779b97f4a7c15u;
+    h ^= h >> 31;
+    h *= 0xbf58476d1ce4e5b9u;
+    h ^= h >> 29;
+    double a = 6.283185307179586 * (double)(h >> 11) / 9007199254740992.0, c = cos(a), s = sin(a);
+    out[0] = d[0] * c - d[1] * s;
+    out[1] = d[1] * c + d[0] * s;
+    out[2] = d[2];
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -53,13 +70,13 @@ static int cmp_double(const void *a, const void *b)
 }
 
 /* The rays of set `surface` (see the top): origins o[3 * k], directions dirs[k]. */
-static int64_t surface_rays(const snow_melt *m, const uint8_t *mat, double **o_out, const double ***d_out)
+static int64_t surface_rays(const snow_melt *m, const uint8_t *mat, double **o_out, double **d_out)
 {
     static const int order[6] = {5, 0, 1, 2, 3, 4}; /* +z, -x, +x, -y, +y, -z */
     static const int off[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
     int64_t cap = 1 << 16, n = 0;
     double *o = malloc((size_t)cap * 3 * sizeof *o);
-    const double **d = malloc((size_t)cap * sizeof *d);
+    double *d = malloc((size_t)cap * 3 * sizeof *d);
     for (int z = 0; z < m->nz; ++z)
         for (int y = 0; y < m->ny; ++y)
             for (int x = 0; x < m->nx; ++x) {
@@ -73,19 +90,21 @@ static int64_t surface_rays(const snow_melt *m, const uint8_t *mat, double **o_o
                 if (face < 0) continue;
                 double at[3] = {x + 0.5, y + 0.5, z + 0.5};
                 at[face >> 1] += face & 1 ? 0.499 : -0.499;
+                const int64_t voxel = ((int64_t)z * m->ny + y) * m->nx + x;
                 for (int j = 0; j < m->samples; ++j) {
-                    const double *dj = m->dirs + 3 * j;
+                    double dj[3];
+                    turned(m->dirs + 3 * j, voxel, dj);
                     if ((face & 1 ? dj[face >> 1] : -dj[face >> 1]) <= 0) continue;
                     if (n == cap) {
                         cap *= 2;
                         double *o2 = realloc(o, (size_t)cap * 3 * sizeof *o);
-                        const double **d2 = realloc(d, (size_t)cap * sizeof *d);
+                        double *d2 = realloc(d, (size_t)cap * 3 * sizeof *d);
                         if (o2 != NULL) o = o2;
                         if (d2 != NULL) d = d2;
                         if (o2 == NULL || d2 == NULL) return -1;
                     }
                     memcpy(o + 3 * n, at, sizeof at);
-                    d[n++] = dj;
+                    memcpy(d + 3 * n++, dj, sizeof dj);
                 }
             }
     *o_out = o;
@@ -120,7 +139,7 @@ int main(int argc, char **argv)
     const uint8_t *mat = g->material;
     int nx = g->nx, ny = g->ny, nz = g->nz;
     double *o = NULL;
-    const double **dir = NULL;
+    double *dir = NULL;
     int64_t n_rays = 0;
     if (strcmp(set, "surface") == 0) {
         n_rays = surface_rays(m, mat, &o, &dir);
@@ -129,7 +148,7 @@ int main(int argc, char **argv)
         for (int64_t i = 0; i + m->plane < g->count; ++i)
             n_rays += (mat[i] == SNOW_SNOW && mat[i + m->plane] == SNOW_AIR) * half;
         o = malloc((size_t)n_rays * 3 * sizeof *o);
-        dir = malloc((size_t)n_rays * sizeof *dir);
+        dir = malloc((size_t)n_rays * 3 * sizeof *dir);
         int64_t k = 0;
         for (int64_t i = 0; o != NULL && dir != NULL && i + m->plane < g->count; ++i) {
             if (mat[i] != SNOW_SNOW || mat[i + m->plane] != SNOW_AIR) continue;
@@ -137,7 +156,7 @@ int main(int argc, char **argv)
                 o[3 * k] = (double)(i % nx) + 0.5;
                 o[3 * k + 1] = (double)(i / nx % ny) + 0.5;
                 o[3 * k + 2] = (double)(i / m->plane) + 0.999;
-                dir[k] = m->dirs + 3 * (half + j);
+                turned(m->dirs + 3 * (half + j), i, dir + 3 * k);
             }
         }
     }
@@ -150,11 +169,11 @@ int main(int argc, char **argv)
     no_blocks.block_solid = NULL;
     for (int r = 0; r < repeats; ++r) {
         double dist, t0 = omp_get_wtime();
-        for (int64_t i = 0; i < n_rays; ++i) hit[i] = melt_trace(mat, nx, ny, nz, &m->bounds, o + 3 * i, dir[i], &dist);
+        for (int64_t i = 0; i < n_rays; ++i) hit[i] = melt_trace(mat, nx, ny, nz, &m->bounds, o + 3 * i, dir + 3 * i, &dist);
         double t1 = omp_get_wtime();
-        for (int64_t i = 0; i < n_rays; ++i) nob[i] = melt_trace(mat, nx, ny, nz, &no_blocks, o + 3 * i, dir[i], &dist);
+        for (int64_t i = 0; i < n_rays; ++i) nob[i] = melt_trace(mat, nx, ny, nz, &no_blocks, o + 3 * i, dir + 3 * i, &dist);
         double t2 = omp_get_wtime();
-        for (int64_t i = 0; i < n_rays; ++i) ref[i] = plain_trace(mat, nx, ny, nz, o + 3 * i, dir[i]);
+        for (int64_t i = 0; i < n_rays; ++i) ref[i] = plain_trace(mat, nx, ny, nz, o + 3 * i, dir + 3 * i);
         double t3 = omp_get_wtime();
         t_trace[r] = t1 - t0;
         t_nob[r] = t2 - t1;
