@@ -848,10 +848,12 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
         double ct = fresh ? frame_direction(&f, j, dir) : frame_cos(&f, j);
         /* Untraced directions come into the hemisphere only when n turns. */
         if (stale || (h == RAY_NONE ? turned : filled)) {
-            /* Half of a new voxel's directions lie outside its hemisphere. */
-            if (!fresh && !(ct <= 0 && (stale || h == RAY_NONE))) frame_turn(&f, j, dir);
-            if (ct <= 0 && (fresh || stale || h == RAY_NONE)) {
-                hit[j] = RAY_NONE; /* outside the hemisphere: traced if n turns toward it */
+            /* Outside the hemisphere (half of a new voxel's directions): not
+             * traced now, traced if n turns toward it. */
+            const int outside = ct <= 0 && (stale || h == RAY_NONE);
+            if (!fresh && !outside) frame_turn(&f, j, dir);
+            if (outside) {
+                hit[j] = RAY_NONE;
             } else if (stale || h == RAY_NONE || ray_meets_box(o, dir, m->filled_box)) {
                 if (ct <= 0) {
                     hit[j] = RAY_NONE;
