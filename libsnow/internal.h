@@ -72,6 +72,14 @@ struct snow_grid {
     snow_array *arrays;
 };
 
+/* Inlined wherever it is called, so that constant arguments specialise it
+ * (a plain inline where the compiler has no such attribute). */
+#if defined(__GNUC__) || defined(__clang__)
+#define SNOW_ALWAYS_INLINE static inline __attribute__((always_inline))
+#else
+#define SNOW_ALWAYS_INLINE static inline
+#endif
+
 /* A hint that *p will be read soon (nothing where the compiler has no such builtin). */
 #if defined(__GNUC__) || defined(__clang__)
 #define SNOW_PREFETCH(p) __builtin_prefetch(p)

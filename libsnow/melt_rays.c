@@ -371,10 +371,10 @@ static inline int escaped(const int32_t r[4], const int step[3], int x, int y)
 }
 
 /* Voxel idx is not air: from the bit grid (8 times smaller, so more of it
- * stays in cache) where there is one. */
-static inline int solid(const uint8_t *mat, const uint8_t *occ, int64_t idx)
+ * stays in cache) where there is one (known: `has_occ`, a constant). */
+static inline int solid(const uint8_t *mat, const uint8_t *occ, int64_t idx, const int has_occ)
 {
-    return occ != NULL ? occ[idx >> 3] >> (idx & 7) & 1 : mat[idx] != SNOW_AIR;
+    return has_occ || occ != NULL ? occ[idx >> 3] >> (idx & 7) & 1 : mat[idx] != SNOW_AIR;
 }
 
 /* floor(x) for |x| < 2^31: a truncation and a correction, where the
@@ -409,8 +409,12 @@ static inline double leave_box(const double o[3], const double dir[3], const dou
     return t;
 }
 
-int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
-                   const double dir[3], double *dist)
+/* melt_trace's body; `up` (a constant where it is called): the ray rises
+ * and the bounds have every shortcut, so the compiler drops the tests that
+ * are then settled (fewer instructions and registers in the loop, the same
+ * steps and bits). */
+SNOW_ALWAYS_INLINE int64_t trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
+                                 const double dir[3], double *dist, const int up)
 {
     /* One division per axis; the crossings multiply by its inverse. */
     double inv[3];
@@ -434,12 +438,12 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
     const double dx = t_delta[0], dy = t_delta[1], dz = t_delta[2];
     int64_t idx = ((int64_t)z * ny + y) * nx + x;
     /* A rising ray escapes once above za and out of the box: t >= t_escape there. */
-    const double t_escape = step[2] >= 0 ? box_out : INFINITY;
+    const double t_escape = up || step[2] >= 0 ? box_out : INFINITY;
     const int za = b->za;
     /* A rising ray at or above a tile's top stays above everything in it; a
      * falling one that is still at or above it where it leaves the tile's
      * columns (its lowest point there) meets nothing in it either. */
-    const int32_t *tiles = step[2] > 0 || (step[2] < 0 && (step[0] != 0 || step[1] != 0)) ? b->tile_top : NULL;
+    const int32_t *tiles = up || step[2] > 0 || (step[2] < 0 && (step[0] != 0 || step[1] != 0)) ? b->tile_top : NULL;
     int no_jump = -1; /* the tile a falling ray dips into */
     const uint16_t *blocks = b->block_solid;
     const int bnx = b->bnx, bny = b->bny;
@@ -447,7 +451,7 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
     const uint8_t *occ = b->occ;
     /* Tested where a rising ray enters a layer (a z step or a jump): one
      * that leaves the rectangle sideways is caught at its next. */
-    const int32_t(*layer)[4] = step[2] >= 0 ? (const int32_t(*)[4])b->layer : NULL;
+    const int32_t(*layer)[4] = up || step[2] >= 0 ? (const int32_t(*)[4])b->layer : NULL;
     enum { TS = MELT_TILE_SHIFT, TILE = 1 << MELT_TILE_SHIFT, BS = MELT_BLOCK_SHIFT, BLOCK = 1 << MELT_BLOCK_SHIFT };
     enum { FAR = 1 << 28 }; /* a box side no ray reaches: a tile's columns have no top or bottom */
     double t = 0.0;
@@ -457,12 +461,13 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
         int v[3], jump = 0;
         double te = 0.0;
         const int tile = (y >> TS) * tnx + (x >> TS);
-        if (tiles != NULL && z >= tiles[tile] && tile != no_jump) {
+        if ((up || tiles != NULL) && z >= tiles[tile] && (up || tile != no_jump)) {
             /* The tile's columns from z up (rising) or down (falling). */
-            const int lo[3] = {x >> TS << TS, y >> TS << TS, step[2] > 0 ? z : -FAR},
-                      hi[3] = {lo[0] + TILE - 1, lo[1] + TILE - 1, step[2] > 0 ? FAR : z};
+            const int rising = up || step[2] > 0;
+            const int lo[3] = {x >> TS << TS, y >> TS << TS, rising ? z : -FAR},
+                      hi[3] = {lo[0] + TILE - 1, lo[1] + TILE - 1, rising ? FAR : z};
             te = leave_box(o, dir, inv, step, lo, hi, v);
-            jump = step[2] > 0 || v[2] >= tiles[tile];
+            jump = rising || v[2] >= tiles[tile];
             if (!jump) no_jump = tile; /* a falling ray that dips below the top in this tile steps through it */
             /* Straight up (no side to leave by), or above the grid when it leaves: the dome. */
             if (jump && v[2] >= nz) {
@@ -471,14 +476,14 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
                 return MELT_RAY_SKY;
             }
         }
-        if (!jump && blocks != NULL && blocks[((z >> BS) * bny + (y >> BS)) * bnx + (x >> BS)] == 0) {
+        if (!jump && (up || blocks != NULL) && blocks[((z >> BS) * bny + (y >> BS)) * bnx + (x >> BS)] == 0) {
             const int lo[3] = {x >> BS << BS, y >> BS << BS, z >> BS << BS},
                       hi[3] = {lo[0] + BLOCK - 1, lo[1] + BLOCK - 1, lo[2] + BLOCK - 1};
             te = leave_box(o, dir, inv, step, lo, hi, v);
             jump = 1;
             if ((unsigned)v[2] >= (unsigned)nz) {
                 *dist = te;
-                return v[2] < 0 ? MELT_RAY_BOTTOM : MELT_RAY_SKY;
+                return !up && v[2] < 0 ? MELT_RAY_BOTTOM : MELT_RAY_SKY;
             }
         }
         if (jump) {
@@ -487,7 +492,7 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
             y = v[1];
             z = v[2];
             if ((unsigned)x >= (unsigned)nx || (unsigned)y >= (unsigned)ny || (z >= za && t >= t_escape) ||
-                (layer != NULL && escaped(layer[z], step, x, y)))
+                ((up || layer != NULL) && escaped(layer[z], step, x, y)))
                 break;
             /* The crossings from here, computed (not summed). */
             tx = step[0] ? (x + (step[0] > 0) - o[0]) * inv[0] : INFINITY;
@@ -495,7 +500,7 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
             tz = step[2] ? (z + (step[2] > 0) - o[2]) * inv[2] : INFINITY;
             idx = ((int64_t)z * ny + y) * nx + x;
             /* At or above the next tile's top it is air too: jump again without the load. */
-            if ((tiles == NULL || z < tiles[(y >> TS) * tnx + (x >> TS)]) && solid(mat, occ, idx)) {
+            if (((!up && tiles == NULL) || z < tiles[(y >> TS) * tnx + (x >> TS)]) && solid(mat, occ, idx, up)) {
                 *dist = t;
                 return idx;
             }
@@ -519,12 +524,12 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
             tz += dz;
             if ((unsigned)z >= (unsigned)nz) {
                 *dist = t;
-                return z < 0 ? MELT_RAY_BOTTOM : MELT_RAY_SKY;
+                return !up && z < 0 ? MELT_RAY_BOTTOM : MELT_RAY_SKY;
             }
-            if ((z >= za && t >= t_escape) || (layer != NULL && escaped(layer[z], step, x, y))) break;
+            if ((z >= za && t >= t_escape) || ((up || layer != NULL) && escaped(layer[z], step, x, y))) break;
             idx += sz;
         }
-        if (solid(mat, occ, idx)) {
+        if (solid(mat, occ, idx, up)) {
             *dist = t;
             return idx;
         }
@@ -532,6 +537,14 @@ int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds
     /* Left through a side, or escaped: the dome. */
     *dist = t;
     return MELT_RAY_SKY;
+}
+
+int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
+                   const double dir[3], double *dist)
+{
+    if (dir[2] > 0 && b->tile_top != NULL && b->layer != NULL && b->occ != NULL && b->block_solid != NULL)
+        return trace(mat, nx, ny, nz, b, o, dir, dist, 1);
+    return trace(mat, nx, ny, nz, b, o, dir, dist, 0);
 }
 
 /* Does the ray o + t dir, t >= 0, meet the box [lo, hi) (voxel units)? */

@@ -148,17 +148,11 @@ static double plane_depth(const snow_render_ctx *c, const render_sweep_geom *g, 
     return ta + fw * (tb - ta);
 }
 
-/* Inlined into the loops of each sweep order, with `exact` a constant
- * there: as a call, the per-voxel work cost twice as much. */
-#if defined(__GNUC__)
-#define SWEEP_INLINE static inline __attribute__((always_inline))
-#else
-#define SWEEP_INLINE static inline
-#endif
-
-/* The optical depth of voxel (k; a, b) from its upstream point. */
-SWEEP_INLINE void sweep_voxel(const snow_render_ctx *c, const render_sweep_geom *g, const sweep_stencil *st,
-                              const double toward[3], float *tau, int exact, int k, int a, int b)
+/* The optical depth of voxel (k; a, b) from its upstream point. Inlined
+ * into the loops of each sweep order, with `exact` a constant there: as a
+ * call, the per-voxel work cost twice as much. */
+SNOW_ALWAYS_INLINE void sweep_voxel(const snow_render_ctx *c, const render_sweep_geom *g, const sweep_stencil *st,
+                                    const double toward[3], float *tau, int exact, int k, int a, int b)
 {
     const int kp = k + g->sgn;
     const float *sigma = c->sigma;
@@ -246,8 +240,8 @@ static void sky_row(const snow_render_ctx *c, const render_sweep_geom *g, const 
     for (int a = hi; a < g->nu; ++a) sweep_voxel(c, g, st, toward, tau, 0, k, a, b);
 }
 
-SWEEP_INLINE void sweep_loops(const snow_render_ctx *c, const render_sweep_geom *gp, const sweep_stencil *stp,
-                              const double toward[3], float *tau, int exact)
+SNOW_ALWAYS_INLINE void sweep_loops(const snow_render_ctx *c, const render_sweep_geom *gp, const sweep_stencil *stp,
+                                    const double toward[3], float *tau, int exact)
 {
     const render_sweep_geom g = *gp;
     const sweep_stencil st = *stp;
