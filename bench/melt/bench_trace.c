@@ -69,7 +69,7 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* The rays of set `surface` (see the top): origins o[3 * k], directions dirs[k]. */
+/* The rays of set `surface` (see the top): origins o[3 * k], directions d[3 * k]. */
 static int64_t surface_rays(const snow_melt *m, const uint8_t *mat, double **o_out, double **d_out)
 {
     static const int order[6] = {5, 0, 1, 2, 3, 4}; /* +z, -x, +x, -y, +y, -z */
