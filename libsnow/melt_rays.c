@@ -175,8 +175,8 @@ static double box_exit(const double o[3], const double dir[3], const double inv[
         /* The near side by the sign (lo <= hi), as an index: a branch on the
          * sign, random from ray to ray, mispredicts one ray in three. */
         const double side[2] = {lo[a], hi[a]};
-        const int up = dir[a] > 0;
-        double near = (side[!up] - o[a]) * inv[a], far = (side[up] - o[a]) * inv[a];
+        const int pos = dir[a] > 0;
+        double near = (side[!pos] - o[a]) * inv[a], far = (side[pos] - o[a]) * inv[a];
         if (near > t0) t0 = near;
         if (far < t1) t1 = far;
     }
@@ -425,10 +425,10 @@ SNOW_ALWAYS_INLINE int64_t trace(const uint8_t *mat, int nx, int ny, int nz, con
     for (int a = 0; a < 3; ++a) {
         /* Arithmetic on the sign, not a branch: it is random from ray to ray. */
         v[a] = floor_int(o[a]);
-        int up = dir[a] > 0;
-        step[a] = up - (dir[a] < 0);
+        const int pos = dir[a] > 0;
+        step[a] = pos - (dir[a] < 0);
         t_delta[a] = fabs(inv[a]);
-        t_max[a] = dir[a] != 0 ? (v[a] + up - o[a]) * inv[a] : INFINITY;
+        t_max[a] = dir[a] != 0 ? (v[a] + pos - o[a]) * inv[a] : INFINITY;
     }
     /* The same steps as a loop over axis indices, in scalars: the compiler
      * keeps them in registers (about 1.5x faster, the same bits). */

@@ -23,7 +23,8 @@ import tempfile
 from pathlib import Path
 
 import h5py
-import numpy as np
+
+from samples_error import state_error, temp_rms
 
 ROOT = Path(__file__).resolve().parents[2]
 THIS = Path(sys.prefix) / "bin" / "snowtool"
@@ -53,11 +54,9 @@ def main():
                             *extra], check=True, env=env)
             with h5py.File(out) as f:
                 runs.append((f["voxels/material"][...] == 1, f["voxels/temperature"][...]))
-    state, temp = [], []
-    for (sa, ta), (sb, tb) in itertools.combinations(runs, 2):
-        state.append(float((sa != sb)[start].mean()))
-        both = sa & sb
-        temp.append(float(np.sqrt(np.mean((ta[both] - tb[both]) ** 2))))
+    pairs = list(itertools.combinations(runs, 2))
+    state = [state_error(a_, b_, start) for a_, b_ in pairs]
+    temp = [temp_rms(a_, b_) for a_, b_ in pairs]
     left = "/".join(str(int(r[0].sum())) for r in runs)
     row = (f"{a.label},{a.size},{a.samples or 'default'},{a.seeds},{statistics.median(state):.4f},"
            f"{statistics.median(temp):.3f},{left}")
