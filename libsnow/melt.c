@@ -263,6 +263,7 @@ void snow_melt_free(snow_melt *m)
     free(m->fix_t);
     free(m->surf);
     free(m->scan_mask);
+    free(m->scan_first);
     free(m->slot_of);
     free(m->slots);
     free(m->ray_hit);
@@ -272,6 +273,7 @@ void snow_melt_free(snow_melt *m)
     melt_bounds_free(&m->bounds);
     free(m->free_slots);
     free(m->brick_changed);
+    free(m->slab_changed);
     free(m->changed);
     free(m->changed_list);
     free(m->changed_bits);

@@ -274,12 +274,12 @@ static void fixed_faces(snow_melt *m, double dt)
             m->fix_g[p] = fg;
             m->fix_t[p] = ft;
         }
-        for (int k = 0; k < 4 && !(kind & RUN_MASKED); ++k)
-            for (int x = run->x0; x < run->x1; ++x)
-                if (m->is_snow[nbr[k] + x] != 1.0f) {
-                    kind |= RUN_MASKED;
-                    break;
-                }
+        /* Whole rows (no early exit: the compiler vectorises the test). */
+        for (int k = 0; k < 4 && !(kind & RUN_MASKED); ++k) {
+            int other = 0;
+            for (int x = run->x0; x < run->x1; ++x) other |= m->is_snow[nbr[k] + x] != 1.0f;
+            if (other) kind |= RUN_MASKED;
+        }
         /* full_work: every run takes the kernel that loads everything (the shortcut test compares). */
         m->run_kind[r] = (uint8_t)(m->def.full_work ? RUN_FIXED | RUN_MASKED : kind);
     }
@@ -511,11 +511,19 @@ snow_status melt_heat(snow_melt *m, int64_t *substeps)
 #pragma omp parallel if (parallel)
     {
         fixed_faces(m, h);
-        /* The exact relaxation factor of half a sub-step, per surface voxel. */
+        /* The exact relaxation factor of half a sub-step, per surface voxel.
+         * The rate takes a few values (it depends on the voxel's count of
+         * air faces), in runs along the surface: the last one is kept. */
+        double last_k = NAN, last_decay = 0.0;
 #pragma omp for schedule(static)
         for (int64_t i = 0; i < ns; ++i) {
+            const double k = m->surf[i].k_relax;
+            if (!(k == last_k)) {
+                last_k = k;
+                last_decay = exp(-k * 0.5 * h);
+            }
             m->relax_teq[i] = m->surf[i].t_eq;
-            m->relax_decay[i] = exp(-m->surf[i].k_relax * 0.5 * h);
+            m->relax_decay[i] = last_decay;
         }
         relax(m, T);
         for (int s = 0; s < n; ++s)

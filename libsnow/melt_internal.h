@@ -62,6 +62,10 @@ typedef struct melt_bounds {
     int bnx, bny;
 } melt_bounds;
 
+/* A slot's voxel hits by slab (melt_slot.slabs): 64 consecutive voxel
+ * indices, a shift away; up to 8 of them listed. */
+enum { MELT_SLAB_SHIFT = 6, MELT_SLABS = 8, MELT_SLABS_UNKNOWN = 255, MELT_SLABS_MANY = 254 };
+
 /* Cached hemisphere samples of one surface voxel. */
 typedef struct melt_slot {
     int64_t idx;       /* voxel it belongs to, -1 if free */
@@ -74,6 +78,11 @@ typedef struct melt_slot {
     double obj_sum;    /* sum over object rays hitting OBJECT/GROUND of weight * U (not yet divided) */
     float obj_min;     /* coldest U among those hits (INFINITY: none, -INFINITY: no sum); all count while T < obj_min */
     int32_t voxel_hits; /* cached rays that hit a voxel (the ones that can go stale) */
+    /* The slabs (runs of 2^MELT_SLAB_SHIFT voxel indices) its voxel hits lie
+     * in, n_slabs of them; MELT_SLABS_UNKNOWN: not listed since the hits
+     * changed, MELT_SLABS_MANY: more than MELT_SLABS. */
+    int32_t slabs[MELT_SLABS];
+    uint8_t n_slabs;
 } melt_slot;
 
 struct snow_melt {
@@ -115,6 +124,8 @@ struct snow_melt {
     int64_t surf_count, surf_cap;
     uint8_t *scan_mask;       /* [snow_count]: air faces of each packed snow voxel (find_surface's scratch) */
     int64_t scan_cap;
+    int64_t *scan_first;      /* [run blocks + 1]: the first surface voxel of each block of runs (find_surface) */
+    int64_t scan_first_cap;
     int32_t *slot_of;         /* [count]: cache slot of a voxel, -1 none */
     melt_slot *slots;
     int32_t *ray_hit;         /* [slot * samples + j]: hit voxel, MELT_RAY_* or not traced (melt_rays.c) */
@@ -126,6 +137,7 @@ struct snow_melt {
     int32_t free_count;
     int samples;              /* rays per slot: fresh, max(sky_rays, object_rays); cached, 2 * def.samples over the sphere */
     uint32_t *brick_changed;  /* [bricks]: melt_step of the step that last changed a voxel in the brick */
+    uint32_t *slab_changed;   /* [voxels >> MELT_SLAB_SHIFT]: the same per slab (melt_slot.slabs) */
     int bx, by, bz;           /* bricks of MELT_BRICK^3 voxels per axis */
 
     /* Change tracking of this step (for the cache and the labelling). */

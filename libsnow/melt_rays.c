@@ -163,7 +163,7 @@ static double frame_direction(const ray_frame *f, int j, double dir[3])
 
 /* The parameter t at which the ray o + t dir leaves the box [lo, hi);
  * -1 if it misses it (inv: 1 / dir, where dir is not 0). */
-static double box_exit(const double o[3], const double dir[3], const double inv[3], const double lo[3],
+SNOW_ALWAYS_INLINE double box_exit(const double o[3], const double dir[3], const double inv[3], const double lo[3],
                        const double hi[3])
 {
     double t0 = -INFINITY, t1 = INFINITY;
@@ -606,6 +606,7 @@ static snow_status take_slot(snow_melt *m, int64_t idx, int32_t *out)
     m->slots[s].normal_ok = 0; /* no normal yet: compute it and cast everything */
     m->slots[s].rays_ok = 0;
     m->slots[s].face = 0;
+    m->slots[s].n_slabs = MELT_SLABS_UNKNOWN;
     if (!m->def.fresh_rays) voxel_turn(m, idx, m->slots[s].turn); /* once per slot, not per visit */
     m->slot_of[idx] = s;
     *out = s;
@@ -635,9 +636,10 @@ snow_status melt_rays_init(snow_melt *m)
     m->by = ((m->ny - 1) >> MELT_BRICK_SHIFT) + 1;
     m->bz = ((m->nz - 1) >> MELT_BRICK_SHIFT) + 1;
     m->brick_changed = calloc((size_t)m->bx * m->by * m->bz, sizeof *m->brick_changed);
+    m->slab_changed = calloc((size_t)(m->count >> MELT_SLAB_SHIFT) + 1, sizeof *m->slab_changed);
     /* One bit per voxel (8x smaller than the stamps, so the stale test of every cached hit stays in cache). */
     m->changed_bits = calloc((size_t)(m->count >> 3) + 1, 1);
-    SNOW_RETURN_IF(m->brick_changed == NULL || m->changed_bits == NULL, SNOW_ERR_NOMEM,
+    SNOW_RETURN_IF(m->brick_changed == NULL || m->slab_changed == NULL || m->changed_bits == NULL, SNOW_ERR_NOMEM,
                    "melt: out of memory for the ray and normal caches");
     return SNOW_OK;
 }
@@ -681,8 +683,8 @@ static snow_status find_surface(snow_melt *m, float *min_t)
     const float *temp = m->grid->temperature;
     m->surf_count = 0;
     *min_t = INFINITY;
-    /* The air faces of every snow voxel, in packed order, on all threads
-     * (the neighbour loads are the cost); then the surface list, serially. */
+    /* The air faces of every snow voxel, in packed order, and the surface
+     * list, on all threads (the neighbour loads are the cost). */
     if (m->snow_count > m->scan_cap) {
         uint8_t *p = realloc(m->scan_mask, (size_t)m->snow_count);
         SNOW_RETURN_IF(p == NULL, SNOW_ERR_NOMEM, "melt: out of memory for %lld snow voxels",
@@ -691,39 +693,73 @@ static snow_status find_surface(snow_melt *m, float *min_t)
         m->scan_cap = m->snow_count;
     }
     uint8_t *air = m->scan_mask;
-#pragma omp parallel for schedule(static) if (m->snow_count > 4096)
-    for (int64_t r = 0; r < m->run_count; ++r)
-        run_air_faces(m, mat, &m->runs[r], air + m->runs[r].start);
-    for (int64_t r = 0; r < m->run_count; ++r) {
-        const melt_run *run = &m->runs[r];
-        const uint8_t *run_air = air + run->start;
-        for (int x = run->x0; x < run->x1; ++x) {
-            uint8_t mask = run_air[x - run->x0];
-            if (mask == 0) continue;
-            int64_t idx = ((int64_t)run->z * m->ny + run->y) * m->nx + x;
-            int n_air = 0;
-            for (int k = 0; k < 6; ++k) n_air += mask >> k & 1;
-            if (m->surf_count == m->surf_cap) {
-                int64_t cap = m->surf_cap ? 2 * m->surf_cap : 4096;
-                melt_surface *s = realloc(m->surf, (size_t)cap * sizeof *s);
-                SNOW_RETURN_IF(s == NULL, SNOW_ERR_NOMEM, "melt: out of memory for %lld surface voxels",
-                               (long long)cap);
-                m->surf = s;
-                m->surf_cap = cap;
+    const int parallel = m->snow_count > 4096;
+    /* Blocks of runs: their surface voxels counted, then listed from where
+     * the counts before them end, on all threads. */
+    enum { SCAN_BLOCK = 64 };
+    const int64_t blocks = (m->run_count + SCAN_BLOCK - 1) / SCAN_BLOCK;
+    if (blocks + 1 > m->scan_first_cap) {
+        int64_t *p = realloc(m->scan_first, (size_t)(blocks + 1) * sizeof *p);
+        SNOW_RETURN_IF(p == NULL, SNOW_ERR_NOMEM, "melt: out of memory for %lld snow runs", (long long)m->run_count);
+        m->scan_first = p;
+        m->scan_first_cap = blocks + 1;
+    }
+    int64_t *first = m->scan_first;
+#pragma omp parallel for schedule(static) if (parallel)
+    for (int64_t blk = 0; blk < blocks; ++blk) {
+        const int64_t r1 = (blk + 1) * SCAN_BLOCK < m->run_count ? (blk + 1) * SCAN_BLOCK : m->run_count;
+        int64_t n = 0;
+        for (int64_t r = blk * SCAN_BLOCK; r < r1; ++r) {
+            const melt_run *run = &m->runs[r];
+            uint8_t *run_air = air + run->start;
+            run_air_faces(m, mat, run, run_air);
+            for (int i = 0; i < run->x1 - run->x0; ++i) n += run_air[i] != 0;
+        }
+        first[blk + 1] = n;
+    }
+    first[0] = 0;
+    for (int64_t blk = 0; blk < blocks; ++blk) first[blk + 1] += first[blk];
+    const int64_t total = first[blocks];
+    if (total > m->surf_cap) {
+        int64_t cap = m->surf_cap ? m->surf_cap : 4096;
+        while (cap < total) cap *= 2;
+        melt_surface *s = realloc(m->surf, (size_t)cap * sizeof *s);
+        SNOW_RETURN_IF(s == NULL, SNOW_ERR_NOMEM, "melt: out of memory for %lld surface voxels", (long long)cap);
+        m->surf = s;
+        m->surf_cap = cap;
+    }
+    float coldest = INFINITY;
+#pragma omp parallel for schedule(static) reduction(min : coldest) if (parallel)
+    for (int64_t blk = 0; blk < blocks; ++blk) {
+        const int64_t r1 = (blk + 1) * SCAN_BLOCK < m->run_count ? (blk + 1) * SCAN_BLOCK : m->run_count;
+        melt_surface *sv = m->surf + first[blk];
+        for (int64_t r = blk * SCAN_BLOCK; r < r1; ++r) {
+            const melt_run *run = &m->runs[r];
+            const uint8_t *run_air = air + run->start;
+            for (int x = run->x0; x < run->x1; ++x) {
+                uint8_t mask = run_air[x - run->x0];
+                if (mask == 0) continue;
+                int64_t idx = ((int64_t)run->z * m->ny + run->y) * m->nx + x;
+                int n_air = 0;
+                for (int k = 0; k < 6; ++k) n_air += mask >> k & 1;
+                sv->idx = idx;
+                sv->x = x;
+                sv->y = run->y;
+                sv->z = run->z;
+                sv->pos = run->start + (x - run->x0);
+                sv->air_mask = mask;
+                sv->n_air = (uint8_t)n_air;
+                sv->slot = m->slot_of[idx]; /* -1: a new surface voxel, given a slot below */
+                if (temp[idx] < coldest) coldest = temp[idx];
+                ++sv;
             }
-            melt_surface *sv = &m->surf[m->surf_count++];
-            sv->idx = idx;
-            sv->x = x;
-            sv->y = run->y;
-            sv->z = run->z;
-            sv->pos = run->start + (x - run->x0);
-            sv->air_mask = mask;
-            sv->n_air = (uint8_t)n_air;
-            if (m->slot_of[idx] < 0) SNOW_FORWARD(take_slot(m, idx, &sv->slot));
-            sv->slot = m->slot_of[idx];
-            if (temp[idx] < *min_t) *min_t = temp[idx];
         }
     }
+    m->surf_count = total;
+    *min_t = coldest;
+    /* In surface order, so that the slots are numbered alike for any thread count. */
+    for (int64_t i = 0; i < total; ++i)
+        if (m->surf[i].slot < 0) SNOW_FORWARD(take_slot(m, m->surf[i].idx, &m->surf[i].slot));
     /* Slots of voxels that are no longer on the surface go back. Every slot
      * held a surface voxel after the last call; only a voxel that changed,
      * or one beside it, can have left the surface since. */
@@ -814,6 +850,28 @@ static void cast(const snow_melt *m, const double o[3], const double dir[3], int
     *dist = *hit >= 0 && m->grid->material[*hit] == SNOW_SNOW ? SNOW_HIT : (float)l;
 }
 
+/* None of the slabs the slot's voxel hits lie in changed in the previous
+ * step (so none of its rays is stale), by its list of them. */
+static int slabs_unchanged(const snow_melt *m, const melt_slot *slot)
+{
+    if (slot->n_slabs > MELT_SLABS) return 0; /* unknown, or too many */
+    const uint32_t now = (uint32_t)m->melt_step;
+    for (int k = 0; k < slot->n_slabs; ++k)
+        if (m->slab_changed[slot->slabs[k]] == now) return 0;
+    return 1;
+}
+
+/* Adds voxel hit h's slab to the slot's list (a slab listed once). */
+static void list_slab(melt_slot *slot, int32_t h)
+{
+    const int32_t s = h >> MELT_SLAB_SHIFT;
+    if (slot->n_slabs == MELT_SLABS_MANY) return;
+    for (int k = 0; k < slot->n_slabs; ++k)
+        if (slot->slabs[k] == s) return;
+    if (slot->n_slabs == MELT_SLABS) slot->n_slabs = MELT_SLABS_MANY;
+    else slot->slabs[slot->n_slabs++] = s;
+}
+
 /* Brings the cached rays of one surface voxel up to date with the current
  * geometry and its normal n (`turned`: n changed since the last step), and
  * its sky and object sums with them; returns the number of rays traced. */
@@ -826,8 +884,10 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     /* A new origin (another face) or nothing cached: everything in the hemisphere. */
     int face = origin_face(sv->air_mask, n);
     int all = m->def.fresh_rays || m->def.full_work || !slot->rays_ok || slot->face != face;
-    /* Only a ray that hit a voxel can go stale. */
-    if (!all && !turned && (m->changed_count == 0 || slot->voxel_hits == 0) && !m->filled_any) return 0;
+    /* Only a ray that hit a voxel can go stale, and only if that voxel's slab changed. */
+    if (!all && !turned && !m->filled_any &&
+        (m->changed_count == 0 || slot->voxel_hits == 0 || slabs_unchanged(m, slot)))
+        return 0;
     double o[3];
     face_origin(sv, face, o);
     ray_frame f;
@@ -837,9 +897,14 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     int64_t traced = 0;
     if (!all && !turned && !filled) {
         /* The common case, in a loop of its own: only the rays whose hit
-         * voxel the previous step changed are cast again. */
+         * voxel the previous step changed are cast again. The slabs of the
+         * hits are listed on the way, if they are not (they hold while no
+         * ray is cast again). */
+        const int listing = slot->n_slabs == MELT_SLABS_UNKNOWN;
+        if (listing) slot->n_slabs = 0;
         for (int j = 0; j < count; ++j) {
             int32_t h = hit[j];
+            if (h >= 0 && listing) list_slab(slot, h);
             if (h < 0 || !(changed[h >> 3] >> (h & 7) & 1)) continue;
             double ct = frame_cos(&f, j), dir[3];
             if (ct <= 0) {
@@ -878,6 +943,7 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
         }
         acc_ray(m, &acc, j, hit[j], dist[j], ct);
     }
+    if (traced > 0 || all) slot->n_slabs = MELT_SLABS_UNKNOWN; /* the hits changed */
     if (traced == 0 && !all && !turned) return 0; /* the sums still hold */
     if (!(all || turned || filled)) acc = ray_sums(m, &f, hit, dist, -INFINITY, 1, need_objects);
     /* Objects keep their temperatures, so their sum holds until a ray
@@ -892,7 +958,7 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     return traced;
 }
 
-/* Stamps the bricks holding a voxel the previous step changed. */
+/* Stamps the bricks and slabs holding a voxel the previous step changed. */
 static void mark_changed_bricks(snow_melt *m)
 {
     uint32_t now = (uint32_t)m->melt_step;
@@ -901,6 +967,7 @@ static void mark_changed_bricks(snow_melt *m)
         int x = (int)(idx % m->nx), y = (int)(idx / m->nx % m->ny), z = (int)(idx / m->plane);
         int64_t b = ((int64_t)(z >> MELT_BRICK_SHIFT) * m->by + (y >> MELT_BRICK_SHIFT)) * m->bx + (x >> MELT_BRICK_SHIFT);
         m->brick_changed[b] = now;
+        m->slab_changed[idx >> MELT_SLAB_SHIFT] = now;
     }
 }
 
