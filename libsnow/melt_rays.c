@@ -164,7 +164,7 @@ static double frame_direction(const ray_frame *f, int j, double dir[3])
 /* The parameter t at which the ray o + t dir leaves the box [lo, hi);
  * -1 if it misses it (inv: 1 / dir, where dir is not 0). */
 SNOW_ALWAYS_INLINE double box_exit(const double o[3], const double dir[3], const double inv[3], const double lo[3],
-                       const double hi[3])
+                                   const double hi[3])
 {
     double t0 = -INFINITY, t1 = INFINITY;
     for (int a = 0; a < 3; ++a) {
@@ -707,7 +707,7 @@ static snow_status find_surface(snow_melt *m, float *min_t)
     int64_t *first = m->scan_first;
 #pragma omp parallel for schedule(static) if (parallel)
     for (int64_t blk = 0; blk < blocks; ++blk) {
-        const int64_t r1 = (blk + 1) * SCAN_BLOCK < m->run_count ? (blk + 1) * SCAN_BLOCK : m->run_count;
+        const int64_t r1 = blk + 1 < blocks ? (blk + 1) * SCAN_BLOCK : m->run_count;
         int64_t n = 0;
         for (int64_t r = blk * SCAN_BLOCK; r < r1; ++r) {
             const melt_run *run = &m->runs[r];
@@ -731,12 +731,18 @@ static snow_status find_surface(snow_melt *m, float *min_t)
     float coldest = INFINITY;
 #pragma omp parallel for schedule(static) reduction(min : coldest) if (parallel)
     for (int64_t blk = 0; blk < blocks; ++blk) {
-        const int64_t r1 = (blk + 1) * SCAN_BLOCK < m->run_count ? (blk + 1) * SCAN_BLOCK : m->run_count;
+        const int64_t r1 = blk + 1 < blocks ? (blk + 1) * SCAN_BLOCK : m->run_count;
         melt_surface *sv = m->surf + first[blk];
         for (int64_t r = blk * SCAN_BLOCK; r < r1; ++r) {
             const melt_run *run = &m->runs[r];
             const uint8_t *run_air = air + run->start;
             for (int x = run->x0; x < run->x1; ++x) {
+                /* Most snow is buried: eight masks at a time while they are all zero. */
+                uint64_t eight;
+                if (x + 8 <= run->x1 && (memcpy(&eight, run_air + (x - run->x0), 8), eight == 0)) {
+                    x += 7;
+                    continue;
+                }
                 uint8_t mask = run_air[x - run->x0];
                 if (mask == 0) continue;
                 int64_t idx = ((int64_t)run->z * m->ny + run->y) * m->nx + x;
