@@ -17,6 +17,11 @@ void melt_mark_changed(snow_melt *m, int64_t idx)
     uint32_t now = (uint32_t)(m->melt_step + 1);
     if (m->changed[idx] == now) return;
     m->changed[idx] = now;
+    melt_list_changed(m, idx);
+}
+
+void melt_list_changed(snow_melt *m, int64_t idx)
+{
     if (m->changed_count == m->changed_cap) {
         int64_t cap = m->changed_cap ? 2 * m->changed_cap : 4096;
         int64_t *p = realloc(m->changed_list, (size_t)cap * sizeof *p);
@@ -256,6 +261,7 @@ void snow_melt_free(snow_melt *m)
     free(m->is_snow);
     free(m->run_surf);
     free(m->run_kind);
+    free(m->run_melts);
     free(m->relax_teq);
     free(m->relax_decay);
     free(m->spans);
@@ -264,6 +270,7 @@ void snow_melt_free(snow_melt *m)
     free(m->surf);
     free(m->scan_mask);
     free(m->scan_first);
+    free(m->scan_new);
     free(m->slot_of);
     free(m->slots);
     free(m->ray_hit);

@@ -81,6 +81,19 @@ static snow_status fill(snow_melt *m, int64_t seed, uint32_t pass_base, int whol
     uint32_t gv = next_stamp(m);
     int64_t first = 0, last = 0; /* queue window; the queue keeps every visited voxel */
     int supported = 0;
+    if (!whole) {
+        /* The snow straight below the seed is its clump: if that column
+         * stands on an object or the ground, the clump is supported, and
+         * the fill need not look further (in a layer on the ground it would
+         * visit every voxel within the layer's depth before it knew). */
+        int64_t v = seed;
+        while (v >= m->plane && mat[v - m->plane] == SNOW_SNOW) v -= m->plane;
+        if (on_solid(m, v)) {
+            m->profile.labelled += (seed - v) / m->plane + 1;
+            *floating = 0;
+            return SNOW_OK;
+        }
+    }
     SNOW_FORWARD(reserve(&m->queue, &m->queue_cap, 1, "queued voxels"));
     m->queue[last++] = seed;
     m->stamp[seed] = gv;

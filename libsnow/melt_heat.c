@@ -141,9 +141,9 @@ static void mark_runs(snow_melt *m, float v)
     }
 }
 
-/* snow_dirty 1: only melting happened (melt_melting cleared is_snow there),
- * so the new runs lie inside the old ones; 2 (or no runs yet): voxels
- * moved, scan the grid. */
+/* snow_dirty 1: only melting happened (melt_melting cleared is_snow there
+ * and marked the runs it melted in), so the new runs lie inside the old
+ * ones; 2 (or no runs yet): voxels moved, scan the grid. */
 snow_status melt_rebuild_runs(snow_melt *m)
 {
     const uint8_t *mat = m->grid->material;
@@ -160,6 +160,11 @@ snow_status melt_rebuild_runs(snow_melt *m)
         m->run_count = m->snow_count = 0;
         snow_status rc = SNOW_OK;
         for (int64_t r = 0; rc == SNOW_OK && r < old_count; ++r) {
+            /* A run melt_melting melted nothing in stays whole. */
+            if (!m->run_melts[r]) {
+                rc = push_run(m, old[r].x0, old[r].x1, old[r].y, old[r].z);
+                continue;
+            }
             const uint8_t *row = mat + ((int64_t)old[r].z * m->ny + old[r].y) * m->nx;
             rc = scan_row(m, row, old[r].x0, old[r].x1, old[r].y, old[r].z);
         }
@@ -188,7 +193,10 @@ snow_status melt_rebuild_runs(snow_melt *m)
         if (rs) m->run_surf = rs;
         uint8_t *rk = realloc(m->run_kind, (size_t)(m->run_count + 1) * sizeof *rk);
         if (rk) m->run_kind = rk;
-        SNOW_RETURN_IF(!rs || !rk, SNOW_ERR_NOMEM, "melt: out of memory for %lld snow runs", (long long)m->run_count);
+        uint8_t *rm = realloc(m->run_melts, (size_t)(m->run_count + 1) * sizeof *rm);
+        if (rm) m->run_melts = rm;
+        SNOW_RETURN_IF(!rs || !rk || !rm, SNOW_ERR_NOMEM, "melt: out of memory for %lld snow runs",
+                       (long long)m->run_count);
         m->run_surf_cap = m->run_count + 1;
     }
     return SNOW_OK;
@@ -362,6 +370,19 @@ ROW_CLONES static void round_row(int64_t n, const double *restrict t, float *res
 {
     for (int64_t i = 0; i < n; ++i) out[i] = (float)t[i];
 }
+
+/* May a voxel of the row melt (melt_melting's test, NaN included: it
+ * melts)? Whole rows, no early exit, so that it vectorises. */
+ROW_CLONES static int row_may_melt(int64_t n, const double *restrict t, int fraction)
+{
+    int any = 0;
+    if (fraction) {
+        for (int64_t i = 0; i < n; ++i) any |= !(t[i] <= 0.0);
+    } else {
+        for (int64_t i = 0; i < n; ++i) any |= !(t[i] < 0.0);
+    }
+    return any;
+}
 #undef ROW_CLONES
 
 /* One forward-Euler conduction step of length `dt` from `src` into `dst`
@@ -413,7 +434,10 @@ static void conduct(snow_melt *m, double dt, const double *src, double *dst, int
             const melt_span *sp = &m->spans[i];
             relax_span(sp->n, dst + sp->idx, m->relax_teq + sp->first, m->relax_decay + sp->first, relaxations);
         }
-        if (voxels != NULL) round_row(x1 - x0, o + x0, voxels + base + x0);
+        if (voxels != NULL) {
+            round_row(x1 - x0, o + x0, voxels + base + x0);
+            m->run_melts[r] = (uint8_t)row_may_melt(x1 - x0, o + x0, m->melt_fraction != NULL);
+        }
     }
 }
 
@@ -428,6 +452,7 @@ static void round_runs(snow_melt *m, const double *T)
         const melt_run *run = &m->runs[r];
         int64_t at = ((int64_t)run->z * m->ny + run->y) * m->nx + run->x0;
         round_row(run->x1 - run->x0, T + at, m->grid->temperature + at);
+        m->run_melts[r] = (uint8_t)row_may_melt(run->x1 - run->x0, T + at, m->melt_fraction != NULL);
     }
 }
 
@@ -543,30 +568,49 @@ int64_t melt_melting(snow_melt *m)
     double *T = m->temp;
     float *voxels = m->grid->temperature;
     uint32_t *dep = m->grid->deposit_step;
+    float *frac = m->melt_fraction;
+    const float t_air = (float)m->def.t_air;
     /* Fraction of L m gained per kelvin above 0 C. */
     const double per_kelvin = m->def.snow_heat_capacity / m->def.latent_heat_value;
+    const int64_t runs = m->run_count;
+    const uint32_t now = (uint32_t)(m->melt_step + 1);
     int64_t melted = 0;
-    for (int64_t r = 0; r < m->run_count; ++r) {
+    /* The runs on all threads (split as the heat split them, whose last
+     * pass flagged them), then the melted voxels listed serially in run
+     * order: the same list for any thread count. */
+#pragma omp parallel for schedule(static) reduction(+ : melted) if (m->snow_count > MELT_PARALLEL_MIN)
+    for (int64_t r = 0; r < runs; ++r) {
+        if (!m->run_melts[r]) continue; /* no voxel above (or at) the threshold: the heat's last pass says */
         const melt_run *run = &m->runs[r];
-        int64_t base = ((int64_t)run->z * m->ny + run->y) * m->nx;
+        int64_t base = ((int64_t)run->z * m->ny + run->y) * m->nx, n = 0;
         for (int64_t idx = base + run->x0; idx < base + run->x1; ++idx) {
-            if (m->melt_fraction != NULL) {
+            if (frac != NULL) {
                 if (T[idx] <= 0.0) continue;
-                m->melt_fraction[idx] += (float)(per_kelvin * T[idx]);
+                frac[idx] += (float)(per_kelvin * T[idx]);
                 T[idx] = 0.0;
                 voxels[idx] = 0.0f;
-                if (m->melt_fraction[idx] < 1.0f) continue;
-                m->melt_fraction[idx] = 0.0f;
+                if (frac[idx] < 1.0f) continue;
+                frac[idx] = 0.0f;
             } else if (T[idx] < 0.0) {
                 continue;
             }
             mat[idx] = SNOW_AIR;
             m->is_snow[idx] = 0.0f;
-            voxels[idx] = (float)m->def.t_air;
+            voxels[idx] = t_air;
             if (dep) dep[idx] = 0;
-            melt_mark_changed(m, idx);
-            ++melted;
+            m->changed[idx] = now; /* the first change of the step (melt_mark_changed's stamp) */
+            ++n;
         }
+        m->run_melts[r] = (uint8_t)(n > 0); /* now: it melted a voxel (melt_rebuild_runs) */
+        melted += n;
+    }
+    /* A run held only snow: its air now is what melted, each voxel once. */
+    for (int64_t r = 0; r < runs && melted > 0; ++r) {
+        if (!m->run_melts[r]) continue;
+        const melt_run *run = &m->runs[r];
+        int64_t base = ((int64_t)run->z * m->ny + run->y) * m->nx;
+        for (int64_t idx = base + run->x0; idx < base + run->x1; ++idx)
+            if (mat[idx] == SNOW_AIR) melt_list_changed(m, idx);
     }
     if (melted > 0 && m->snow_dirty == 0) m->snow_dirty = 1;
     return melted;

@@ -60,6 +60,8 @@ typedef struct melt_bounds {
      * NULL: no blocks. */
     uint16_t *block_solid;
     int bnx, bny;
+    uint32_t *tile_stamp; /* per tile: the step whose changes last listed it (bounds_update's scratch) */
+    int32_t *tile_list;   /* the tiles those changes touch, each once */
 } melt_bounds;
 
 /* A slot's voxel hits by slab (melt_slot.slabs): 64 consecutive voxel
@@ -111,6 +113,7 @@ struct snow_melt {
     int64_t fix_cap;
     int64_t *run_surf;        /* [run_count + 1]: first relax span (index into spans) of each run */
     uint8_t *run_kind;        /* [run_count + 1]: what the run's row kernel needs (melt_heat.c), set per step */
+    uint8_t *run_melts;       /* [run_count + 1]: a voxel of the run may melt (the heat's last pass), then: one did */
     double *relax_teq, *relax_decay; /* [surf_count]: t_eq and decay of surf[i], contiguous for the relaxation loops */
     melt_span *spans;         /* consecutive surface voxels, in packed order */
     int64_t span_count, relax_cap;
@@ -125,6 +128,7 @@ struct snow_melt {
     uint8_t *scan_mask;       /* [snow_count]: air faces of each packed snow voxel (find_surface's scratch) */
     int64_t scan_cap;
     int64_t *scan_first;      /* [run blocks + 1]: the first surface voxel of each block of runs (find_surface) */
+    int64_t *scan_new;        /* [run blocks]: how many of a block's surface voxels have no slot yet */
     int64_t scan_first_cap;
     int32_t *slot_of;         /* [count]: cache slot of a voxel, -1 none */
     melt_slot *slots;
@@ -232,5 +236,8 @@ snow_status melt_collapse(snow_melt *m, int full);
 /* melt.c: records a voxel changed this step (for the cache and the
  * labelling); an allocation failure is kept in m->failed. */
 void melt_mark_changed(snow_melt *m, int64_t idx);
+/* Appends idx to the changed list without the test: for a caller that
+ * stamped it itself (m->changed[idx] = melt_step + 1) and knows it new. */
+void melt_list_changed(snow_melt *m, int64_t idx);
 
 #endif

@@ -257,14 +257,20 @@ void melt_bounds_init(snow_melt *m)
     b->tny = ((m->ny - 1) >> MELT_TILE_SHIFT) + 1;
     int32_t *top = malloc((size_t)m->plane * sizeof *top);
     b->tile_top = malloc((size_t)b->tnx * b->tny * sizeof *b->tile_top);
-    if (hist == NULL || top == NULL || b->tile_top == NULL) {
+    b->tile_stamp = calloc((size_t)b->tnx * b->tny, sizeof *b->tile_stamp);
+    b->tile_list = malloc((size_t)b->tnx * b->tny * sizeof *b->tile_list);
+    if (hist == NULL || top == NULL || b->tile_top == NULL || b->tile_stamp == NULL || b->tile_list == NULL) {
         /* No skipping: za above the grid, no tiles. */
         b->za = m->nz;
         for (int a = 0; a < 3; ++a) { b->lo[a] = 0; b->hi[a] = 0; }
         free(hist);
         free(top);
         free(b->tile_top);
+        free(b->tile_stamp);
+        free(b->tile_list);
         b->tile_top = NULL;
+        b->tile_stamp = NULL;
+        b->tile_list = NULL;
         return;
     }
     b->col_top = top;
@@ -315,6 +321,8 @@ void melt_bounds_free(melt_bounds *b)
 {
     free(b->col_top);
     free(b->tile_top);
+    free(b->tile_stamp);
+    free(b->tile_list);
     free(b->occ);
     free(b->layer);
     free(b->block_solid);
@@ -348,15 +356,20 @@ static void bounds_update(snow_melt *m)
         /* By the bit's change: a voxel listed twice counts once. */
         if (b->block_solid != NULL && was != now) b->block_solid[block_of(m, idx)] += now ? 1 : -1;
     }
-    /* A tile is made again after each of its changed columns is final, so
-     * its last update sees them all. */
+    /* A tile is made again once, after all its changed columns are final. */
+    const uint32_t now = (uint32_t)m->melt_step + 1;
+    int32_t tiles = 0;
     for (int64_t i = 0; i < count; ++i) {
         int64_t c = m->changed_list[i] % m->plane;
         int32_t top = b->col_top[c];
         while (top > 0 && mat[(int64_t)(top - 1) * m->plane + c] == SNOW_AIR) --top;
         b->col_top[c] = top;
-        tile_update(m, (int)(c % m->nx) >> MELT_TILE_SHIFT, (int)(c / m->nx) >> MELT_TILE_SHIFT);
+        int32_t tile = (int32_t)((c / m->nx) >> MELT_TILE_SHIFT) * b->tnx + (int32_t)((c % m->nx) >> MELT_TILE_SHIFT);
+        if (b->tile_stamp[tile] == now) continue;
+        b->tile_stamp[tile] = now;
+        b->tile_list[tiles++] = tile;
     }
+    for (int32_t k = 0; k < tiles; ++k) tile_update(m, b->tile_list[k] % b->tnx, b->tile_list[k] / b->tnx);
     if (count > 0) layers_update(m);
 }
 
@@ -603,11 +616,10 @@ static snow_status take_slot(snow_melt *m, int64_t idx, int32_t *out)
         s = m->slot_count++;
     }
     m->slots[s].idx = idx;
-    m->slots[s].normal_ok = 0; /* no normal yet: compute it and cast everything */
+    m->slots[s].normal_ok = 0; /* no normal (nor turn) yet: compute them and cast everything */
     m->slots[s].rays_ok = 0;
     m->slots[s].face = 0;
     m->slots[s].n_slabs = MELT_SLABS_UNKNOWN;
-    if (!m->def.fresh_rays) voxel_turn(m, idx, m->slots[s].turn); /* once per slot, not per visit */
     m->slot_of[idx] = s;
     *out = s;
     return SNOW_OK;
@@ -700,12 +712,15 @@ static snow_status find_surface(snow_melt *m, float *min_t)
     const int64_t blocks = (m->run_count + SCAN_BLOCK - 1) / SCAN_BLOCK;
     if (blocks + 1 > m->scan_first_cap) {
         int64_t *p = realloc(m->scan_first, (size_t)(blocks + 1) * sizeof *p);
-        SNOW_RETURN_IF(p == NULL, SNOW_ERR_NOMEM, "melt: out of memory for %lld snow runs", (long long)m->run_count);
-        m->scan_first = p;
+        if (p) m->scan_first = p;
+        int64_t *q = realloc(m->scan_new, (size_t)(blocks + 1) * sizeof *q);
+        if (q) m->scan_new = q;
+        SNOW_RETURN_IF(p == NULL || q == NULL, SNOW_ERR_NOMEM, "melt: out of memory for %lld snow runs",
+                       (long long)m->run_count);
         m->scan_first_cap = blocks + 1;
     }
-    int64_t *first = m->scan_first;
-#pragma omp parallel for schedule(static) if (parallel)
+    int64_t *first = m->scan_first, *fresh = m->scan_new;
+#pragma omp parallel for schedule(dynamic, 1) if (parallel)
     for (int64_t blk = 0; blk < blocks; ++blk) {
         const int64_t r1 = blk + 1 < blocks ? (blk + 1) * SCAN_BLOCK : m->run_count;
         int64_t n = 0;
@@ -729,10 +744,11 @@ static snow_status find_surface(snow_melt *m, float *min_t)
         m->surf_cap = cap;
     }
     float coldest = INFINITY;
-#pragma omp parallel for schedule(static) reduction(min : coldest) if (parallel)
+#pragma omp parallel for schedule(dynamic, 1) reduction(min : coldest) if (parallel)
     for (int64_t blk = 0; blk < blocks; ++blk) {
         const int64_t r1 = blk + 1 < blocks ? (blk + 1) * SCAN_BLOCK : m->run_count;
         melt_surface *sv = m->surf + first[blk];
+        int64_t n_new = 0;
         for (int64_t r = blk * SCAN_BLOCK; r < r1; ++r) {
             const melt_run *run = &m->runs[r];
             const uint8_t *run_air = air + run->start;
@@ -756,16 +772,23 @@ static snow_status find_surface(snow_melt *m, float *min_t)
                 sv->air_mask = mask;
                 sv->n_air = (uint8_t)n_air;
                 sv->slot = m->slot_of[idx]; /* -1: a new surface voxel, given a slot below */
+                n_new += sv->slot < 0;
                 if (temp[idx] < coldest) coldest = temp[idx];
                 ++sv;
             }
         }
+        fresh[blk] = n_new;
     }
     m->surf_count = total;
     *min_t = coldest;
-    /* In surface order, so that the slots are numbered alike for any thread count. */
-    for (int64_t i = 0; i < total; ++i)
-        if (m->surf[i].slot < 0) SNOW_FORWARD(take_slot(m, m->surf[i].idx, &m->surf[i].slot));
+    /* In surface order, so that the slots are numbered alike for any
+     * thread count; only the blocks with new voxels, up to their last. */
+    for (int64_t blk = 0; blk < blocks; ++blk)
+        for (int64_t i = first[blk], left = fresh[blk]; left > 0; ++i)
+            if (m->surf[i].slot < 0) {
+                SNOW_FORWARD(take_slot(m, m->surf[i].idx, &m->surf[i].slot));
+                --left;
+            }
     /* Slots of voxels that are no longer on the surface go back. Every slot
      * held a surface voxel after the last call; only a voxel that changed,
      * or one beside it, can have left the surface since. */
@@ -1003,6 +1026,8 @@ static int update_normal(snow_melt *m, const melt_surface *sv, melt_slot *slot)
     if (slot->normal_ok && !m->def.full_work && (m->changed_count == 0 || !window_changed(m, x, y, z))) return 0;
     double n[3];
     melt_normal(m->grid->material, m->rows, m->nx, m->ny, m->nz, x, y, z, n);
+    /* A new slot's turn, once per slot: here on all threads, not where slots are taken (serially). */
+    if (!slot->normal_ok && !m->def.fresh_rays) voxel_turn(m, sv->idx, slot->turn);
     int turned = !slot->normal_ok || n[0] != slot->normal[0] || n[1] != slot->normal[1] || n[2] != slot->normal[2];
     for (int a = 0; a < 3; ++a) slot->normal[a] = n[a];
     slot->normal_ok = 1;
