@@ -371,16 +371,18 @@ ROW_CLONES static void round_row(int64_t n, const double *restrict t, float *res
     for (int64_t i = 0; i < n; ++i) out[i] = (float)t[i];
 }
 
-/* May a voxel of the row melt (melt_melting's test, NaN included: it
- * melts)? Whole rows, no early exit, so that it vectorises. */
+/* Does a snow voxel at t melt, or (latent heat, `fraction`) take latent
+ * heat, this step? Above 0 C, or at it without latent heat; NaN melts. */
+static inline int melts(double t, int fraction)
+{
+    return fraction ? !(t <= 0.0) : !(t < 0.0);
+}
+
+/* May a voxel of the row melt? Whole rows, no early exit, so that it vectorises. */
 ROW_CLONES static int row_may_melt(int64_t n, const double *restrict t, int fraction)
 {
     int any = 0;
-    if (fraction) {
-        for (int64_t i = 0; i < n; ++i) any |= !(t[i] <= 0.0);
-    } else {
-        for (int64_t i = 0; i < n; ++i) any |= !(t[i] < 0.0);
-    }
+    for (int64_t i = 0; i < n; ++i) any |= melts(t[i], fraction);
     return any;
 }
 #undef ROW_CLONES
@@ -584,15 +586,13 @@ int64_t melt_melting(snow_melt *m)
         const melt_run *run = &m->runs[r];
         int64_t base = ((int64_t)run->z * m->ny + run->y) * m->nx, n = 0;
         for (int64_t idx = base + run->x0; idx < base + run->x1; ++idx) {
+            if (!melts(T[idx], frac != NULL)) continue;
             if (frac != NULL) {
-                if (T[idx] <= 0.0) continue;
                 frac[idx] += (float)(per_kelvin * T[idx]);
                 T[idx] = 0.0;
                 voxels[idx] = 0.0f;
                 if (frac[idx] < 1.0f) continue;
                 frac[idx] = 0.0f;
-            } else if (T[idx] < 0.0) {
-                continue;
             }
             mat[idx] = SNOW_AIR;
             m->is_snow[idx] = 0.0f;

@@ -719,7 +719,7 @@ static snow_status find_surface(snow_melt *m, float *min_t)
                        (long long)m->run_count);
         m->scan_first_cap = blocks + 1;
     }
-    int64_t *first = m->scan_first, *fresh = m->scan_new;
+    int64_t *first = m->scan_first, *new_count = m->scan_new;
 #pragma omp parallel for schedule(dynamic, 1) if (parallel)
     for (int64_t blk = 0; blk < blocks; ++blk) {
         const int64_t r1 = blk + 1 < blocks ? (blk + 1) * SCAN_BLOCK : m->run_count;
@@ -777,14 +777,14 @@ static snow_status find_surface(snow_melt *m, float *min_t)
                 ++sv;
             }
         }
-        fresh[blk] = n_new;
+        new_count[blk] = n_new;
     }
     m->surf_count = total;
     *min_t = coldest;
     /* In surface order, so that the slots are numbered alike for any
      * thread count; only the blocks with new voxels, up to their last. */
     for (int64_t blk = 0; blk < blocks; ++blk)
-        for (int64_t i = first[blk], left = fresh[blk]; left > 0; ++i)
+        for (int64_t i = first[blk], left = new_count[blk]; left > 0; ++i)
             if (m->surf[i].slot < 0) {
                 SNOW_FORWARD(take_slot(m, m->surf[i].idx, &m->surf[i].slot));
                 --left;
