@@ -224,8 +224,7 @@ snow_status snow_height_map(const snow_grid *grid, const snow_export_def *def, f
 
 static snow_status export_vdb(const snow_grid *grid, const char *path, const snow_export_def *def)
 {
-    SNOW_RETURN_IF(!snow_export_has_vdb(), SNOW_ERR_ARGUMENT,
-                   "export: '%s': this libsnow was built without OpenVDB, so it cannot write .vdb files", path);
+    SNOW_FORWARD(export_vdb_ready(path)); /* before the field's work */
     float *field;
     SNOW_FORWARD(snow_field(grid, def, &field));
     /* The renderer's density at the voxel centres: the band's smoothstep. */
@@ -281,15 +280,3 @@ snow_status snow_export(const snow_grid *grid, const char *path, const snow_expo
     snow_export_mesh_free(&meshes[1]);
     return rc;
 }
-
-#ifndef SNOW_HAVE_OPENVDB
-/* Built without OpenVDB: export_vdb refuses before it gets here. */
-int snow_export_has_vdb(void) { return 0; }
-
-snow_status export_write_vdb(const char *path, int nx, int ny, int nz, double voxel_size, const double origin[3],
-                             const float *density, const float *temperature, int y_up)
-{
-    (void)nx, (void)ny, (void)nz, (void)voxel_size, (void)origin, (void)density, (void)temperature, (void)y_up;
-    return snow_fail(SNOW_ERR_ARGUMENT, "export: '%s': built without OpenVDB", path);
-}
-#endif

@@ -55,7 +55,10 @@ snow_status export_write_mesh(const char *path, snow_export_format format, const
 snow_status export_write_height(const char *path, snow_export_format format, const snow_grid *grid,
                                 const float *depth, double metres_per_unit, double *unit_used);
 
-/* ---- export_vdb.cpp (only when built with OpenVDB) ---- */
+/* ---- export_vdb.c (through the OpenVDB module; refuses when built without OpenVDB) ---- */
+/* SNOW_OK if .vdb files can be written (the OpenVDB module loads); else the
+ * reason, for an export to `path` (or NULL). */
+snow_status export_vdb_ready(const char *path);
 /* density [nz][ny][nx] and temperature (or NULL), index (x, y, z) -> world
  * origin + (index + 0.5) * voxel_size; y_up swaps the world axes. */
 snow_status export_write_vdb(const char *path, int nx, int ny, int nz, double voxel_size, const double origin[3],

@@ -1,6 +1,7 @@
 // OpenVDB output (docs/export.md, "VDB"): the one C++ unit of libsnow, built
-// only when OpenVDB is found. The C core stays C99 and calls this through
-// export_write_vdb (export_internal.h); no exception leaves this file.
+// only when OpenVDB is found, as the module libsnow_vdb.so that libsnow loads
+// on the first .vdb export (export_vdb.c; why: export_vdb_module.h). The C
+// core stays C99; no exception leaves this file.
 //
 // Why here and not in Python: snowtool and the Python bindings call the same
 // library function, and pyopenvdb is not on PyPI for the venv's Python.
@@ -10,9 +11,7 @@
 // fog volume, index (x, y, z) = voxel (x, y, z); the transform maps index
 // space to scene metres: world = origin + (index + 0.5) * voxel_size (VDB
 // puts values at the index points, libsnow at the voxel centres).
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <exception>
 #include <string>
 
@@ -28,7 +27,7 @@
 #endif
 
 extern "C" {
-#include "export_internal.h"
+#include "export_vdb_module.h"
 }
 
 namespace {
@@ -56,41 +55,31 @@ openvdb::FloatGrid::Ptr make_grid(const char *name, int nx, int ny, int nz, cons
 
 } // namespace
 
-extern "C" snow_status export_write_vdb(const char *path, int nx, int ny, int nz, double voxel_size,
-                                        const double origin[3], const float *density, const float *temperature,
-                                        int y_up)
+// The module's one entry point (the library is built with hidden visibility).
+extern "C" __attribute__((visibility("default"))) int snow_vdb_module_write(const snow_vdb_request *r, char *message,
+                                                                          size_t size)
 {
-    char *tmp = nullptr;
-    SNOW_FORWARD(export_temp_path(path, &tmp));
-    std::string message;
     try {
         openvdb::initialize();
-        openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform(voxel_size);
-        openvdb::Vec3d o(origin[0], origin[1], origin[2]);
-        if (y_up) o = openvdb::Vec3d(origin[0], origin[2], -origin[1]);
-        xf->postTranslate(o + openvdb::Vec3d(0.5 * voxel_size));
+        openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform(r->voxel_size);
+        openvdb::Vec3d o(r->origin[0], r->origin[1], r->origin[2]);
+        if (r->y_up) o = openvdb::Vec3d(r->origin[0], r->origin[2], -r->origin[1]);
+        xf->postTranslate(o + openvdb::Vec3d(0.5 * r->voxel_size));
         openvdb::GridPtrVec grids;
-        grids.push_back(make_grid("density", nx, ny, nz, density, density, y_up, xf));
-        if (temperature != nullptr) grids.push_back(make_grid("temperature", nx, ny, nz, temperature, density, y_up, xf));
+        grids.push_back(make_grid("density", r->nx, r->ny, r->nz, r->density, r->density, r->y_up, xf));
+        if (r->temperature != nullptr)
+            grids.push_back(make_grid("temperature", r->nx, r->ny, r->nz, r->temperature, r->density, r->y_up, xf));
         openvdb::MetaMap meta;
-        meta.insertMeta("creator", openvdb::StringMetadata(std::string("libsnow ") + snow_version()));
-        meta.insertMeta("up_axis", openvdb::StringMetadata(y_up ? "y" : "z"));
-        openvdb::io::File file(tmp);
+        meta.insertMeta("creator", openvdb::StringMetadata(r->creator));
+        meta.insertMeta("up_axis", openvdb::StringMetadata(r->y_up ? "y" : "z"));
+        openvdb::io::File file(r->path);
         file.write(grids, meta);
         file.close();
+        return 0;
     } catch (const std::exception &e) {
-        message = e.what();
+        std::snprintf(message, size, "%s", e.what());
     } catch (...) {
-        message = "unknown OpenVDB failure";
+        std::snprintf(message, size, "unknown OpenVDB failure");
     }
-    if (!message.empty()) {
-        std::remove(tmp);
-        std::free(tmp);
-        return snow_fail(SNOW_ERR_IO, "export: OpenVDB could not write '%s': %s", path, message.c_str());
-    }
-    snow_status rc = export_publish(tmp, path);
-    std::free(tmp);
-    return rc;
+    return -1;
 }
-
-extern "C" int snow_export_has_vdb(void) { return 1; }

@@ -226,7 +226,7 @@ void snow_grid_count_materials(const snow_grid *g, int64_t counts[4])
 /* Voxels per block of the validation pass: both arrays of a block are
  * checked while they are in cache; the bad voxel is searched for only in a
  * block that failed. */
-enum { VALIDATE_BLOCK = 4096 };
+enum { VALIDATE_BLOCK = 4096, VALIDATE_PARALLEL = 1 << 20 };
 
 static snow_status bad_voxel(const snow_grid *g, int64_t i)
 {
@@ -239,13 +239,17 @@ static snow_status bad_voxel(const snow_grid *g, int64_t i)
                      (double)g->temperature[i], (long long)z, (long long)y, (long long)x);
 }
 
-snow_status snow_grid_validate(const snow_grid *g)
+snow_status grid_validate(const snow_grid *g, int parallel)
 {
     SNOW_RETURN_IF(g == NULL, SNOW_ERR_ARGUMENT, "snow_grid_validate: grid is NULL");
     const uint8_t *m = g->material;
     const float *t = g->temperature;
-    for (int64_t b = 0; b < g->count; b += VALIDATE_BLOCK) {
-        int64_t e = b + VALIDATE_BLOCK < g->count ? b + VALIDATE_BLOCK : g->count;
+    const int64_t blocks = (g->count + VALIDATE_BLOCK - 1) / VALIDATE_BLOCK;
+    int64_t first = blocks; /* the first block that fails: its first bad voxel is reported, whatever the threads */
+#pragma omp parallel for schedule(static) reduction(min : first) if (parallel && g->count >= VALIDATE_PARALLEL)
+    for (int64_t k = 0; k < blocks; ++k) {
+        if (k > first) continue; /* this thread found an earlier one */
+        int64_t b = k * VALIDATE_BLOCK, e = b + VALIDATE_BLOCK < g->count ? b + VALIDATE_BLOCK : g->count;
         /* Branch-free reductions (they vectorise): any code >= 4 sets a bit
          * above the low two; |t| <= FLT_MAX is false for NaN and inf. */
         unsigned high = 0;
@@ -256,12 +260,16 @@ snow_status snow_grid_validate(const snow_grid *g)
             for (int64_t i = b; i < e; ++i) finite &= fabsf(t[i]) <= FLT_MAX;
             bad |= !finite;
         }
-        if (!bad) continue;
-        for (int64_t i = b; i < e; ++i)
-            if (m[i] >= SNOW_MATERIAL_COUNT || (t != NULL && !snow_is_finite(t[i]))) return bad_voxel(g, i);
+        if (bad && k < first) first = k;
     }
+    for (int64_t i = first * VALIDATE_BLOCK; first < blocks && i < g->count; ++i)
+        if (m[i] >= SNOW_MATERIAL_COUNT || (t != NULL && !snow_is_finite(t[i]))) return bad_voxel(g, i);
     return SNOW_OK;
 }
+
+/* On one thread: a contained load validates in a forked child, where the
+ * parent's OpenMP threads do not exist and a parallel region can hang. */
+snow_status snow_grid_validate(const snow_grid *g) { return grid_validate(g, 0); }
 
 /* ---- extra arrays ---- */
 

@@ -97,6 +97,9 @@ static inline size_t snow_index(const snow_grid *g, int x, int y, int z)
 snow_status snow_check_dims(int64_t nx, int64_t ny, int64_t nz, int64_t max_voxels,
                             const char *what);
 
+/* snow_grid_validate, on all threads when `parallel` and the grid is large
+ * (the melt checks its grid before every step); never in a forked child. */
+snow_status grid_validate(const snow_grid *g, int parallel);
 /* Adds an already-filled history entry (used by the reader). */
 snow_status snow_history_adopt(snow_grid *g, const char *name, snow_history_entry **out);
 /* snow_grid_array, writable: for a stage that keeps its state in the grid and

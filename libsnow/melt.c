@@ -158,8 +158,8 @@ snow_status snow_melt_step(snow_melt *m)
 {
     SNOW_RETURN_IF(m == NULL, SNOW_ERR_ARGUMENT, "snow_melt_step: melt is NULL");
     /* Between steps a caller (a callback) may have written any value into
-     * the arrays; a code >= 4 would stall the collapse. One cheap pass. */
-    SNOW_FORWARD(snow_grid_validate(m->grid));
+     * the arrays; a code >= 4 would stall the collapse. One cheap pass, on all threads. */
+    SNOW_FORWARD(grid_validate(m->grid, 1));
     double t0 = omp_get_wtime();
     double sun[3];
     SNOW_FORWARD(sun_now(m, sun));

@@ -67,7 +67,8 @@ snow_status melt_heat_init(snow_melt *m)
  * saved array is the same whenever it is saved. A sync right after the step
  * that followed the previous one (the progress hook's, every step) writes
  * into the grid's array in place, only what that step could change: the snow
- * (its runs) and the voxels it melted or moved; any other, the whole array. */
+ * (its runs) and the voxels it melted or moved; a second sync at the same
+ * step nothing; any other, the whole array. */
 snow_status melt_heat_sync(snow_melt *m)
 {
     const uint8_t *mat = m->grid->material;
@@ -76,9 +77,11 @@ snow_status melt_heat_sync(snow_melt *m)
     int ndim;
     int64_t shape[4];
     double *saved = snow_grid_array_data(m->grid, STATE_PATH, &dt, &ndim, shape);
-    int in_place = saved != NULL && saved == m->synced_data && m->synced_step == m->melt_step - 1 &&
-                   dt == SNOW_DTYPE_F64 && ndim == 3 && shape[0] == m->nz && shape[1] == m->ny && shape[2] == m->nx;
-    if (in_place) {
+    int ours = saved != NULL && saved == m->synced_data && dt == SNOW_DTYPE_F64 && ndim == 3 && shape[0] == m->nz &&
+               shape[1] == m->ny && shape[2] == m->nx;
+    /* Synced already at this step (the progress hook's, then the history's): nothing changed since. */
+    if (ours && m->synced_step == m->melt_step) return SNOW_OK;
+    if (ours && m->synced_step == m->melt_step - 1) {
         for (int64_t i = 0; i < m->changed_count; ++i) {
             int64_t idx = m->changed_list[i];
             saved[idx] = mat[idx] == SNOW_SNOW ? m->temp[idx] : T[idx];

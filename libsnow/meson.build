@@ -19,14 +19,16 @@ libsnow_sources = files(
   'fall_def.c', 'fall_field.c', 'fall_flakes.c', 'fall_sim.c',
   'render.c', 'render_def.c', 'render_camera.c', 'render_field.c', 'render_light.c', 'render_march.c', 'render_mesh.c', 'render_png.c', 'png_write.c',
   'flake_def.c', 'flake_dir.c', 'flake_model.c', 'flake_register.c', 'flake_sample.c', 'flake_impostor.c', 'flake_texel.c', 'flake_render.c', 'flake_depth.c', 'flake_grid.c',
-  'export_def.c', 'export_file.c', 'export_mesh.c', 'export_write.c', 'export_height.c', 'export.c',
+  'export_def.c', 'export_file.c', 'export_mesh.c', 'export_write.c', 'export_height.c', 'export_vdb.c', 'export.c',
 )
 
-libsnow_deps = [openmp_dep, hdf5_dep, m_dep, dependency('libpng'), dependency('assimp'), embree_dep]
+libsnow_deps = [openmp_dep, hdf5_dep, m_dep, dependency('libpng'), dependency('assimp'), embree_dep, dependency('dl')]
 libsnow_args = ['-DSNOW_BUILDING_LIBRARY']
 
-# Optional exporters (docs/export.md): meshoptimizer for --faces, and the
-# one C++ unit, OpenVDB for .vdb (C++17).
+# Optional exporters (docs/export.md): meshoptimizer for --faces, and for
+# .vdb the one C++ unit, a module (libsnow_vdb.so, C++17) that libsnow loads
+# with dlopen on the first .vdb export: linked, OpenVDB would add 55 ms of
+# loading to every snowtool command and Python import (export_vdb_module.h).
 meshopt_dep = cc.find_library('meshoptimizer', required: get_option('meshoptimizer'),
   has_headers: ['meshoptimizer.h'])
 if meshopt_dep.found()
@@ -42,9 +44,17 @@ if not get_option('openvdb').disabled() and add_languages('cpp', required: get_o
   imath_dep = dependency('Imath', required: get_option('openvdb'))
   if openvdb_lib.found() and tbb_dep.found() and imath_dep.found()
     have_openvdb = true
-    libsnow_sources += files('export_vdb.cpp')
-    libsnow_deps += [openvdb_lib, tbb_dep, imath_dep]
-    libsnow_args += '-DSNOW_HAVE_OPENVDB'
+    libsnow_args += ['-DSNOW_HAVE_OPENVDB',
+      '-DSNOW_VDB_MODULE_DIR="@0@"'.format(get_option('prefix') / get_option('libdir'))]
+    # A shared_library, not a shared_module, so that meson-python puts it
+    # beside libsnow.so in a wheel (.libsnow.mesonpy.libs/); nothing links it.
+    shared_library('snow_vdb', 'export_vdb.cpp',
+      dependencies: [openvdb_lib, tbb_dep, imath_dep],
+      cpp_args: ['-Wno-pedantic'],
+      override_options: ['cpp_std=c++17'],
+      gnu_symbol_visibility: 'hidden',
+      install: true,
+      install_dir: get_option('libdir'))
   endif
 endif
 
@@ -52,8 +62,6 @@ libsnow_lib = shared_library('snow', libsnow_sources,
   include_directories: [public_inc, config_inc, include_directories('../data')],
   dependencies: libsnow_deps,
   c_args: libsnow_args,
-  cpp_args: libsnow_args + ['-Wno-pedantic'],
-  override_options: ['cpp_std=c++17'],
   gnu_symbol_visibility: 'hidden',
   kwargs: get_option('wheel') ? {} : {'version': meson.project_version()},
   install: true)
@@ -68,8 +76,6 @@ if get_option('tests')
     include_directories: [public_inc, config_inc, include_directories('../data')],
     dependencies: libsnow_deps,
     c_args: libsnow_args,
-    cpp_args: libsnow_args + ['-Wno-pedantic'],
-    override_options: ['cpp_std=c++17'],
     install: false)
   libsnow_internal_dep = declare_dependency(link_with: libsnow_internal_lib,
     include_directories: [public_inc, config_inc, include_directories('.')],

@@ -80,7 +80,7 @@ int cmd_export(int argc, char **argv)
         return EXIT_USAGE;
     }
     if (format == SNOW_EXPORT_VDB && !snow_export_has_vdb()) {
-        fprintf(stderr, "snowtool export: '%s': this libsnow was built without OpenVDB\n", out);
+        fprintf(stderr, "snowtool export: '%s': %s\n", out, snow_last_error());
         return EXIT_USAGE;
     }
     int mesh = format <= SNOW_EXPORT_STL;

@@ -118,8 +118,9 @@ SNOW_API snow_status snow_export(const snow_grid *grid, const char *path, const 
  * are SNOW_ERR_FORMAT. Written atomically. */
 SNOW_API snow_status snow_write_xdmf_series(const char *const *h5_paths, int count, const char *xmf_path);
 
-/* 1 if this build writes OpenVDB files, 0 if not (built without OpenVDB);
- * likewise for the meshoptimizer decimation. */
+/* 1 if this build writes OpenVDB files, 0 if not: built without OpenVDB, or
+ * its module (libsnow_vdb.so, loaded on first use) cannot be loaded;
+ * snow_last_error() then says which. Likewise for the meshoptimizer decimation. */
 SNOW_API int snow_export_has_vdb(void);
 SNOW_API int snow_export_has_decimation(void);
 

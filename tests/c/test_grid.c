@@ -125,6 +125,30 @@ START_TEST(validate_names_the_voxel)
 }
 END_TEST
 
+/* The melt's check on all threads names the same voxel as the serial one:
+ * the first bad voxel in index order, whichever thread's block finds one. */
+START_TEST(validate_on_threads_names_the_first_voxel)
+{
+    snow_grid *g = test_grid_new(128, 128, 96, 0.02); /* 1.5 M voxels: past the threshold of the parallel pass */
+    ck_assert_int_eq(snow_grid_add_temperature(g, -3.0f), SNOW_OK);
+    snow_grid_material(g)[snow_index(g, 5, 7, 90)] = 200; /* in the last thread's part */
+    snow_grid_temperature(g)[snow_index(g, 100, 9, 50)] = INFINITY;
+    const int before = omp_get_max_threads();
+    for (int threads = 1; threads <= 4; ++threads) {
+        omp_set_num_threads(threads);
+        ck_assert_int_eq(grid_validate(g, 1), SNOW_ERR_FORMAT);
+        ck_assert_ptr_nonnull(strstr(snow_last_error(), "/voxels/temperature: value inf at [z=50, y=9, x=100]"));
+    }
+    snow_grid_temperature(g)[snow_index(g, 100, 9, 50)] = 1.0f;
+    ck_assert_int_eq(grid_validate(g, 1), SNOW_ERR_FORMAT);
+    ck_assert_ptr_nonnull(strstr(snow_last_error(), "code 200 at [z=90, y=7, x=5]"));
+    snow_grid_material(g)[snow_index(g, 5, 7, 90)] = SNOW_AIR;
+    ck_assert_int_eq(grid_validate(g, 1), SNOW_OK);
+    omp_set_num_threads(before);
+    snow_grid_free(g);
+}
+END_TEST
+
 START_TEST(extra_arrays)
 {
     snow_grid *g = test_grid_new(2, 2, 2, 0.02);
@@ -246,6 +270,7 @@ Suite *make_suite(void)
     Suite *s = suite_create("grid");
     TCase *tc = tcase_create("grid");
     tcase_add_test(tc, def_must_come_from_default);
+    tcase_add_test(tc, validate_on_threads_names_the_first_voxel);
     tcase_add_test(tc, a_zero_dimension_is_refused);
     tcase_add_test(tc, a_grid_over_the_memory_limit_is_refused);
     tcase_add_test(tc, a_bad_voxel_size_is_refused);

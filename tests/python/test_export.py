@@ -1,6 +1,10 @@
 """Snow out to other tools (docs/export.md), checked by a second reader:
 trimesh loads every mesh format, Pillow the height maps."""
+import os
 import struct
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -214,6 +218,25 @@ def test_vdb_header(tmp_path):
     head = (tmp_path / "a.vdb").read_bytes()
     assert struct.unpack("<I", head[:4])[0] == 0x56444220  # OpenVDB magic " BDV"
     assert b"density" in head and b"temperature" in head
+
+
+@pytest.mark.skipif(not lib.snow_export_has_vdb(), reason="built without OpenVDB")
+def test_openvdb_is_loaded_by_the_first_vdb_export_only(tmp_path):
+    """OpenVDB takes 55 ms to load: libsnow loads its module on the first .vdb
+    export (docs/export.md, "VDB"), not at `import libsnow` or for other commands."""
+    code = ("import libsnow, sys\n"
+            "loaded = lambda: 'libopenvdb' in open('/proc/self/maps').read()\n"
+            "a = loaded(); libsnow.export(libsnow.Scene.builtin('post', size=16), sys.argv[1]); b = loaded()\n"
+            "libsnow.export(libsnow.Scene.builtin('post', size=16), sys.argv[2]); print(a, b, loaded())\n")
+    out = subprocess.run([sys.executable, "-c", code, tmp_path / "a.ply", tmp_path / "a.vdb"], check=True,
+                         capture_output=True, text=True).stdout.split()
+    assert out == ["False", "False", "True"]
+    assert (tmp_path / "a.vdb").read_bytes()[:4] == b" BDV"
+    # snowtool's start: the loader names every library it loads.
+    env = {**os.environ, "LD_DEBUG": "libs"}
+    snowtool = Path(os.environ.get("SNOW_PREFIX", sys.prefix)) / "bin" / "snowtool"  # as conftest.py
+    libs = subprocess.run([snowtool, "--help"], capture_output=True, text=True, env=env).stderr
+    assert "libhdf5" in libs and "libopenvdb" not in libs
 
 
 @pytest.fixture

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 import libsnow
+from libsnow._ffi import lib
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -62,6 +63,17 @@ def test_pip_install_puts_this_version_into_the_venv(installed):
               cwd=tmp).stdout.split()
     assert out[0] == out[1] == libsnow.__version__
     assert str(venv) in out[2]   # the venv's copy, not the checkout's
+
+
+@pytest.mark.skipif(not lib.snow_export_has_vdb(), reason="built without OpenVDB")
+def test_the_wheel_holds_the_openvdb_module_and_finds_it(installed):
+    """The module libsnow loads for .vdb (docs/export.md, "VDB") is beside
+    libsnow.so in the wheel, and the venv's libsnow finds it there."""
+    names, venv, tmp = installed
+    assert ".libsnow.mesonpy.libs/libsnow_vdb.so" in names, names
+    run(venv / "bin" / "snowtool", "scene", "post", "--size", 16, tmp / "v.h5", "--quiet")
+    run(venv / "bin" / "snowtool", "export", tmp / "v.h5", tmp / "v.vdb")
+    assert (tmp / "v.vdb").read_bytes()[:4] == b" BDV"
 
 
 def test_the_installed_snowtool_runs(installed):
