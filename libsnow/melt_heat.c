@@ -220,6 +220,7 @@ int melt_substeps(const snow_melt *m, double dt)
 enum { RUN_FIXED = 1,   /* some voxel has an object or ground face: fix_g, fix_t */
        RUN_MASKED = 2   /* some y/z neighbour is not snow: is_snow */
 };
+enum { ROW_HAS_FIXED = 1, ROW_HAS_OTHER = 2 }; /* row_faces */
 
 /* The neighbouring rows of a run: y-1, y+1, z-1, z+1 as voxel indices of
  * their x = 0; beyond a side or the bottom the row itself (mirror), above
@@ -237,63 +238,6 @@ static void neighbour_rows(const snow_melt *m, const melt_run *run, int64_t *bas
 static inline int is_fixed(uint8_t k)
 {
     return k == SNOW_OBJECT || k == SNOW_GROUND;
-}
-
-/* The fixed part of every snow voxel's conduction for a step of `dt`:
- * objects and ground keep their temperatures, so their faces give
- * fix_t - fix_g * T with fix_g = sum g_k dt/C and fix_t = sum g_k dt/C T_k.
- * Computed once per step (the geometry changes once per step), only for
- * runs with such a face; the sub-steps then only look at snow neighbours.
- * Also sets each run's run_kind. */
-static void fixed_faces(snow_melt *m, double dt)
-{
-    const uint8_t *mat = m->grid->material;
-    const float *T = m->grid->temperature;
-    const double go = m->g[SNOW_OBJECT] * dt / m->heat_cap, gg = m->g[SNOW_GROUND] * dt / m->heat_cap;
-    const int nx = m->nx, ny = m->ny, nz = m->nz;
-    const int64_t plane = m->plane, runs = m->run_count;
-#pragma omp for schedule(static)
-    for (int64_t r = 0; r < runs; ++r) {
-        const melt_run *run = &m->runs[r];
-        int64_t base, nbr[4];
-        neighbour_rows(m, run, &base, nbr);
-        /* Most runs touch no object or ground: their fix_g, fix_t are never read (full_work reads all). */
-        int kind = (run->x0 > 0 && is_fixed(mat[base + run->x0 - 1])) ||
-                   (run->x1 < nx && is_fixed(mat[base + run->x1]));
-        for (int k = 0; k < 4 && !kind; ++k)
-            for (int x = run->x0; x < run->x1; ++x) kind |= is_fixed(mat[nbr[k] + x]);
-        for (int x = run->x0; x < run->x1 && (kind || m->def.full_work); ++x) {
-            int64_t idx = base + x;
-            /* Neighbours across the sides and the bottom mirror to the voxel itself (snow) and the
-             * one above the top is air: neither is fixed. */
-            int64_t nb[6];
-            int n = 0;
-            if (x > 0) nb[n++] = idx - 1;
-            if (x < nx - 1) nb[n++] = idx + 1;
-            if (run->y > 0) nb[n++] = idx - nx;
-            if (run->y < ny - 1) nb[n++] = idx + nx;
-            if (run->z > 0) nb[n++] = idx - plane;
-            if (run->z < nz - 1) nb[n++] = idx + plane;
-            double fg = 0.0, ft = 0.0;
-            for (int k = 0; k < n; ++k) {
-                uint8_t mk = mat[nb[k]];
-                double g = mk == SNOW_OBJECT ? go : mk == SNOW_GROUND ? gg : 0.0;
-                fg += g;
-                ft += g * T[nb[k]];
-            }
-            int64_t p = run->start + (x - run->x0);
-            m->fix_g[p] = fg;
-            m->fix_t[p] = ft;
-        }
-        /* Whole rows (no early exit: the compiler vectorises the test). */
-        for (int k = 0; k < 4 && !(kind & RUN_MASKED); ++k) {
-            int other = 0;
-            for (int x = run->x0; x < run->x1; ++x) other |= m->is_snow[nbr[k] + x] != 1.0f;
-            if (other) kind |= RUN_MASKED;
-        }
-        /* full_work: every run takes the kernel that loads everything (the shortcut test compares). */
-        m->run_kind[r] = (uint8_t)(m->def.full_work ? RUN_FIXED | RUN_MASKED : kind);
-    }
 }
 
 /* The inside of a run, where both x-neighbours are snow. `masked` and
@@ -388,7 +332,73 @@ ROW_CLONES static int row_may_melt(int64_t n, const double *restrict t, int frac
     for (int64_t i = 0; i < n; ++i) any |= melts(t[i], fraction);
     return any;
 }
+/* What a neighbouring row of a run holds: ROW_HAS_FIXED if an object or
+ * ground voxel, ROW_HAS_OTHER if any voxel is not snow (is_snow is 0 exactly
+ * there). Byte ORs over the whole row: codes are 0..3 (the grid is checked
+ * every step), OBJECT 2 and GROUND 3 are the codes with bit 1. */
+ROW_CLONES static int row_faces(int n, const uint8_t *restrict row)
+{
+    unsigned any = 0, other = 0;
+    for (int i = 0; i < n; ++i) {
+        any |= row[i];
+        other |= row[i] ^ SNOW_SNOW;
+    }
+    return (any & 2u ? ROW_HAS_FIXED : 0) | (other ? ROW_HAS_OTHER : 0);
+}
+
+/* Adds n faces (the voxels `row`, at temperatures t) to the fixed sums. */
+ROW_CLONES static void fixed_sums(int n, const uint8_t *restrict row, const float *restrict t, double go, double gg,
+                                  double *restrict fg, double *restrict ft)
+{
+    for (int i = 0; i < n; ++i) {
+        double g = row[i] == SNOW_OBJECT ? go : row[i] == SNOW_GROUND ? gg : 0.0;
+        fg[i] += g;
+        ft[i] += g * t[i];
+    }
+}
 #undef ROW_CLONES
+
+/* The fixed part of every snow voxel's conduction for a step of `dt`:
+ * objects and ground keep their temperatures, so their faces give
+ * fix_t - fix_g * T with fix_g = sum g_k dt/C and fix_t = sum g_k dt/C T_k.
+ * Computed once per step (the geometry changes once per step), only for
+ * runs with such a face; the sub-steps then only look at snow neighbours.
+ * Also sets each run's run_kind. The sums add the faces in the order x-1,
+ * x+1, y-1, y+1, z-1, z+1; a face with nothing fixed adds exactly zero, so
+ * whole rows can be added (vectorised) and the x faces only at the run's
+ * two ends (inside a run they are snow). */
+static void fixed_faces(snow_melt *m, double dt)
+{
+    const uint8_t *mat = m->grid->material;
+    const float *T = m->grid->temperature;
+    const double go = m->g[SNOW_OBJECT] * dt / m->heat_cap, gg = m->g[SNOW_GROUND] * dt / m->heat_cap;
+    const int nx = m->nx;
+    const int64_t runs = m->run_count;
+#pragma omp for schedule(static)
+    for (int64_t r = 0; r < runs; ++r) {
+        const melt_run *run = &m->runs[r];
+        const int x0 = run->x0, n = run->x1 - run->x0;
+        int64_t base, nbr[4];
+        neighbour_rows(m, run, &base, nbr);
+        int faces = 0;
+        for (int k = 0; k < 4; ++k) faces |= row_faces(n, mat + nbr[k] + x0);
+        const int64_t left = base + x0 - 1, right = base + run->x1;
+        const int ends_fixed = (x0 > 0 && is_fixed(mat[left])) || (run->x1 < nx && is_fixed(mat[right]));
+        /* Most runs touch no object or ground: their fix_g, fix_t are never read (full_work reads all). */
+        int kind = (faces & ROW_HAS_FIXED || ends_fixed ? RUN_FIXED : 0) | (faces & ROW_HAS_OTHER ? RUN_MASKED : 0);
+        if (kind & RUN_FIXED || m->def.full_work) {
+            double *fg = m->fix_g + run->start, *ft = m->fix_t + run->start;
+            for (int i = 0; i < n; ++i) fg[i] = ft[i] = 0.0;
+            /* Neighbours across the sides and the bottom mirror to the voxel itself (snow) and the
+             * one above the top is air: neither is fixed (neighbour_rows gives the row itself). */
+            if (x0 > 0) fixed_sums(1, mat + left, T + left, go, gg, fg, ft);
+            if (run->x1 < nx) fixed_sums(1, mat + right, T + right, go, gg, fg + n - 1, ft + n - 1);
+            for (int k = 0; k < 4; ++k) fixed_sums(n, mat + nbr[k] + x0, T + nbr[k] + x0, go, gg, fg, ft);
+        }
+        /* full_work: every run takes the kernel that loads everything (the shortcut test compares). */
+        m->run_kind[r] = (uint8_t)(m->def.full_work ? RUN_FIXED | RUN_MASKED : kind);
+    }
+}
 
 /* One forward-Euler conduction step of length `dt` from `src` into `dst`
  * (eq. 12; full grids, only snow voxels written), with fixed_faces() done
