@@ -332,6 +332,7 @@ ROW_CLONES static int row_may_melt(int64_t n, const double *restrict t, int frac
     for (int64_t i = 0; i < n; ++i) any |= melts(t[i], fraction);
     return any;
 }
+
 /* What a neighbouring row of a run holds: ROW_HAS_FIXED if an object or
  * ground voxel, ROW_HAS_OTHER if any voxel is not snow (is_snow is 0 exactly
  * there). Byte ORs over the whole row: codes are 0..3 (the grid is checked
