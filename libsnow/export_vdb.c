@@ -15,6 +15,12 @@
 #include "export_internal.h"
 #include "export_vdb_module.h"
 
+/* Why .vdb files cannot be written, for an export to `path` (or NULL: no export). */
+static snow_status refuse(snow_status status, const char *path, const char *why)
+{
+    return snow_fail(status, "%s%s%s%s", path ? "export: '" : "", path ? path : "", path ? "': " : "", why);
+}
+
 #ifdef SNOW_HAVE_OPENVDB
 
 /* The places to try, in order; returns how many. */
@@ -52,8 +58,10 @@ static snow_status vdb_module(const char *path, snow_vdb_write_fn *write)
         size_t at = strlen(tried);
         snprintf(tried + at, sizeof tried - at, "%s%s", at ? "; " : "", why ? why : places[i]);
     }
-    return snow_fail(SNOW_ERR_IO, "%s%s%sthe OpenVDB module %s could not be loaded (%s)", path ? "export: '" : "",
-                     path ? path : "", path ? "': " : "", SNOW_VDB_MODULE_FILE, n ? tried : "no place to look");
+    char why[sizeof tried + 128];
+    snprintf(why, sizeof why, "the OpenVDB module %s could not be loaded (%s)", SNOW_VDB_MODULE_FILE,
+             n ? tried : "no place to look");
+    return refuse(SNOW_ERR_IO, path, why);
 }
 
 snow_status export_vdb_ready(const char *path)
@@ -87,8 +95,7 @@ snow_status export_write_vdb(const char *path, int nx, int ny, int nz, double vo
 
 snow_status export_vdb_ready(const char *path)
 {
-    return snow_fail(SNOW_ERR_ARGUMENT, "%s%s%sthis libsnow was built without OpenVDB, so it cannot write .vdb files",
-                     path ? "export: '" : "", path ? path : "", path ? "': " : "");
+    return refuse(SNOW_ERR_ARGUMENT, path, "this libsnow was built without OpenVDB, so it cannot write .vdb files");
 }
 
 snow_status export_write_vdb(const char *path, int nx, int ny, int nz, double voxel_size, const double origin[3],

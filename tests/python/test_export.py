@@ -4,12 +4,12 @@ import os
 import struct
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import libsnow
+from conftest import BIN
 from libsnow._ffi import ffi, lib
 
 trimesh = pytest.importorskip("trimesh")
@@ -234,8 +234,7 @@ def test_openvdb_is_loaded_by_the_first_vdb_export_only(tmp_path):
     assert (tmp_path / "a.vdb").read_bytes()[:4] == b" BDV"
     # snowtool's start: the loader names every library it loads.
     env = {**os.environ, "LD_DEBUG": "libs"}
-    snowtool = Path(os.environ.get("SNOW_PREFIX", sys.prefix)) / "bin" / "snowtool"  # as conftest.py
-    libs = subprocess.run([snowtool, "--help"], capture_output=True, text=True, env=env).stderr
+    libs = subprocess.run([BIN / "snowtool", "--help"], capture_output=True, text=True, env=env).stderr
     assert "libhdf5" in libs and "libopenvdb" not in libs
 
 
