@@ -180,6 +180,7 @@ enum { MELT_NORMAL_RADIUS = 4, MELT_BRICK_SHIFT = 3, MELT_TILE_SHIFT = 3, MELT_B
 typedef struct melt_rows {
     const uint8_t *occ;
     double s0[1 << (2 * MELT_NORMAL_RADIUS + 1)], s1[1 << (2 * MELT_NORMAL_RADIUS + 1)];
+    double full[3]; /* the sums of a window plane that is solid throughout */
 } melt_rows;
 void melt_rows_init(melt_rows *r, const uint8_t *occ);
 /* rows: NULL reads the bytes `mat`. */

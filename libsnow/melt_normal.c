@@ -33,15 +33,38 @@ static void row_sums(const int b[2 * MELT_NORMAL_RADIUS + 1], double *s0, double
     *s1 = a1;
 }
 
-void melt_rows_init(melt_rows *r, const uint8_t *occ)
+/* The sums of one window plane from its rows' sums (the weights along y). */
+static void plane_sums(const double s0[2 * MELT_NORMAL_RADIUS + 1], const double s1[2 * MELT_NORMAL_RADIUS + 1],
+                       double *p0, double *px, double *py)
 {
     enum { R = MELT_NORMAL_RADIUS };
+    double q0 = W[R] * s0[R], qx = W[R] * s1[R], qy = 0.0;
+    for (int i = 1; i <= R; ++i) {
+        q0 += W[R + i] * (s0[R + i] + s0[R - i]);
+        qx += W[R + i] * (s1[R + i] + s1[R - i]);
+        qy += i * W[R + i] * (s0[R + i] - s0[R - i]);
+    }
+    *p0 = q0;
+    *px = qx;
+    *py = qy;
+}
+
+void melt_rows_init(melt_rows *r, const uint8_t *occ)
+{
+    enum { R = MELT_NORMAL_RADIUS, FULL = (1 << (2 * R + 1)) - 1 };
     r->occ = occ;
-    for (int p = 0; p < 1 << (2 * R + 1); ++p) {
+    for (int p = 0; p <= FULL; ++p) {
         int b[2 * R + 1];
         for (int i = 0; i <= 2 * R; ++i) b[i] = p >> i & 1;
         row_sums(b, &r->s0[p], &r->s1[p]);
     }
+    /* A plane of the window that is solid throughout, as melt_normal would sum it. */
+    double s0[2 * R + 1], s1[2 * R + 1];
+    for (int i = 0; i <= 2 * R; ++i) {
+        s0[i] = r->s0[FULL];
+        s1[i] = r->s1[FULL];
+    }
+    plane_sums(s0, s1, &r->full[0], &r->full[1], &r->full[2]);
 }
 
 void melt_normal(const uint8_t *mat, const melt_rows *rows, int nx, int ny, int nz, int x, int y, int z, double n[3])
@@ -58,6 +81,7 @@ void melt_normal(const uint8_t *mat, const melt_rows *rows, int nx, int ny, int 
      * it points into the solid. The weight is separable, so per row the sums
      * of w and i w, per plane those of the rows; mirrored pairs are
      * subtracted first, so a symmetric window gives exactly zero. */
+    enum { FULL = (1 << (2 * R + 1)) - 1 };
     double p0[2 * R + 1], px[2 * R + 1], py[2 * R + 1];
     for (int dz = -R; dz <= R; ++dz) {
         int zz = z + dz;
@@ -65,16 +89,34 @@ void melt_normal(const uint8_t *mat, const melt_rows *rows, int nx, int ny, int 
         if (zz >= nz) continue; /* air above the top */
         zz = zz < 0 ? 0 : zz;
         double s0[2 * R + 1], s1[2 * R + 1];
-        for (int dy = -R; dy <= R; ++dy) {
-            int64_t start = ((int64_t)zz * ny + clampi(y + dy, ny - 1)) * nx;
-            if (occ != NULL) {
-                int64_t i0 = start + x - R;
+        if (occ != NULL) {
+            /* Most planes of a surface voxel's window are air throughout or
+             * solid throughout: their sums are 0 or rows->full, the same
+             * bits the rows would give. */
+            uint32_t p[2 * R + 1], any = 0, all = FULL;
+            for (int dy = -R; dy <= R; ++dy) {
+                int64_t i0 = ((int64_t)zz * ny + clampi(y + dy, ny - 1)) * nx + x - R;
                 uint32_t v = (uint32_t)occ[i0 >> 3] | (uint32_t)occ[(i0 >> 3) + 1] << 8;
-                uint32_t p = v >> (i0 & 7) & ((1u << (2 * R + 1)) - 1);
-                s0[dy + R] = rows->s0[p];
-                s1[dy + R] = rows->s1[p];
+                p[dy + R] = v >> (i0 & 7) & FULL;
+                any |= p[dy + R];
+                all &= p[dy + R];
+            }
+            if (any == 0) continue;
+            if (all == FULL) {
+                p0[dz + R] = rows->full[0];
+                px[dz + R] = rows->full[1];
+                py[dz + R] = rows->full[2];
                 continue;
             }
+            for (int i = 0; i <= 2 * R; ++i) {
+                s0[i] = rows->s0[p[i]];
+                s1[i] = rows->s1[p[i]];
+            }
+            plane_sums(s0, s1, &p0[dz + R], &px[dz + R], &py[dz + R]);
+            continue;
+        }
+        for (int dy = -R; dy <= R; ++dy) {
+            int64_t start = ((int64_t)zz * ny + clampi(y + dy, ny - 1)) * nx;
             const uint8_t *row = mat + start;
             int b[2 * R + 1];
             if (interior) {
@@ -84,15 +126,7 @@ void melt_normal(const uint8_t *mat, const melt_rows *rows, int nx, int ny, int 
             }
             row_sums(b, &s0[dy + R], &s1[dy + R]);
         }
-        double q0 = W[R] * s0[R], qx = W[R] * s1[R], qy = 0.0;
-        for (int i = 1; i <= R; ++i) {
-            q0 += W[R + i] * (s0[R + i] + s0[R - i]);
-            qx += W[R + i] * (s1[R + i] + s1[R - i]);
-            qy += i * W[R + i] * (s0[R + i] - s0[R - i]);
-        }
-        p0[dz + R] = q0;
-        px[dz + R] = qx;
-        py[dz + R] = qy;
+        plane_sums(s0, s1, &p0[dz + R], &px[dz + R], &py[dz + R]);
     }
     double mx = W[R] * px[R], my = W[R] * py[R], mz = 0.0;
     for (int i = 1; i <= R; ++i) {

@@ -240,18 +240,25 @@ START_TEST(normal_of_a_lone_voxel_is_up)
 }
 END_TEST
 
-/* The row table over the bit grid gives the byte loop's normal bit for bit. */
+/* The row table over the bit grid gives the byte loop's normal bit for bit,
+ * also where it takes a whole plane of the window as air or solid. */
 START_TEST(normal_from_the_bit_grid_is_the_same)
 {
-    enum { N = 21 };
+    enum { N = 21, S = 3 };
     snow_grid *g = test_grid_new(N, N, N, 0.02);
     uint8_t occ[N * N * N / 8 + 2] = {0};
     for (int64_t i = 0; i < g->count; ++i) {
         uint32_t w[4];
         snow_rng_u32x4(11, 4, (uint64_t)i, w);
-        int z = (int)(i / (N * N));
-        /* Denser toward the bottom: every row pattern from empty to full. */
-        g->material[i] = w[0] % N >= (uint32_t)z ? SNOW_SNOW : w[1] % 7 == 0 ? SNOW_OBJECT : SNOW_AIR;
+        int x = (int)(i % N), y = (int)(i / N % N), z = (int)(i / (N * N));
+        /* Denser toward the bottom, solid throughout at z = 0, air above a
+         * height that varies across the grid: every row pattern from empty
+         * to full, and whole planes of both. */
+        const int height = N - 3 - 4 * ((x >> S) + (y >> S));
+        g->material[i] = z >= height                 ? SNOW_AIR
+                         : w[0] % N >= (uint32_t)z ? SNOW_SNOW
+                         : w[1] % 7 == 0           ? SNOW_OBJECT
+                                                   : SNOW_AIR;
         if (g->material[i] != SNOW_AIR) occ[i >> 3] |= (uint8_t)(1u << (i & 7));
     }
     melt_rows *rows = malloc(sizeof *rows);
