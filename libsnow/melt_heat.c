@@ -474,9 +474,12 @@ static void round_runs(snow_melt *m, const double *T)
 
 static void relax(snow_melt *m, double *T)
 {
-    const int64_t ns = m->surf_count;
+    const int64_t spans = m->span_count;
 #pragma omp for schedule(static)
-    for (int64_t i = 0; i < ns; ++i) T[m->surf[i].idx] = relax_one(m->relax_teq[i], m->relax_decay[i], T[m->surf[i].idx]);
+    for (int64_t i = 0; i < spans; ++i) {
+        const melt_span *sp = &m->spans[i];
+        relax_span(sp->n, T + sp->idx, m->relax_teq + sp->first, m->relax_decay + sp->first, 1);
+    }
 }
 
 /* The surface voxels (in packed order, like the runs) as spans of
@@ -498,6 +501,29 @@ static void surface_spans(snow_melt *m)
         }
     }
     m->run_surf[m->run_count] = m->span_count;
+}
+
+snow_status melt_heat_surface(snow_melt *m)
+{
+    const int64_t ns = m->surf_count;
+    if (ns > m->relax_cap) {
+        double *te = realloc(m->relax_teq, (size_t)ns * sizeof *te);
+        if (te) m->relax_teq = te;
+        double *de = realloc(m->relax_decay, (size_t)ns * sizeof *de);
+        if (de) m->relax_decay = de;
+        melt_span *sp = realloc(m->spans, (size_t)ns * sizeof *sp);
+        if (sp) m->spans = sp;
+        SNOW_RETURN_IF(!te || !de || !sp, SNOW_ERR_NOMEM, "melt: out of memory for %lld surface voxels",
+                       (long long)ns);
+        m->relax_cap = ns;
+    }
+    surface_spans(m);
+    return SNOW_OK;
+}
+
+double melt_heat_substep(const snow_melt *m)
+{
+    return m->def.dt / melt_substeps(m, m->def.dt);
 }
 
 snow_status melt_heat(snow_melt *m, int64_t *substeps)
@@ -532,40 +558,15 @@ snow_status melt_heat(snow_melt *m, int64_t *substeps)
         return SNOW_OK;
     }
     double h = dt / n;
-    if (ns > m->relax_cap) {
-        double *te = realloc(m->relax_teq, (size_t)ns * sizeof *te);
-        if (te) m->relax_teq = te;
-        double *de = realloc(m->relax_decay, (size_t)ns * sizeof *de);
-        if (de) m->relax_decay = de;
-        melt_span *sp = realloc(m->spans, (size_t)ns * sizeof *sp);
-        if (sp) m->spans = sp;
-        SNOW_RETURN_IF(!te || !de || !sp, SNOW_ERR_NOMEM, "melt: out of memory for %lld surface voxels",
-                       (long long)ns);
-        m->relax_cap = ns;
-    }
-    surface_spans(m);
-    /* Strang splitting: half a relaxation, the conduction, half a relaxation.
-     * One team for all sub-steps; each phase is a worksharing loop with its
-     * barrier. The sub-steps alternate between temp and t_alt (no copy
-     * back; an odd count swaps the two), the last one also rounding into
-     * the grid's float32 voxels. */
+    /* Strang splitting: half a relaxation, the conduction, half a relaxation
+     * (the rays phase made each surface voxel's t_eq and half-sub-step
+     * factor, melt_heat_surface). One team for all sub-steps; each phase is
+     * a worksharing loop with its barrier. The sub-steps alternate between
+     * temp and t_alt (no copy back; an odd count swaps the two), the last
+     * one also rounding into the grid's float32 voxels. */
 #pragma omp parallel if (parallel)
     {
         fixed_faces(m, h);
-        /* The exact relaxation factor of half a sub-step, per surface voxel.
-         * The rate takes a few values (it depends on the voxel's count of
-         * air faces), in runs along the surface: the last one is kept. */
-        double last_k = NAN, last_decay = 0.0;
-#pragma omp for schedule(static)
-        for (int64_t i = 0; i < ns; ++i) {
-            const double k = m->surf[i].k_relax;
-            if (!(k == last_k)) {
-                last_k = k;
-                last_decay = exp(-k * 0.5 * h);
-            }
-            m->relax_teq[i] = m->surf[i].t_eq;
-            m->relax_decay[i] = last_decay;
-        }
         relax(m, T);
         for (int s = 0; s < n; ++s)
             conduct(m, h, s % 2 ? A : T, s % 2 ? T : A, s == n - 1 ? 1 : 2, s == n - 1 ? voxels : NULL);

@@ -1050,54 +1050,75 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
     double nu = (d->sun || d->sky) ? d->nu : 0.0, xi = d->objects ? d->xi : 0.0;
     int64_t rays = 0;
     int64_t count = m->surf_count;
-#pragma omp parallel for schedule(dynamic, 64) reduction(+ : rays) if (count > 256)
-    for (int64_t i = 0; i < count; ++i) {
-        melt_surface *sv = &m->surf[i];
-        melt_slot *slot = &m->slots[sv->slot];
-        /* The slots lie in the order they were taken, not the surface's:
-         * ask for a coming voxel's cached hits now, or every voxel waits on
-         * a memory latency for its first one. */
-        if (i + PREFETCH_AHEAD < count) {
-            const int32_t s_ahead = m->surf[i + PREFETCH_AHEAD].slot;
-            const int32_t *h_ahead = m->ray_hit + (size_t)s_ahead * m->samples;
-            for (int k = 0; k < m->samples; k += 16) SNOW_PREFETCH(h_ahead + k);
-            SNOW_PREFETCH(&m->slots[s_ahead]);
-        }
-        int turned = update_normal(m, sv, slot);
-        const double *n = slot->normal;
-        double b = melt_exposure(sv->air_mask, n);
-        sv->b = b;
-        double t = temp[sv->idx];
-        if (need_hemisphere) rays += refresh_slot(m, sv, slot, n, turned, need_objects);
-        else slot->rays_ok = 0; /* changes go unseen now: recast when next needed */
-        /* Eq. 8 with the sky's weight fixed by n (SPEC section 5). */
-        double seen = 0.0;
-        if (sun_up) {
-            double ct = n[0] * sun[0] + n[1] * sun[1] + n[2] * sun[2];
-            if (ct > 0) {
-                double o[3], l; /* the sun ray's origin: only for a voxel facing the sun */
-                ray_origin(sv, n, o);
-                ++rays;
-                if (melt_trace(mat, m->nx, m->ny, m->nz, &m->bounds, o, sun, &l) == MELT_RAY_SKY) seen += d->t_sun * ct;
+    /* The Strang split's relaxation factor of half a sub-step (melt_heat),
+     * here where each voxel's rate is made. */
+    SNOW_FORWARD(melt_heat_surface(m));
+    const int strang = !d->explicit_update;
+    const double h = strang ? melt_heat_substep(m) : 0.0;
+#pragma omp parallel if (count > 256) reduction(+ : rays)
+    {
+        /* The rate takes a few values (it depends on the voxel's count of
+         * air faces), in runs along the surface: the last one's exp is kept. */
+        double last_k = NAN, last_decay = 0.0;
+#pragma omp for schedule(dynamic, 64)
+        for (int64_t i = 0; i < count; ++i) {
+            melt_surface *sv = &m->surf[i];
+            melt_slot *slot = &m->slots[sv->slot];
+            /* The slots lie in the order they were taken, not the surface's:
+             * ask for a coming voxel's cached hits now, or every voxel waits on
+             * a memory latency for its first one. */
+            if (i + PREFETCH_AHEAD < count) {
+                const int32_t s_ahead = m->surf[i + PREFETCH_AHEAD].slot;
+                const int32_t *h_ahead = m->ray_hit + (size_t)s_ahead * m->samples;
+                for (int k = 0; k < m->samples; k += 16) SNOW_PREFETCH(h_ahead + k);
+                SNOW_PREFETCH(&m->slots[s_ahead]);
+            }
+            int turned = update_normal(m, sv, slot);
+            const double *n = slot->normal;
+            double b = melt_exposure(sv->air_mask, n);
+            sv->b = b;
+            double t = temp[sv->idx];
+            if (need_hemisphere) rays += refresh_slot(m, sv, slot, n, turned, need_objects);
+            else slot->rays_ok = 0; /* changes go unseen now: recast when next needed */
+            /* Eq. 8 with the sky's weight fixed by n (SPEC section 5). */
+            double seen = 0.0;
+            if (sun_up) {
+                double ct = n[0] * sun[0] + n[1] * sun[1] + n[2] * sun[2];
+                if (ct > 0) {
+                    double o[3], l; /* the sun ray's origin: only for a voxel facing the sun */
+                    ray_origin(sv, n, o);
+                    ++rays;
+                    if (melt_trace(mat, m->nx, m->ny, m->nz, &m->bounds, o, sun, &l) == MELT_RAY_SKY)
+                        seen += d->t_sun * ct;
+                }
+            }
+            if (d->sky) seen += d->sky_rays * d->t_sky * slot->sky;
+            sv->t_s = b * seen / (d->sky_rays + 1);
+            /* Eq. 9 as a mean; an object counts when it is warmer than the voxel. */
+            double tb = 0.0;
+            if (need_objects && t < slot->obj_min) {
+                tb = b * slot->obj_sum / object_divisor(m); /* every object hit is warmer: the cached sum */
+            } else if (need_objects) {
+                ray_frame f;
+                frame_init(&f, m, slot, sv->idx, n);
+                const size_t at = (size_t)sv->slot * m->samples;
+                tb = b * ray_sums(m, &f, m->ray_hit + at, m->ray_dist + at, t, 0, 1).obj / object_divisor(m);
+            }
+            sv->t_b = tb;
+            /* Eq. 10 and 11 as one relaxation toward t_eq at rate k_relax. */
+            double g_sum = nu + xi + sv->n_air * h_face;
+            sv->k_relax = g_sum / m->heat_cap;
+            sv->t_eq = g_sum > 0 ? (nu * sv->t_s + xi * tb + sv->n_air * h_face * d->t_air) / g_sum : t;
+            if (strang) {
+                const double k = sv->k_relax;
+                if (!(k == last_k)) {
+                    last_k = k;
+                    last_decay = exp(-k * 0.5 * h);
+                }
+                m->relax_teq[i] = sv->t_eq;
+                m->relax_decay[i] = last_decay;
             }
         }
-        if (d->sky) seen += d->sky_rays * d->t_sky * slot->sky;
-        sv->t_s = b * seen / (d->sky_rays + 1);
-        /* Eq. 9 as a mean; an object counts when it is warmer than the voxel. */
-        double tb = 0.0;
-        if (need_objects && t < slot->obj_min) {
-            tb = b * slot->obj_sum / object_divisor(m); /* every object hit is warmer: the cached sum */
-        } else if (need_objects) {
-            ray_frame f;
-            frame_init(&f, m, slot, sv->idx, n);
-            const size_t at = (size_t)sv->slot * m->samples;
-            tb = b * ray_sums(m, &f, m->ray_hit + at, m->ray_dist + at, t, 0, 1).obj / object_divisor(m);
-        }
-        sv->t_b = tb;
-        /* Eq. 10 and 11 as one relaxation toward t_eq at rate k_relax. */
-        double g_sum = nu + xi + sv->n_air * h_face;
-        sv->k_relax = g_sum / m->heat_cap;
-        sv->t_eq = g_sum > 0 ? (nu * sv->t_s + xi * tb + sv->n_air * h_face * d->t_air) / g_sum : t;
     }
     m->profile.rays += rays;
     for (int64_t i = 0; i < m->changed_count; ++i) m->changed_bits[m->changed_list[i] >> 3] = 0;
