@@ -446,7 +446,7 @@ static void conduct(snow_melt *m, double dt, const double *src, double *dst, int
             ROW_KERNELS[m->run_kind[r]](x1 - x0 - 2, tc + x0 + 1, ta + x0 + 1, tb + x0 + 1, td + x0 + 1,
                                         tu + x0 + 1, ma + x0 + 1, mb + x0 + 1, md + x0 + 1, mu + x0 + 1,
                                         fg + x0 + 1, ft + x0 + 1, o + x0 + 1, gs);
-        for (int64_t i = m->run_surf[r]; relaxations > 0 && i < m->run_surf[r + 1]; ++i) {
+        for (int64_t i = m->run_surf[r]; relaxations > 0 && i < m->run_surf[r + 1]; i += m->spans[i].n) {
             const melt_span *sp = &m->spans[i];
             relax_span(sp->n, dst + sp->idx, m->relax_teq + sp->first, m->relax_decay + sp->first, relaxations);
         }
@@ -474,33 +474,13 @@ static void round_runs(snow_melt *m, const double *T)
 
 static void relax(snow_melt *m, double *T)
 {
-    const int64_t spans = m->span_count;
+    const int64_t runs = m->run_count;
 #pragma omp for schedule(static)
-    for (int64_t i = 0; i < spans; ++i) {
-        const melt_span *sp = &m->spans[i];
-        relax_span(sp->n, T + sp->idx, m->relax_teq + sp->first, m->relax_decay + sp->first, 1);
-    }
-}
-
-/* The surface voxels (in packed order, like the runs) as spans of
- * consecutive voxels, and run_surf: the spans of each run. */
-static void surface_spans(snow_melt *m)
-{
-    int64_t i = 0;
-    m->span_count = 0;
-    for (int64_t r = 0; r < m->run_count; ++r) {
-        m->run_surf[r] = m->span_count;
-        int64_t end = m->runs[r].start + (m->runs[r].x1 - m->runs[r].x0);
-        while (i < m->surf_count && m->surf[i].pos < end) {
-            melt_span *sp = &m->spans[m->span_count++];
-            sp->idx = m->surf[i].idx;
-            sp->first = i;
-            ++i;
-            while (i < m->surf_count && m->surf[i].pos < end && m->surf[i].idx == m->surf[i - 1].idx + 1) ++i;
-            sp->n = i - sp->first;
+    for (int64_t r = 0; r < runs; ++r)
+        for (int64_t i = m->run_surf[r]; i < m->run_surf[r + 1]; i += m->spans[i].n) {
+            const melt_span *sp = &m->spans[i];
+            relax_span(sp->n, T + sp->idx, m->relax_teq + sp->first, m->relax_decay + sp->first, 1);
         }
-    }
-    m->run_surf[m->run_count] = m->span_count;
 }
 
 snow_status melt_heat_surface(snow_melt *m)
@@ -511,13 +491,9 @@ snow_status melt_heat_surface(snow_melt *m)
         if (te) m->relax_teq = te;
         double *de = realloc(m->relax_decay, (size_t)ns * sizeof *de);
         if (de) m->relax_decay = de;
-        melt_span *sp = realloc(m->spans, (size_t)ns * sizeof *sp);
-        if (sp) m->spans = sp;
-        SNOW_RETURN_IF(!te || !de || !sp, SNOW_ERR_NOMEM, "melt: out of memory for %lld surface voxels",
-                       (long long)ns);
+        SNOW_RETURN_IF(!te || !de, SNOW_ERR_NOMEM, "melt: out of memory for %lld surface voxels", (long long)ns);
         m->relax_cap = ns;
     }
-    surface_spans(m);
     return SNOW_OK;
 }
 

@@ -111,12 +111,13 @@ struct snow_melt {
     float *is_snow;           /* [count]: 1 where snow, 0 elsewhere (what the conduction loads instead of bytes) */
     double *fix_g, *fix_t;    /* per packed snow voxel: fixed-neighbour conductance and inflow of a sub-step */
     int64_t fix_cap;
-    int64_t *run_surf;        /* [run_count + 1]: first relax span (index into spans) of each run */
+    int64_t *run_surf;        /* [run_count + 1]: the first surface voxel (index into surf) of each run (find_surface) */
     uint8_t *run_kind;        /* [run_count + 1]: what the run's row kernel needs (melt_heat.c), set per step */
     uint8_t *run_melts;       /* [run_count + 1]: a voxel of the run may melt (the heat's last pass), then: one did */
     double *relax_teq, *relax_decay; /* [surf_count]: t_eq and decay of surf[i], contiguous for the relaxation loops */
-    melt_span *spans;         /* consecutive surface voxels, in packed order */
-    int64_t span_count, relax_cap;
+    melt_span *spans;         /* [surf_cap]: the consecutive surface voxels of a run starting at surf[i], at i
+                                 (the next span of the run at i + n); set by find_surface */
+    int64_t relax_cap;
     int64_t run_surf_cap;
     int snow_dirty;           /* the snow set changed: rebuild the runs */
     const double *synced_data; /* the grid's /melt/temperature64 as the last sync left it (melt_heat_sync) */

@@ -739,8 +739,11 @@ static snow_status find_surface(snow_melt *m, float *min_t)
         int64_t cap = m->surf_cap ? m->surf_cap : 4096;
         while (cap < total) cap *= 2;
         melt_surface *s = realloc(m->surf, (size_t)cap * sizeof *s);
-        SNOW_RETURN_IF(s == NULL, SNOW_ERR_NOMEM, "melt: out of memory for %lld surface voxels", (long long)cap);
-        m->surf = s;
+        if (s) m->surf = s;
+        melt_span *sp = realloc(m->spans, (size_t)cap * sizeof *sp);
+        if (sp) m->spans = sp;
+        SNOW_RETURN_IF(s == NULL || sp == NULL, SNOW_ERR_NOMEM, "melt: out of memory for %lld surface voxels",
+                       (long long)cap);
         m->surf_cap = cap;
     }
     float coldest = INFINITY;
@@ -752,6 +755,8 @@ static snow_status find_surface(snow_melt *m, float *min_t)
         for (int64_t r = blk * SCAN_BLOCK; r < r1; ++r) {
             const melt_run *run = &m->runs[r];
             const uint8_t *run_air = air + run->start;
+            m->run_surf[r] = sv - m->surf;
+            melt_span *span = NULL; /* the run's span of consecutive surface voxels being listed */
             for (int x = run->x0; x < run->x1; ++x) {
                 /* Most snow is buried: eight masks at a time while they are all zero. */
                 uint64_t eight;
@@ -774,12 +779,21 @@ static snow_status find_surface(snow_melt *m, float *min_t)
                 sv->slot = m->slot_of[idx]; /* -1: a new surface voxel, given a slot below */
                 n_new += sv->slot < 0;
                 if (temp[idx] < coldest) coldest = temp[idx];
+                if (span != NULL && idx == span->idx + span->n) {
+                    span->n += 1;
+                } else {
+                    span = &m->spans[sv - m->surf];
+                    span->idx = idx;
+                    span->first = sv - m->surf;
+                    span->n = 1;
+                }
                 ++sv;
             }
         }
         new_count[blk] = n_new;
     }
     m->surf_count = total;
+    m->run_surf[m->run_count] = total;
     *min_t = coldest;
     /* In surface order, so that the slots are numbered alike for any
      * thread count; only the blocks with new voxels, up to their last. */
