@@ -229,7 +229,7 @@ snow_status melt_heat(snow_melt *m, int64_t *substeps);
 /* Melts snow at 0 C (after latent heat): returns the count. */
 int64_t melt_melting(snow_melt *m);
 int melt_substeps(const snow_melt *m, double dt);
-/* The relaxation arrays and spans for this step's surface (melt_rays_update
+/* Room in the relaxation arrays for this step's surface (melt_rays_update
  * fills relax_teq and relax_decay as it makes each voxel's t_eq). */
 snow_status melt_heat_surface(snow_melt *m);
 /* The length of a conduction sub-step of this melt, s. */
