@@ -244,7 +244,7 @@ END_TEST
  * also where it takes a whole plane of the window as air or solid. */
 START_TEST(normal_from_the_bit_grid_is_the_same)
 {
-    enum { N = 21, S = 3 };
+    enum { N = 21, STEP_SHIFT = 3 }; /* the air's height steps every 8 voxels */
     snow_grid *g = test_grid_new(N, N, N, 0.02);
     uint8_t occ[N * N * N / 8 + 2] = {0};
     for (int64_t i = 0; i < g->count; ++i) {
@@ -254,7 +254,7 @@ START_TEST(normal_from_the_bit_grid_is_the_same)
         /* Denser toward the bottom, solid throughout at z = 0, air above a
          * height that varies across the grid: every row pattern from empty
          * to full, and whole planes of both. */
-        const int height = N - 3 - 4 * ((x >> S) + (y >> S));
+        const int height = N - 3 - 4 * ((x >> STEP_SHIFT) + (y >> STEP_SHIFT));
         g->material[i] = z >= height                 ? SNOW_AIR
                          : w[0] % N >= (uint32_t)z ? SNOW_SNOW
                          : w[1] % 7 == 0           ? SNOW_OBJECT
