@@ -86,8 +86,8 @@ snow_status snow_melt_create(snow_grid *grid, const snow_melt_def *def, snow_mel
     SNOW_RETURN_IF(grid == NULL, SNOW_ERR_ARGUMENT, "snow_melt_create: grid is NULL");
     SNOW_FORWARD(snow_melt_def_validate(def));
     SNOW_FORWARD(snow_grid_validate(grid)); /* material codes and finite temperatures: a caller may have written any */
-    SNOW_RETURN_IF(grid->count >= INT32_MAX, SNOW_ERR_LIMIT,
-                   "melt: %lld voxels; the ray cache indexes at most %d", (long long)grid->count, INT32_MAX - 1);
+    SNOW_RETURN_IF(grid->count > MELT_HIT_SNOW, SNOW_ERR_LIMIT, "melt: %lld voxels; the ray cache indexes at most %d",
+                   (long long)grid->count, (int)MELT_HIT_SNOW);
     if (def->explicit_update) {
         double cond, update;
         SNOW_FORWARD(snow_melt_explicit_limits(def, grid->voxel_size, &cond, &update));

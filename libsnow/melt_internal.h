@@ -10,6 +10,9 @@
 enum { MELT_RAY_SKY = -1,    /* left through the top or a side: reached the dome */
        MELT_RAY_BOTTOM = -2  /* left through the bottom: blocked */
 };
+/* A cached hit on snow: the voxel index with this bit set (melt_rays.c,
+ * cast), so a melt's grid holds at most this many voxels. */
+enum { MELT_HIT_SNOW = 1 << 30 };
 
 /* A row segment of snow voxels [x0, x1) at (y, z): conduction runs over these. */
 typedef struct melt_run {
@@ -133,8 +136,8 @@ struct snow_melt {
     int64_t scan_first_cap;
     int32_t *slot_of;         /* [count]: cache slot of a voxel, -1 none */
     melt_slot *slots;
-    int32_t *ray_hit;         /* [slot * samples + j]: hit voxel, MELT_RAY_* or not traced (melt_rays.c) */
-    float *ray_dist;          /* [slot * samples + j]: ray length to the hit voxel's entry, voxels */
+    int32_t *ray_hit;         /* [slot * samples + j]: hit voxel (| MELT_HIT_SNOW on snow), MELT_RAY_* or not traced */
+    float *ray_dist;          /* [slot * samples + j]: ray length to the hit voxel's entry, voxels (object and ground hits) */
     double *dirs;             /* [samples][3]: the cached rays' directions before each voxel's turn (melt_rays.c) */
     struct melt_rows *rows;   /* the normal's row table over bounds.occ; NULL: none (no bit grid) */
     int32_t slot_count, slot_cap;

@@ -28,7 +28,6 @@ static const double PI = 3.14159265358979323846;
 static const uint64_t RAY_TAG = (uint64_t)0x4d454c54u << 32; /* "MELT" in the stream's high bits */
 /* The ray starts on the voxel's boundary along the normal, just inside. */
 static const double ORIGIN_OFFSET = 0.499;
-static const float SNOW_HIT = -1.0f; /* a cached ray's length slot when it hit snow (cast) */
 enum { FRESH_SHIFT = 20 }; /* counter = generation << 20 | ray (samples <= 4096) */
 /* The per-voxel key of the world-fixed set, beside the rays' counters. */
 static const uint64_t SET_COUNTER = (uint64_t)1 << 40;
@@ -849,8 +848,8 @@ static ray_acc acc_init(const snow_melt *m, int want_sky, int want_obj, double a
     return a;
 }
 
-/* Adds ray j (hit h, length slot l, cosine ct to the normal). */
-static inline void acc_ray(const snow_melt *m, ray_acc *a, int j, int32_t h, float l, double ct)
+/* Adds ray j (hit h, its length slot *dist: read only for an object hit, cosine ct to the normal). */
+static inline void acc_ray(const snow_melt *m, ray_acc *a, int j, int32_t h, const float *dist, double ct)
 {
     if (h == MELT_RAY_SKY) {
         if (a->want_sky && j < a->n_sky && ct > 0) a->sky += ct;
@@ -859,8 +858,9 @@ static inline void acc_ray(const snow_melt *m, ray_acc *a, int j, int32_t h, flo
     if (h < 0) return;
     ++a->voxels;
     const float *temp = m->grid->temperature;
-    if (!a->want_obj || j >= a->n_obj || l == SNOW_HIT || !(temp[h] > a->above) || ct <= 0) return;
-    a->obj += m->def.c / (m->def.c + (double)l * l) * ct * temp[h];
+    if (!a->want_obj || j >= a->n_obj || h & MELT_HIT_SNOW || !(temp[h] > a->above) || ct <= 0) return;
+    const double l = *dist;
+    a->obj += m->def.c / (m->def.c + l * l) * ct * temp[h];
     if (temp[h] < a->coldest) a->coldest = temp[h];
 }
 
@@ -872,25 +872,36 @@ static ray_acc ray_sums(const snow_melt *m, const ray_frame *f, const int32_t *h
     for (int j = 0; j < m->samples; ++j) {
         int32_t h = hit[j];
         /* The cosine only where it counts. */
-        if (h == MELT_RAY_SKY ? !want_sky || j >= a.n_sky : h < 0 || !want_obj || j >= a.n_obj || dist[j] == SNOW_HIT) {
+        if (h == MELT_RAY_SKY ? !want_sky || j >= a.n_sky : h < 0 || !want_obj || j >= a.n_obj || h & MELT_HIT_SNOW) {
             a.voxels += h >= 0;
             continue;
         }
         double ct = m->def.fresh_rays ? frame_direction(f, j, dir) : frame_cos(f, j);
-        acc_ray(m, &a, j, h, dist[j], ct);
+        acc_ray(m, &a, j, h, dist + j, ct);
     }
     return a;
 }
 
-/* Traces one cached ray into its hit and distance slots; a hit on snow
- * keeps SNOW_HIT for its length (it never has an object weight, and stays
- * snow while cached: a change recasts it), so that the sums need not load
- * the hit voxel's material, a cache miss per hit on every refresh. */
+/* Traces one cached ray into its hit and distance slots. A hit on snow is
+ * kept with MELT_HIT_SNOW set (it never has an object weight, and stays
+ * snow while cached: a change recasts it), so that the sums need neither
+ * the hit voxel's material (a cache miss per hit on every refresh) nor its
+ * length: the length slot is written and read for object and ground hits
+ * only, and the refreshes touch half the cache lines. */
 static void cast(const snow_melt *m, const double o[3], const double dir[3], int32_t *hit, float *dist)
 {
     double l;
     *hit = (int32_t)melt_trace(m->grid->material, m->nx, m->ny, m->nz, &m->bounds, o, dir, &l);
-    *dist = *hit >= 0 && m->grid->material[*hit] == SNOW_SNOW ? SNOW_HIT : (float)l;
+    if (*hit < 0) return;
+    if (m->grid->material[*hit] == SNOW_SNOW) *hit |= MELT_HIT_SNOW;
+    else *dist = (float)l;
+}
+
+/* Did the previous step change the voxel of cached hit h >= 0? */
+static inline int voxel_changed(const uint8_t *changed, int32_t h)
+{
+    const int32_t v = h & ~MELT_HIT_SNOW;
+    return changed[v >> 3] >> (v & 7) & 1;
 }
 
 /* None of the slabs the slot's voxel hits lie in changed in the previous
@@ -907,7 +918,7 @@ static int slabs_unchanged(const snow_melt *m, const melt_slot *slot)
 /* Adds voxel hit h's slab to the slot's list (a slab listed once). */
 static void list_slab(melt_slot *slot, int32_t h)
 {
-    const int32_t s = h >> MELT_SLAB_SHIFT;
+    const int32_t s = (h & ~MELT_HIT_SNOW) >> MELT_SLAB_SHIFT;
     if (slot->n_slabs == MELT_SLABS_MANY) return;
     for (int k = 0; k < slot->n_slabs; ++k)
         if (slot->slabs[k] == s) return;
@@ -948,7 +959,7 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
         for (int j = 0; j < count; ++j) {
             int32_t h = hit[j];
             if (h >= 0 && listing) list_slab(slot, h);
-            if (h < 0 || !(changed[h >> 3] >> (h & 7) & 1)) continue;
+            if (h < 0 || !voxel_changed(changed, h)) continue;
             double ct = frame_cos(&f, j), dir[3];
             if (ct <= 0) {
                 hit[j] = RAY_NONE;
@@ -964,7 +975,7 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     ray_acc acc = acc_init(m, 1, need_objects, -INFINITY);
     for (int j = 0; j < count && (all || turned || filled); ++j) {
         int32_t h = hit[j];
-        int stale = all || (h >= 0 && changed[h >> 3] >> (h & 7) & 1);
+        int stale = all || (h >= 0 && voxel_changed(changed, h));
         double dir[3];
         double ct = fresh ? frame_direction(&f, j, dir) : frame_cos(&f, j);
         /* Untraced directions come into the hemisphere only when n turns. */
@@ -984,7 +995,7 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
                 }
             }
         }
-        acc_ray(m, &acc, j, hit[j], dist[j], ct);
+        acc_ray(m, &acc, j, hit[j], dist + j, ct);
     }
     if (traced > 0 || all) slot->n_slabs = MELT_SLABS_UNKNOWN; /* the hits changed */
     if (traced == 0 && !all && !turned) return 0; /* the sums still hold */
