@@ -88,6 +88,7 @@ typedef struct melt_slot {
      * changed, MELT_SLABS_MANY: more than MELT_SLABS. */
     int32_t slabs[MELT_SLABS];
     uint8_t n_slabs;
+    uint8_t pad[15]; /* 128 bytes: on 64-byte aligned storage (melt_rays.c) a slot is two cache lines, not three */
 } melt_slot;
 
 struct snow_melt {

@@ -578,20 +578,31 @@ static int ray_meets_box(const double o[3], const double dir[3], const int box[6
     return 1;
 }
 
+/* *p grown from `used` to `bytes`, on storage aligned to the cache line
+ * (realloc keeps 16 bytes: a slot and its 128 hits would span a line more
+ * than they fill); 0 and *p kept if out of memory. */
+static int grow_aligned(void **p, size_t used, size_t bytes)
+{
+    void *q = NULL;
+    if (posix_memalign(&q, 64, bytes) != 0) return 0;
+    if (used > 0) memcpy(q, *p, used);
+    free(*p);
+    *p = q;
+    return 1;
+}
+
 static snow_status grow_slots(snow_melt *m, int32_t need)
 {
     if (need <= m->slot_cap) return SNOW_OK;
     int32_t cap = m->slot_cap ? m->slot_cap : 1024;
     while (cap < need) cap *= 2;
-    melt_slot *s = realloc(m->slots, (size_t)cap * sizeof *s);
-    if (s) m->slots = s;
-    int32_t *h = realloc(m->ray_hit, (size_t)cap * m->samples * sizeof *h);
-    if (h) m->ray_hit = h;
-    float *w = realloc(m->ray_dist, (size_t)cap * m->samples * sizeof *w);
-    if (w) m->ray_dist = w;
-    int32_t *f = realloc(m->free_slots, (size_t)cap * sizeof *f);
+    const size_t had = (size_t)m->slot_cap, rays = (size_t)m->samples;
+    int ok = grow_aligned((void **)&m->slots, had * sizeof *m->slots, (size_t)cap * sizeof *m->slots);
+    ok = ok && grow_aligned((void **)&m->ray_hit, had * rays * sizeof *m->ray_hit, cap * rays * sizeof *m->ray_hit);
+    ok = ok && grow_aligned((void **)&m->ray_dist, had * rays * sizeof *m->ray_dist, cap * rays * sizeof *m->ray_dist);
+    int32_t *f = ok ? realloc(m->free_slots, (size_t)cap * sizeof *f) : NULL;
     if (f) m->free_slots = f;
-    SNOW_RETURN_IF(!s || !h || !w || !f, SNOW_ERR_NOMEM, "melt: out of memory for %d ray cache slots", cap);
+    SNOW_RETURN_IF(!f, SNOW_ERR_NOMEM, "melt: out of memory for %d ray cache slots", cap);
     m->slot_cap = cap;
     return SNOW_OK;
 }
@@ -794,6 +805,11 @@ static snow_status find_surface(snow_melt *m, float *min_t)
     m->surf_count = total;
     m->run_surf[m->run_count] = total;
     *min_t = coldest;
+    /* Room for every new voxel at once (one copy of the cache at most). */
+    int64_t fresh = 0;
+    for (int64_t blk = 0; blk < blocks; ++blk) fresh += new_count[blk];
+    if (fresh > m->free_count) /* at most the grid's voxels, 2^30 (melt.c) */
+        SNOW_FORWARD(grow_slots(m, (int32_t)(m->slot_count + fresh - m->free_count)));
     /* In surface order, so that the slots are numbered alike for any
      * thread count; only the blocks with new voxels, up to their last. */
     for (int64_t blk = 0; blk < blocks; ++blk)
@@ -1097,6 +1113,7 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
                 const int32_t *h_ahead = m->ray_hit + (size_t)s_ahead * m->samples;
                 for (int k = 0; k < m->samples; k += 16) SNOW_PREFETCH(h_ahead + k);
                 SNOW_PREFETCH(&m->slots[s_ahead]);
+                SNOW_PREFETCH((const char *)&m->slots[s_ahead] + 64);
             }
             int turned = update_normal(m, sv, slot);
             const double *n = slot->normal;
