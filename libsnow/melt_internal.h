@@ -88,7 +88,10 @@ typedef struct melt_slot {
      * changed, MELT_SLABS_MANY: more than MELT_SLABS. */
     int32_t slabs[MELT_SLABS];
     uint8_t n_slabs;
-    uint8_t pad[15]; /* 128 bytes: on 64-byte aligned storage (melt_rays.c) a slot is two cache lines, not three */
+    /* The rays stored, j in [lo, hi]: those that can lie in the hemisphere of
+     * the normal (melt_rays.c, ray_range); the others count as not traced. */
+    uint16_t lo, hi;
+    uint8_t pad[10]; /* 128 bytes: on 64-byte aligned storage (melt_rays.c) a slot is two cache lines, not three */
 } melt_slot;
 
 struct snow_melt {

@@ -880,12 +880,12 @@ static inline void acc_ray(const snow_melt *m, ray_acc *a, int j, int32_t h, con
     if (temp[h] < a->coldest) a->coldest = temp[h];
 }
 
-static ray_acc ray_sums(const snow_melt *m, const ray_frame *f, const int32_t *hit, const float *dist, double above,
-                        int want_sky, int want_obj)
+static ray_acc ray_sums(const snow_melt *m, const ray_frame *f, const melt_slot *slot, const int32_t *hit,
+                        const float *dist, double above, int want_sky, int want_obj)
 {
     ray_acc a = acc_init(m, want_sky, want_obj, above);
     double dir[3];
-    for (int j = 0; j < m->samples; ++j) {
+    for (int j = slot->lo; j <= slot->hi; ++j) {
         int32_t h = hit[j];
         /* The cosine only where it counts. */
         if (h == MELT_RAY_SKY ? !want_sky || j >= a.n_sky : h < 0 || !want_obj || j >= a.n_obj || h & MELT_HIT_SNOW) {
@@ -942,6 +942,26 @@ static void list_slab(melt_slot *slot, int32_t h)
     else slot->slabs[slot->n_slabs++] = s;
 }
 
+/* The cached rays [lo, hi] that can lie in the hemisphere of n: their
+ * heights z_j = -1 + (2j + 1) / samples rise with j, and a circle of
+ * latitude z meets the open hemisphere of n only where z > -r (n up) or
+ * z < r (n down), r = |n_xy|; two strata of margin keep the rounding of the
+ * cosines out of it. The others have cos theta <= 0 and never count, so
+ * they need not be stored, read or written: on a gentle slope that is a
+ * third of a voxel's cache lines. Fresh rays are not ordered so: all. */
+static void ray_range(const snow_melt *m, const double n[3], int *lo, int *hi)
+{
+    const int s = m->samples;
+    int a = 0, b = s - 1;
+    if (!m->def.fresh_rays) {
+        const double r = sqrt(n[0] * n[0] + n[1] * n[1]);
+        if (n[2] >= 0) a = (int)floor((s * (1.0 - r) - 1.0) / 2.0) - 2;
+        else b = (int)ceil((s * (1.0 + r) - 1.0) / 2.0) + 2;
+    }
+    *lo = a < 0 ? 0 : a;
+    *hi = b > s - 1 ? s - 1 : b;
+}
+
 /* Brings the cached rays of one surface voxel up to date with the current
  * geometry and its normal n (`turned`: n changed since the last step), and
  * its sky and object sums with them; returns the number of rays traced. */
@@ -965,6 +985,16 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     const uint8_t *changed = m->changed_bits; /* what the previous step changed */
     const int fresh = m->def.fresh_rays, filled = m->filled_any;
     int64_t traced = 0;
+    /* The rays stored for n (it changes only when n turns): one that joins
+     * them is not traced yet. */
+    int lo, hi;
+    ray_range(m, n, &lo, &hi);
+    if (!all && turned) {
+        for (int j = lo; j < slot->lo && j <= hi; ++j) hit[j] = RAY_NONE;
+        for (int j = slot->hi + 1 > lo ? slot->hi + 1 : lo; j <= hi; ++j) hit[j] = RAY_NONE;
+    }
+    slot->lo = (uint16_t)lo;
+    slot->hi = (uint16_t)hi;
     if (!all && !turned && !filled) {
         /* The common case, in a loop of its own: only the rays whose hit
          * voxel the previous step changed are cast again. The slabs of the
@@ -972,7 +1002,7 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
          * ray is cast again). */
         const int listing = slot->n_slabs == MELT_SLABS_UNKNOWN;
         if (listing) slot->n_slabs = 0;
-        for (int j = 0; j < count; ++j) {
+        for (int j = lo; j <= hi; ++j) {
             int32_t h = hit[j];
             if (h >= 0 && listing) list_slab(slot, h);
             if (h < 0 || !voxel_changed(changed, h)) continue;
@@ -989,7 +1019,7 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     /* Otherwise every ray is visited: each is added to the sums as it is
      * passed (its cosine is needed for both). */
     ray_acc acc = acc_init(m, 1, need_objects, -INFINITY);
-    for (int j = 0; j < count && (all || turned || filled); ++j) {
+    for (int j = lo; j <= hi && (all || turned || filled); ++j) {
         int32_t h = hit[j];
         int stale = all || (h >= 0 && voxel_changed(changed, h));
         double dir[3];
@@ -1015,7 +1045,7 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     }
     if (traced > 0 || all) slot->n_slabs = MELT_SLABS_UNKNOWN; /* the hits changed */
     if (traced == 0 && !all && !turned) return 0; /* the sums still hold */
-    if (!(all || turned || filled)) acc = ray_sums(m, &f, hit, dist, -INFINITY, 1, need_objects);
+    if (!(all || turned || filled)) acc = ray_sums(m, &f, slot, hit, dist, -INFINITY, 1, need_objects);
     /* Objects keep their temperatures, so their sum holds until a ray
      * changes; without object rays this step none (obj_min -inf: summed
      * when used). */
@@ -1144,7 +1174,7 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3])
                 ray_frame f;
                 frame_init(&f, m, slot, sv->idx, n);
                 const size_t at = (size_t)sv->slot * m->samples;
-                tb = b * ray_sums(m, &f, m->ray_hit + at, m->ray_dist + at, t, 0, 1).obj / object_divisor(m);
+                tb = b * ray_sums(m, &f, slot, m->ray_hit + at, m->ray_dist + at, t, 0, 1).obj / object_divisor(m);
             }
             sv->t_b = tb;
             /* Eq. 10 and 11 as one relaxation toward t_eq at rate k_relax. */
