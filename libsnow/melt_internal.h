@@ -89,7 +89,7 @@ typedef struct melt_slot {
     int32_t slabs[MELT_SLABS];
     uint8_t n_slabs;
     /* The rays stored, j in [lo, hi]: those that can lie in the hemisphere of
-     * the normal (melt_rays.c, ray_range); the others count as not traced. */
+     * the normal (melt_ray_range); the others count as not traced. */
     uint16_t lo, hi;
     uint8_t pad[10]; /* 128 bytes: on 64-byte aligned storage (melt_rays.c) a slot is two cache lines, not three */
 } melt_slot;
@@ -204,6 +204,10 @@ double melt_exposure(uint8_t mask, const double n[3]);
 
 /* melt_rays.c */
 snow_status melt_rays_init(snow_melt *m);
+/* The cached directions j in [lo, hi] of `samples` that can lie in the open
+ * hemisphere of the unit normal n, whatever a voxel's turn about z (all of
+ * them for `fresh` rays, which are not ordered by height). */
+void melt_ray_range(int samples, int fresh, const double n[3], int *lo, int *hi);
 /* Finds the surface voxels and fills t_s, t_b (eq. 8, 9) for the sun at
  * `sun[3]` (unit, toward the sun; sun[2] <= 0: below the horizon). */
 snow_status melt_rays_update(snow_melt *m, const double sun[3]);

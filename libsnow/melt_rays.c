@@ -949,11 +949,10 @@ static void list_slab(melt_slot *slot, int32_t h)
  * cosines out of it. The others have cos theta <= 0 and never count, so
  * they need not be stored, read or written: on a gentle slope that is a
  * third of a voxel's cache lines. Fresh rays are not ordered so: all. */
-static void ray_range(const snow_melt *m, const double n[3], int *lo, int *hi)
+void melt_ray_range(int s, int fresh, const double n[3], int *lo, int *hi)
 {
-    const int s = m->samples;
     int a = 0, b = s - 1;
-    if (!m->def.fresh_rays) {
+    if (!fresh) {
         const double r = sqrt(n[0] * n[0] + n[1] * n[1]);
         if (n[2] >= 0) a = (int)floor((s * (1.0 - r) - 1.0) / 2.0) - 2;
         else b = (int)ceil((s * (1.0 + r) - 1.0) / 2.0) + 2;
@@ -988,7 +987,7 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
     /* The rays stored for n (it changes only when n turns): one that joins
      * them is not traced yet. */
     int lo, hi;
-    ray_range(m, n, &lo, &hi);
+    melt_ray_range(m->samples, m->def.fresh_rays, n, &lo, &hi);
     if (!all && turned) {
         for (int j = lo; j < slot->lo && j <= hi; ++j) hit[j] = RAY_NONE;
         for (int j = slot->hi + 1 > lo ? slot->hi + 1 : lo; j <= hi; ++j) hit[j] = RAY_NONE;

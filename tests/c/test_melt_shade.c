@@ -277,6 +277,51 @@ START_TEST(normal_from_the_bit_grid_is_the_same)
 }
 END_TEST
 
+/* The stored range of a slot's cached rays leaves out only directions
+ * outside the hemisphere: for normals of every tilt and azimuth (up, down,
+ * level) and any turn of the directions about z, every direction outside
+ * [lo, hi] has n . d <= 0; and the range is not everything where it need
+ * not be (a level surface stores about half, a wall all). */
+START_TEST(stored_rays_hold_every_direction_in_the_hemisphere)
+{
+    const double golden = PI * (3.0 - sqrt(5.0));
+    const int sizes[3] = {128, 200, 10};
+    for (int si = 0; si < 3; ++si) {
+        const int s = sizes[si];
+        int64_t outside = 0;
+        for (int k = 0; k < 4000; ++k) {
+            uint32_t w[4];
+            snow_rng_u32x4(7, 9, (uint64_t)k, w);
+            /* Tilts spread over [0, pi] with the exact ends and level among them. */
+            const double tilt = k < 3 ? k * PI / 2 : PI * (w[0] / 4294967296.0);
+            const double az = 2 * PI * (w[1] / 4294967296.0), turn = 2 * PI * (w[2] / 4294967296.0);
+            const double n[3] = {sin(tilt) * cos(az), sin(tilt) * sin(az), cos(tilt)};
+            int lo, hi;
+            melt_ray_range(s, 0, n, &lo, &hi);
+            ck_assert(0 <= lo && lo <= hi && hi < s);
+            for (int j = 0; j < s; ++j) {
+                if (j >= lo && j <= hi) continue;
+                const double z = -1.0 + (2.0 * j + 1.0) / s, r = sqrt(1.0 - z * z);
+                const double d[3] = {r * cos(golden * j + turn), r * sin(golden * j + turn), z};
+                ck_assert_msg(n[0] * d[0] + n[1] * d[1] + n[2] * d[2] <= 0,
+                              "samples %d, tilt %g: ray %d left out of [%d, %d] has n.d = %g", s, tilt, j, lo, hi,
+                              n[0] * d[0] + n[1] * d[1] + n[2] * d[2]);
+                ++outside;
+            }
+        }
+        if (s >= 100) ck_assert_int_gt(outside, 4000 * s / 8); /* the range is not everything */
+    }
+    const double up[3] = {0, 0, 1}, level[3] = {1, 0, 0};
+    int lo, hi;
+    melt_ray_range(128, 0, up, &lo, &hi);
+    ck_assert_int_le(hi - lo + 1, 128 / 2 + 3);
+    melt_ray_range(128, 0, level, &lo, &hi);
+    ck_assert(lo == 0 && hi == 127);
+    melt_ray_range(128, 1, up, &lo, &hi); /* fresh rays: all */
+    ck_assert(lo == 0 && hi == 127);
+}
+END_TEST
+
 /* ---- Interrupted runs (docs/melt.md, "Interrupted runs"). */
 
 static int stop_at(void *user, const char *stage, int64_t done, int64_t total)
@@ -350,6 +395,7 @@ Suite *make_suite(void)
     tcase_add_test(tc, exposure_keeps_the_face_count);
     tcase_add_test(tc, normal_of_a_lone_voxel_is_up);
     tcase_add_test(tc, normal_from_the_bit_grid_is_the_same);
+    tcase_add_test(tc, stored_rays_hold_every_direction_in_the_hemisphere);
     tcase_add_test(tc, interrupted_run_resumes_exactly);
     suite_add_tcase(s, tc);
     return s;
