@@ -533,7 +533,7 @@ snow_status melt_heat(snow_melt *m, int64_t *substeps)
         *substeps = 1;
         return SNOW_OK;
     }
-    double h = dt / n;
+    const double h = melt_heat_substep(m); /* dt / n, the length the rays phase made the decays for */
     /* Strang splitting: half a relaxation, the conduction, half a relaxation
      * (the rays phase made each surface voxel's t_eq and half-sub-step
      * factor, melt_heat_surface). One team for all sub-steps; each phase is

@@ -913,10 +913,13 @@ static void cast(const snow_melt *m, const double o[3], const double dir[3], int
     else *dist = (float)l;
 }
 
+/* The voxel of cached hit h >= 0 (without its snow mark). */
+static inline int32_t hit_voxel(int32_t h) { return h & ~MELT_HIT_SNOW; }
+
 /* Did the previous step change the voxel of cached hit h >= 0? */
 static inline int voxel_changed(const uint8_t *changed, int32_t h)
 {
-    const int32_t v = h & ~MELT_HIT_SNOW;
+    const int32_t v = hit_voxel(h);
     return changed[v >> 3] >> (v & 7) & 1;
 }
 
@@ -934,7 +937,7 @@ static int slabs_unchanged(const snow_melt *m, const melt_slot *slot)
 /* Adds voxel hit h's slab to the slot's list (a slab listed once). */
 static void list_slab(melt_slot *slot, int32_t h)
 {
-    const int32_t s = (h & ~MELT_HIT_SNOW) >> MELT_SLAB_SHIFT;
+    const int32_t s = hit_voxel(h) >> MELT_SLAB_SHIFT;
     if (slot->n_slabs == MELT_SLABS_MANY) return;
     for (int k = 0; k < slot->n_slabs; ++k)
         if (slot->slabs[k] == s) return;
