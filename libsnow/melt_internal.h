@@ -217,6 +217,11 @@ snow_status melt_rays_update(snow_melt *m, const double sun[3]);
  * and in *dist the ray length to its entry (voxels). */
 int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
                    const double dir[3], double *dist);
+/* The same traversal resumed in voxel `from` (air, on the ray: a cached
+ * hit that has melted while nothing on the way became solid); the hit and
+ * the distance from `o` are what melt_trace would give. from < 0: from o. */
+int64_t melt_trace_from(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
+                        const double dir[3], int64_t from, double *dist);
 void melt_bounds_init(snow_melt *m);
 void melt_bounds_free(melt_bounds *b);
 void melt_free_slot(snow_melt *m, int64_t idx);

@@ -426,7 +426,7 @@ static inline double leave_box(const double o[3], const double dir[3], const dou
  * are then settled (fewer instructions and registers in the loop, the same
  * steps and bits). */
 SNOW_ALWAYS_INLINE int64_t trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
-                                 const double dir[3], double *dist, const int up)
+                                 const double dir[3], double *dist, const int up, const int64_t from)
 {
     /* One division per axis; the crossings multiply by its inverse. */
     double inv[3];
@@ -467,6 +467,24 @@ SNOW_ALWAYS_INLINE int64_t trace(const uint8_t *mat, int nx, int ny, int nz, con
     enum { TS = MELT_TILE_SHIFT, TILE = 1 << MELT_TILE_SHIFT, BS = MELT_BLOCK_SHIFT, BLOCK = 1 << MELT_BLOCK_SHIFT };
     enum { FAR = 1 << 28 }; /* a box side no ray reaches: a tile's columns have no top or bottom */
     double t = 0.0;
+    if (from >= 0) {
+        /* Resumed in voxel `from` on the ray (air): where a jump would have
+         * left it, its crossings computed, t its entry. */
+        x = (int)(from % nx);
+        y = (int)(from / nx % ny);
+        z = (int)(from / ((int64_t)nx * ny));
+        idx = from;
+        const int at[3] = {x, y, z};
+        double c[3];
+        for (int a = 0; a < 3; ++a) {
+            c[a] = step[a] ? (at[a] + (step[a] > 0) - o[a]) * inv[a] : INFINITY;
+            const double in = step[a] ? (at[a] + (step[a] < 0) - o[a]) * inv[a] : 0.0;
+            if (in > t) t = in;
+        }
+        tx = c[0];
+        ty = c[1];
+        tz = c[2];
+    }
     for (;;) {
         /* Jumps through empty space: over a tile's columns (below the ray),
          * or across an empty block; v: the voxel the ray enters then. */
@@ -551,12 +569,23 @@ SNOW_ALWAYS_INLINE int64_t trace(const uint8_t *mat, int nx, int ny, int nz, con
     return MELT_RAY_SKY;
 }
 
+int64_t melt_trace_from(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
+                        const double dir[3], int64_t from, double *dist)
+{
+    if (dir[2] > 0 && b->tile_top != NULL && b->layer != NULL && b->occ != NULL && b->block_solid != NULL)
+        return trace(mat, nx, ny, nz, b, o, dir, dist, 1, from);
+    return trace(mat, nx, ny, nz, b, o, dir, dist, 0, from);
+}
+
+/* Its own instance with `from` a constant: the resume's setup drops out of
+ * the cast from the origin (one instance for both: 1.4 % more instructions
+ * in a 64^3 melt). */
 int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
                    const double dir[3], double *dist)
 {
     if (dir[2] > 0 && b->tile_top != NULL && b->layer != NULL && b->occ != NULL && b->block_solid != NULL)
-        return trace(mat, nx, ny, nz, b, o, dir, dist, 1);
-    return trace(mat, nx, ny, nz, b, o, dir, dist, 0);
+        return trace(mat, nx, ny, nz, b, o, dir, dist, 1, -1);
+    return trace(mat, nx, ny, nz, b, o, dir, dist, 0, -1);
 }
 
 /* Does the ray o + t dir, t >= 0, meet the box [lo, hi) (voxel units)? */
@@ -898,23 +927,45 @@ static ray_acc ray_sums(const snow_melt *m, const ray_frame *f, const melt_slot 
     return a;
 }
 
-/* Traces one cached ray into its hit and distance slots. A hit on snow is
- * kept with MELT_HIT_SNOW set (it never has an object weight, and stays
+/* A traversal's result h (length l) into a cached ray's hit and distance
+ * slots. A hit on snow is kept with MELT_HIT_SNOW set (it never has an object weight, and stays
  * snow while cached: a change recasts it), so that the sums need neither
  * the hit voxel's material (a cache miss per hit on every refresh) nor its
  * length: the length slot is written and read for object and ground hits
  * only, and the refreshes touch half the cache lines. */
+static void store_hit(const snow_melt *m, int64_t h, double l, int32_t *hit, float *dist)
+{
+    *hit = (int32_t)h;
+    if (h < 0) return;
+    if (m->grid->material[h] == SNOW_SNOW) *hit |= MELT_HIT_SNOW;
+    else *dist = (float)l;
+}
+
+/* Traces one cached ray from its origin. */
 static void cast(const snow_melt *m, const double o[3], const double dir[3], int32_t *hit, float *dist)
 {
     double l;
-    *hit = (int32_t)melt_trace(m->grid->material, m->nx, m->ny, m->nz, &m->bounds, o, dir, &l);
-    if (*hit < 0) return;
-    if (m->grid->material[*hit] == SNOW_SNOW) *hit |= MELT_HIT_SNOW;
-    else *dist = (float)l;
+    int64_t h = melt_trace(m->grid->material, m->nx, m->ny, m->nz, &m->bounds, o, dir, &l);
+    store_hit(m, h, l, hit, dist);
 }
 
 /* The voxel of cached hit h >= 0 (without its snow mark). */
 static inline int32_t hit_voxel(int32_t h) { return h & ~MELT_HIT_SNOW; }
+
+/* Casts again a ray whose cached hit changed while nothing became solid:
+ * all it passed is still air, so it goes on from there (the hit voxel, now
+ * air) instead of from the origin. */
+static void cast_on(const snow_melt *m, const double o[3], const double dir[3], int32_t *hit, float *dist)
+{
+    const int64_t v = hit_voxel(*hit);
+    if (m->grid->material[v] != SNOW_AIR) {
+        cast(m, o, dir, hit, dist);
+        return;
+    }
+    double l;
+    int64_t h = melt_trace_from(m->grid->material, m->nx, m->ny, m->nz, &m->bounds, o, dir, v, &l);
+    store_hit(m, h, l, hit, dist);
+}
 
 /* Did the previous step change the voxel of cached hit h >= 0? */
 static inline int voxel_changed(const uint8_t *changed, int32_t h)
@@ -1014,7 +1065,7 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
                 continue;
             }
             frame_turn(&f, j, dir);
-            cast(m, o, dir, hit + j, dist + j);
+            cast_on(m, o, dir, hit + j, dist + j);
             ++traced;
         }
     }
@@ -1038,7 +1089,8 @@ static int64_t refresh_slot(snow_melt *m, const melt_surface *sv, melt_slot *slo
                 if (ct <= 0) {
                     hit[j] = RAY_NONE;
                 } else {
-                    cast(m, o, dir, hit + j, dist + j);
+                    if (stale && !all && !filled) cast_on(m, o, dir, hit + j, dist + j);
+                    else cast(m, o, dir, hit + j, dist + j);
                     ++traced;
                 }
             }

@@ -366,6 +366,65 @@ START_TEST(traversal_is_exact)
 }
 END_TEST
 
+START_TEST(resumed_traversal_is_the_traversal)
+{
+    /* Rays over a pitted field and at the lantern; then every snow voxel
+     * they hit melts (as a step melts the voxels rays had hit), and each such
+     * ray resumed in its old hit voxel must find what a ray cast again from
+     * its origin finds, with the bounds of the melted grid and without. */
+    snow_grid *g = test_scene_new("lantern", 40, 3);
+    for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 40; ++x)
+            for (int z = 4; z < 7 && (x * 5 + y * 3) % 7 == 0; ++z)
+                if (g->material[snow_index(g, x, y, z)] == SNOW_SNOW) g->material[snow_index(g, x, y, z)] = SNOW_AIR;
+    snow_melt_def d = snow_melt_def_default();
+    snow_melt *m = NULL;
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
+    enum { RAYS = 4000 };
+    static double o[RAYS][3], dir[RAYS][3];
+    static int64_t hit[RAYS];
+    for (int r = 0; r < RAYS; ++r) {
+        double u[2], v[2];
+        snow_rng_uniform2(8, 2, (uint64_t)r, u);
+        snow_rng_uniform2(8, 3, (uint64_t)r, v);
+        o[r][0] = 40 * u[0];
+        o[r][1] = 40 * u[1];
+        o[r][2] = r % 2 ? 4 + 3 * v[0] : 4 + 30 * v[0];
+        double ct = r % 3 ? 0.6 * v[1] : 2 * v[1] - 1, st = sqrt(1 - ct * ct), phi = 2 * PI * u[1] * 6.1;
+        dir[r][0] = st * cos(phi);
+        dir[r][1] = st * sin(phi);
+        dir[r][2] = ct;
+        double l;
+        hit[r] = melt_trace(g->material, 40, 40, 40, &m->bounds, o[r], dir[r], &l);
+    }
+    snow_melt_free(m);
+    int resumed = 0, again = 0, sky = 0;
+    for (int r = 0; r < RAYS; ++r)
+        if (hit[r] >= 0 && g->material[hit[r]] == SNOW_SNOW) g->material[hit[r]] = SNOW_AIR;
+    ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
+    melt_bounds none = {40, {0, 0, 40}, {0, 0, 40}, NULL, NULL, 0, 0, NULL, NULL, NULL, 0, 0, NULL, NULL};
+    for (int r = 0; r < RAYS; ++r) {
+        if (hit[r] < 0 || g->material[hit[r]] != SNOW_AIR) continue; /* not a melted hit */
+        for (int k = 0; k < 2; ++k) {
+            const melt_bounds *b = k ? &none : &m->bounds;
+            double d1, d2;
+            int64_t a = melt_trace(g->material, 40, 40, 40, b, o[r], dir[r], &d1);
+            int64_t c = melt_trace_from(g->material, 40, 40, 40, b, o[r], dir[r], hit[r], &d2);
+            ck_assert_msg(a == c, "ray %d: cast %lld, resumed %lld", r, (long long)a, (long long)c);
+            if (a >= 0) ck_assert_double_eq_tol(d1, d2, 1e-9 * d1);
+        }
+        ++resumed;
+        int64_t a = melt_trace(g->material, 40, 40, 40, &m->bounds, o[r], dir[r], &(double){0});
+        again += a >= 0;
+        sky += a == MELT_RAY_SKY;
+    }
+    ck_assert_msg(resumed > 500 && again > 100 && sky > 100, "resumed %d rays: %d hit again, %d reach the sky", resumed,
+                  again, sky);
+    snow_melt_free(m);
+    snow_grid_free(g);
+}
+END_TEST
+
 START_TEST(solar_position)
 {
     double s[3];
@@ -1214,6 +1273,7 @@ Suite *make_suite(void)
     tcase_add_test(tc, mirror_sides_are_not_walls);
     tcase_add_test(tc, enclosed_voxel_sees_no_sky);
     tcase_add_test(tc, traversal_is_exact);
+    tcase_add_test(tc, resumed_traversal_is_the_traversal);
     tcase_add_test(tc, solar_position);
     tcase_add_test(tc, clump_falls_exactly_its_free_distance);
     tcase_add_test(tc, stacked_clumps_both_land);
