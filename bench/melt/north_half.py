@@ -11,6 +11,14 @@ max(0, n.s) over the steps' mid-times with the sun up, n the cone's normal,
 s the melt's SPA sun; relative to the south sector), and the part of its
 snow lost at step 35 with the sun and with --no-sun, from two melts of the
 lantern (snow depth 10). Writes bench/results/melt_north_half.csv.
+
+    python bench/melt/north_half.py --constants [--out CSV]
+
+instead melts the lantern with other snow densities and conductivities
+(SPEC section 5's prototype set, a sweep of the conductivity, and the pairs
+of Sturm et al. 1997's fit k = 0.138 - 1.01 rho + 3.233 rho^2, rho in
+g/cm^3) and writes, for each, the south and north halves' losses at step 35
+and the roof snow left at step 80 (bench/results/melt_north_half_constants.csv).
 """
 import argparse
 import math
@@ -37,7 +45,9 @@ def lost_by_sector(size, steps, **keywords):
     masks["south half"] = roof & (y < ny / 2)
     libsnow.melt(scene, preset="sun", steps=steps, **keywords)
     snow = scene.material == libsnow.SNOW
-    return {name: 1.0 - snow[m].sum() / m.sum() for name, m in masks.items()}
+    lost = {name: 1.0 - snow[m].sum() / m.sum() for name, m in masks.items()}
+    lost["roof voxels left"] = int(snow[roof].sum())
+    return lost
 
 
 def sun_dose(azimuth_deg, steps, dt=360.0):
@@ -51,11 +61,37 @@ def sun_dose(azimuth_deg, steps, dt=360.0):
     return dose
 
 
+def sturm(density):
+    """Snow conductivity W/(m K) at density kg/m^3 (Sturm et al. 1997, J. Glaciology 43)."""
+    r = density / 1000.0
+    return 0.138 - 1.01 * r + 3.233 * r * r
+
+
+def constants(size, out):
+    pairs = [(400.0, 0.1)] + [(400.0, k) for k in (0.15, 0.175, 0.2, 0.225, 0.25, 0.3)]
+    pairs += [(rho, round(sturm(rho), 3)) for rho in (300.0, 350.0)] + [(360.0, 0.2)]
+    rows = ["snow_density,snow_conductivity,south_lost_35,north_lost_35,due_north_lost_35,south_lost_80,"
+            "north_lost_80,roof_voxels_left_80"]
+    for rho, k in pairs:
+        a = lost_by_sector(size, 35, snow_density=rho, snow_conductivity=k)
+        b = lost_by_sector(size, 80, snow_density=rho, snow_conductivity=k)
+        rows.append(f"{rho:g},{k:g},{a['south half']:.3f},{a['north half']:.3f},{a['N']:.3f},"
+                    f"{b['south half']:.3f},{b['north half']:.4f},{b['roof voxels left']}")
+        print(rows[-1], flush=True)
+    Path(out).write_text("\n".join(rows) + "\n")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--size", type=int, default=128)
-    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "melt_north_half.csv"))
+    ap.add_argument("--constants", action="store_true", help="sweep the snow's density and conductivity")
+    ap.add_argument("--out", default=None)
     a = ap.parse_args()
+    results = ROOT / "bench" / "results"
+    if a.constants:
+        constants(a.size, a.out or str(results / "melt_north_half_constants.csv"))
+        return
+    a.out = a.out or str(results / "melt_north_half.csv")
     steps = 35
     with_sun = lost_by_sector(a.size, steps)
     no_sun = lost_by_sector(a.size, steps, sun=False)
