@@ -928,11 +928,12 @@ static ray_acc ray_sums(const snow_melt *m, const ray_frame *f, const melt_slot 
 }
 
 /* A traversal's result h (length l) into a cached ray's hit and distance
- * slots. A hit on snow is kept with MELT_HIT_SNOW set (it never has an object weight, and stays
- * snow while cached: a change recasts it), so that the sums need neither
- * the hit voxel's material (a cache miss per hit on every refresh) nor its
- * length: the length slot is written and read for object and ground hits
- * only, and the refreshes touch half the cache lines. */
+ * slots. A hit on snow is kept with MELT_HIT_SNOW set (it never has an
+ * object weight, and stays snow while cached: a change recasts it), so
+ * that the sums need neither the hit voxel's material (a cache miss per
+ * hit on every refresh) nor its length: the length slot is written and
+ * read for object and ground hits only, and the refreshes touch half the
+ * cache lines. */
 static void store_hit(const snow_melt *m, int64_t h, double l, int32_t *hit, float *dist)
 {
     *hit = (int32_t)h;
