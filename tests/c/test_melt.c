@@ -260,6 +260,18 @@ START_TEST(enclosed_voxel_sees_no_sky)
 }
 END_TEST
 
+/* The 40^3 lantern under `depth` voxels of snow, with pits dug at z in
+ * [z0, z1) where (a x + b y) % period == 0 (uneven tile tops). */
+static snow_grid *pitted_lantern(int depth, int z0, int z1, int a, int b, int period)
+{
+    snow_grid *g = test_scene_new("lantern", 40, depth);
+    for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 40; ++x)
+            for (int z = z0; z < z1 && (x * a + y * b) % period == 0; ++z)
+                if (g->material[snow_index(g, x, y, z)] == SNOW_SNOW) g->material[snow_index(g, x, y, z)] = SNOW_AIR;
+    return g;
+}
+
 START_TEST(traversal_is_exact)
 {
     /* Against fine stepping along random rays in a random grid. */
@@ -296,11 +308,7 @@ START_TEST(traversal_is_exact)
     /* The early exit above the scene's bounds and the jumps over tiles below
      * a rising ray change no hit: half the rays start low over a field with
      * pits (uneven tile tops). */
-    g = test_scene_new("lantern", 40, 2);
-    for (int y = 0; y < 40; ++y)
-        for (int x = 0; x < 40; ++x)
-            for (int z = 3; z < 6 && (x * 7 + y * 3) % 5 == 0; ++z)
-                if (g->material[snow_index(g, x, y, z)] == SNOW_SNOW) g->material[snow_index(g, x, y, z)] = SNOW_AIR;
+    g = pitted_lantern(2, 3, 6, 7, 3, 5);
     snow_melt_def d = snow_melt_def_default();
     snow_melt *m = NULL;
     ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
@@ -372,11 +380,7 @@ START_TEST(resumed_traversal_is_the_traversal)
      * they hit melts (as a step melts the voxels rays had hit), and each such
      * ray resumed in its old hit voxel must find what a ray cast again from
      * its origin finds, with the bounds of the melted grid and without. */
-    snow_grid *g = test_scene_new("lantern", 40, 3);
-    for (int y = 0; y < 40; ++y)
-        for (int x = 0; x < 40; ++x)
-            for (int z = 4; z < 7 && (x * 5 + y * 3) % 7 == 0; ++z)
-                if (g->material[snow_index(g, x, y, z)] == SNOW_SNOW) g->material[snow_index(g, x, y, z)] = SNOW_AIR;
+    snow_grid *g = pitted_lantern(3, 4, 7, 5, 3, 7);
     snow_melt_def d = snow_melt_def_default();
     snow_melt *m = NULL;
     ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
