@@ -569,11 +569,16 @@ SNOW_ALWAYS_INLINE int64_t trace(const uint8_t *mat, int nx, int ny, int nz, con
     return MELT_RAY_SKY;
 }
 
+/* trace's `up`: the ray rises and the bounds have every shortcut. */
+static inline int rising_with_bounds(const melt_bounds *b, const double dir[3])
+{
+    return dir[2] > 0 && b->tile_top != NULL && b->layer != NULL && b->occ != NULL && b->block_solid != NULL;
+}
+
 int64_t melt_trace_from(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
                         const double dir[3], int64_t from, double *dist)
 {
-    if (dir[2] > 0 && b->tile_top != NULL && b->layer != NULL && b->occ != NULL && b->block_solid != NULL)
-        return trace(mat, nx, ny, nz, b, o, dir, dist, 1, from);
+    if (rising_with_bounds(b, dir)) return trace(mat, nx, ny, nz, b, o, dir, dist, 1, from);
     return trace(mat, nx, ny, nz, b, o, dir, dist, 0, from);
 }
 
@@ -583,8 +588,7 @@ int64_t melt_trace_from(const uint8_t *mat, int nx, int ny, int nz, const melt_b
 int64_t melt_trace(const uint8_t *mat, int nx, int ny, int nz, const melt_bounds *b, const double o[3],
                    const double dir[3], double *dist)
 {
-    if (dir[2] > 0 && b->tile_top != NULL && b->layer != NULL && b->occ != NULL && b->block_solid != NULL)
-        return trace(mat, nx, ny, nz, b, o, dir, dist, 1, -1);
+    if (rising_with_bounds(b, dir)) return trace(mat, nx, ny, nz, b, o, dir, dist, 1, -1);
     return trace(mat, nx, ny, nz, b, o, dir, dist, 0, -1);
 }
 
@@ -953,18 +957,14 @@ static void cast(const snow_melt *m, const double o[3], const double dir[3], int
 /* The voxel of cached hit h >= 0 (without its snow mark). */
 static inline int32_t hit_voxel(int32_t h) { return h & ~MELT_HIT_SNOW; }
 
-/* Casts again a ray whose cached hit changed while nothing became solid:
- * all it passed is still air, so it goes on from there (the hit voxel, now
- * air) instead of from the origin. */
+/* Casts again a ray whose cached hit changed in a step where nothing
+ * became solid (no clump landed: filled_any is 0), so the hit voxel melted
+ * or its clump fell away and is air now, as is all the ray passed: it goes
+ * on from that voxel instead of from the origin. */
 static void cast_on(const snow_melt *m, const double o[3], const double dir[3], int32_t *hit, float *dist)
 {
-    const int64_t v = hit_voxel(*hit);
-    if (m->grid->material[v] != SNOW_AIR) {
-        cast(m, o, dir, hit, dist);
-        return;
-    }
     double l;
-    int64_t h = melt_trace_from(m->grid->material, m->nx, m->ny, m->nz, &m->bounds, o, dir, v, &l);
+    int64_t h = melt_trace_from(m->grid->material, m->nx, m->ny, m->nz, &m->bounds, o, dir, hit_voxel(*hit), &l);
     store_hit(m, h, l, hit, dist);
 }
 
