@@ -1,6 +1,6 @@
 """Melt benchmarks (issue 5). Prints CSV and saves it under bench/results/.
 
-    python bench/melt/bench.py [--quick]
+    python bench/melt/bench.py [--quick] [--only NAME[,NAME...]]
 
 1. melt_phases.csv: ms per step on the lantern (preset sun, snow depth 10) at
    64^3, 128^3, 256^3, split into rays, conduction, melting and collapse.
@@ -15,6 +15,8 @@
    the default at several sample counts, each with its error against a
    1024-sample default run (run time against error).
 Medians of repeated runs; the machine is shared, so compare ratios.
+--only runs the named parts (melt_phases, melt_conduction, melt_labelling,
+melt_literal) and leaves the other CSVs as they are.
 """
 import json
 import os
@@ -183,9 +185,16 @@ def main():
         print(json.dumps(conduction_worker(int(sys.argv[2]))))
         return
     quick = "--quick" in sys.argv
+    parts = (("melt_phases", lambda: phases(quick)), ("melt_conduction", conduction),
+             ("melt_labelling", labelling), ("melt_literal", lambda: literal(quick)))
+    only = sys.argv[sys.argv.index("--only") + 1].split(",") if "--only" in sys.argv[:-1] else None
+    unknown = sorted(set(only or ()) - {name for name, _ in parts})
+    if unknown:
+        sys.exit(f"bench.py: --only {','.join(unknown)}: no such part (allowed: {', '.join(n for n, _ in parts)})")
     RESULTS.mkdir(parents=True, exist_ok=True)
-    for name, fn in (("melt_phases", lambda: phases(quick)), ("melt_conduction", conduction),
-                     ("melt_labelling", labelling), ("melt_literal", lambda: literal(quick))):
+    for name, fn in parts:
+        if only is not None and name not in only:
+            continue
         rows = fn()
         text = "\n".join(rows) + "\n"
         print(f"# {name}\n{text}", flush=True)
