@@ -14,11 +14,14 @@ the whole process's user + system CPU time, wall_s its wall time (load,
 steps, save). On a machine shared with other jobs the wall times swing with
 the load, the CPU time much less. --samples N runs this tree's build with that
 many cached samples (the base at its default; build "new_sN" in the CSV).
+At the end it prints, per size, each pair's ratio of the steps' time and of the
+wall time, their median and the ratio of each build's fastest run.
 """
 import argparse
 import os
 import re
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -70,6 +73,26 @@ def main():
                     print(rows[-1], flush=True)
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text("\n".join(rows) + "\n")
+    summarise(rows)
+
+
+def summarise(rows):
+    """Per size: each pair's ratio base / new of the steps' time and of the wall time, their
+    median, and the ratio of each build's fastest run (what is left when the machine's
+    other tenants are quietest; the pairs say how much the window moved)."""
+    runs = {}
+    for line in rows[1:]:
+        size, _, build, r, total, _, _, _, _, wall = line.split(",")
+        runs.setdefault(int(size), {}).setdefault(build != "base", []).append((float(total), float(wall)))
+    for size, by in sorted(runs.items()):
+        base, new = by.get(False, []), by.get(True, [])
+        for k, what in ((0, "steps"), (1, "wall")):
+            pairs = [b[k] / n[k] for b, n in zip(base, new)]
+            if not pairs:
+                continue
+            fastest = min(b[k] for b in base) / min(n[k] for n in new)
+            print(f"{size}^3 {what}: pairs {', '.join(f'{x:.2f}x' for x in pairs)}; "
+                  f"median {statistics.median(pairs):.2f}x; fastest runs {fastest:.2f}x", flush=True)
 
 
 if __name__ == "__main__":
