@@ -12,7 +12,7 @@ venv=$root/.venv
 
 log() { [ -n "${SNOW_QUIET:-}" ] || echo "== $*" >&2; }
 
-debian_packages=(build-essential pkg-config libhdf5-dev libpng-dev check python3-venv libassimp-dev clang libclang-rt-dev libembree-dev
+debian_packages=(build-essential pkg-config libhdf5-dev zlib1g-dev libpng-dev check python3-venv libassimp-dev clang libclang-rt-dev libembree-dev
   # export (docs/export.md): decimation, OpenVDB (C++, needs Boost headers), and Blender
   # with numpy for its glTF importer, the client the export tests render with.
   g++ libmeshoptimizer-dev libopenvdb-dev libboost-dev blender python3-numpy ffmpeg)

@@ -15,9 +15,9 @@ printf '%s\n' '#ifndef SNOW_VERSION_H' '#define SNOW_VERSION_H' '#define SNOW_VE
   > "$out/snow/version.h"
 hdf5_cflags=$(pkg-config --cflags hdf5 2>/dev/null || echo -I/usr/include/hdf5/serial)
 hdf5_libs=$(pkg-config --libs hdf5 2>/dev/null || echo "-L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5")
-# io_write.c uses the high-level library's dimension scales (H5DS).
-hdf5_libs="-lhdf5_hl $hdf5_libs"
-srcs=(status.c param.c grid.c history.c surface.c io_common.c io_heap.c io_contain.c io_contain_wire.c io_atomic.c io_read.c io_write.c)
+# io_write.c uses the high-level library's dimension scales (H5DS), io_chunks.c zlib.
+hdf5_libs="-lhdf5_hl $hdf5_libs -lz"
+srcs=(status.c param.c grid.c history.c surface.c io_common.c io_heap.c io_contain.c io_contain_wire.c io_atomic.c io_read.c io_write.c io_chunks.c)
 # Up to date: nothing to do (dev.sh test calls this every time).
 if [ -x "$out/fuzz_load" ] && [ -z "$(find fuzz/fuzz_load.c fuzz/build.sh libsnow include -newer "$out/fuzz_load" -name '*.[ch]' -o -newer "$out/fuzz_load" -name build.sh | head -1)" ]; then
   echo "$out/fuzz_load"

@@ -18,12 +18,12 @@ if [ ! -f "$work/install/lib/libhdf5.so" ]; then
      >/dev/null && make -j"$(nproc)" >/dev/null && make install >/dev/null)
 fi
 "$root/fuzz/build.sh" >/dev/null # the stand-in headers in fuzz/build/
-srcs=(status.c grid.c history.c surface.c io_common.c io_heap.c io_atomic.c io_read.c io_write.c)
+srcs=(status.c grid.c history.c surface.c io_common.c io_heap.c io_atomic.c io_read.c io_write.c io_chunks.c)
 build_replay() { # out hdf5-cflags hdf5-libs...
   local out=$1 cflags=$2; shift 2
   clang -g -O1 -std=c99 -D_POSIX_C_SOURCE=200809L -DSNOW_BUILDING_LIBRARY -fsanitize=address,undefined \
     -I"$root/include" -I"$root/libsnow" -I"$root/fuzz/build" $cflags \
-    "$root/fuzz/replay.c" "${srcs[@]/#/$root/libsnow/}" "$@" -lm -o "$out"
+    "$root/fuzz/replay.c" "${srcs[@]/#/$root/libsnow/}" "$@" -lz -lm -o "$out"
 }
 build_replay "$work/replay_system" "$(pkg-config --cflags hdf5)" $(pkg-config --libs hdf5)
 build_replay "$work/replay_other" "-I$work/install/include" -L"$work/install/lib" -Wl,-rpath,"$work/install/lib" -lhdf5

@@ -13,6 +13,7 @@
 
 #include <hdf5_hl.h> /* H5DS: dimension scales */
 
+#include "io_chunks.h"
 #include "io_common.h"
 
 /* Target size of one chunk: big enough for deflate, small enough for the
@@ -95,11 +96,13 @@ static void chunk_shape(int rank, const hsize_t *dims, size_t elem, hsize_t *chu
     }
 }
 
-/* Shuffle + deflate where this HDF5 has them. */
-static herr_t set_filters(hid_t dcpl)
+/* Shuffle + deflate where this HDF5 has them; says which it set. */
+static herr_t set_filters(hid_t dcpl, int *shuffled, int *deflated)
 {
-    if (H5Zfilter_avail(H5Z_FILTER_SHUFFLE) > 0 && H5Pset_shuffle(dcpl) < 0) return -1;
-    if (H5Zfilter_avail(H5Z_FILTER_DEFLATE) > 0 && H5Pset_deflate(dcpl, DEFLATE_LEVEL) < 0) return -1;
+    *shuffled = H5Zfilter_avail(H5Z_FILTER_SHUFFLE) > 0;
+    *deflated = H5Zfilter_avail(H5Z_FILTER_DEFLATE) > 0;
+    if (*shuffled && H5Pset_shuffle(dcpl) < 0) return -1;
+    if (*deflated && H5Pset_deflate(dcpl, DEFLATE_LEVEL) < 0) return -1;
     return 0;
 }
 
@@ -111,6 +114,7 @@ static snow_status write_dataset_as(hid_t loc, const char *name, const char *wha
 {
     hsize_t count = 1, chunk[4];
     for (int k = 0; k < rank; ++k) count *= dims[k];
+    int shuffled = 0, deflated = 0;
     snow_status rc = SNOW_OK;
     hid_t space = -1, dcpl = -1, ds = -1;
     if ((space = H5Screate_simple(rank, dims, NULL)) < 0 || (dcpl = H5Pcreate(H5P_DATASET_CREATE)) < 0) {
@@ -119,7 +123,7 @@ static snow_status write_dataset_as(hid_t loc, const char *name, const char *wha
     }
     if (count > 0 && chunked) {
         chunk_shape(rank, dims, H5Tget_size(mem_type), chunk);
-        if (H5Pset_chunk(dcpl, rank, chunk) < 0 || set_filters(dcpl) < 0) {
+        if (H5Pset_chunk(dcpl, rank, chunk) < 0 || set_filters(dcpl, &shuffled, &deflated) < 0) {
             rc = snow_h5_fail(SNOW_ERR_IO, "%s: cannot set chunks and compression", what);
             goto done;
         }
@@ -128,7 +132,11 @@ static snow_status write_dataset_as(hid_t loc, const char *name, const char *wha
         rc = snow_h5_fail(SNOW_ERR_IO, "%s: cannot create the dataset", what);
         goto done;
     }
-    if (count > 0 && H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) {
+    /* Deflated chunks in the file's own type: compressed on all threads (io_chunks.c). */
+    if (count > 0 && chunked && deflated && H5Tequal(file_type, mem_type) > 0) {
+        rc = io_write_chunks(ds, rank, dims, chunk, H5Tget_size(mem_type), shuffled, DEFLATE_LEVEL, data, what);
+        if (rc != SNOW_OK) goto done;
+    } else if (count > 0 && H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) {
         rc = snow_h5_fail(SNOW_ERR_IO, "%s: cannot write the data", what);
         goto done;
     }

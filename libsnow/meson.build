@@ -12,7 +12,7 @@ libsnow_sources = files(
   'io_contain.c', 'io_contain_wire.c',
   'io_atomic.c',
   'io_read.c',
-  'io_write.c',
+  'io_write.c', 'io_chunks.c',
   'io_xdmf.c',
   'melt_def.c', 'melt_sun.c', 'melt_normal.c', 'melt_rays.c', 'melt_heat.c', 'melt_collapse.c', 'melt.c',
   'accumulate.c', 'accumulate_world.c', 'accumulate_particle.c',
@@ -22,7 +22,8 @@ libsnow_sources = files(
   'export_def.c', 'export_file.c', 'export_mesh.c', 'export_write.c', 'export_height.c', 'export_vdb.c', 'export.c',
 )
 
-libsnow_deps = [openmp_dep, hdf5_dep, m_dep, dependency('libpng'), dependency('assimp'), embree_dep, dependency('dl')]
+zlib_dep = dependency('zlib')
+libsnow_deps = [openmp_dep, hdf5_dep, zlib_dep, m_dep, dependency('libpng'), dependency('assimp'), embree_dep, dependency('dl')]
 libsnow_args = ['-DSNOW_BUILDING_LIBRARY']
 
 # Optional exporters (docs/export.md): meshoptimizer for --faces, and for
@@ -92,5 +93,5 @@ pkg.generate(libsnow_lib,
   description: 'Visual simulation of snow landscapes',
   subdirs: [],
   libraries: ['-Wl,-rpath,${libdir}'],
-  requires_private: [hdf5_dep, dependency('libpng'), dependency('assimp')],
+  requires_private: [hdf5_dep, zlib_dep, dependency('libpng'), dependency('assimp')],
   libraries_private: ['-lm', openmp_lib])

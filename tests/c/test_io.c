@@ -4,6 +4,7 @@
  * with the HDF5 C API. */
 #include <dirent.h>
 #include <math.h>
+#include <omp.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -390,6 +391,61 @@ START_TEST(round_trip_many_chunks)
     snow_grid *back = load_ok(path);
     assert_same_grid(g, back);
     snow_grid_free(back);
+    snow_grid_free(g);
+    unlink(path);
+}
+END_TEST
+
+/* Chunks that reach past the array on one axis or two, in four element
+ * sizes, each compressed on its own thread (io_chunks.c), with one and two
+ * threads: the writer's chunks are read back through HDF5's own filters,
+ * and a chunk shuffled, cut or placed wrongly comes back as other values.
+ * (Arrays of at most 2.4 MB: a larger block freed would raise glibc's mmap
+ * threshold for the tests after this one in the same process, and the
+ * parent's free heap then lets contained_load_rules' child load past its
+ * budget.) */
+START_TEST(round_trip_edge_chunks)
+{
+    const char *path = SNOW_TEST_PATH("io_edge_chunks.h5");
+    snow_grid *g = test_grid_new(40, 30, 20, 0.02);
+    ck_assert_int_eq(snow_grid_add_temperature(g, 0.0f), SNOW_OK);
+    uint64_t s = 777;
+    for (int64_t i = 0; i < snow_grid_voxel_count(g); ++i) {
+        s = s * 6364136223846793005ull + 1442695040888963407ull;
+        snow_grid_material(g)[i] = (uint8_t)((s >> 33) % 4);
+        snow_grid_temperature(g)[i] = (float)((s >> 40) % 100000) * -1e-3f;
+    }
+    /* f64 slabs of 200 x 700 are 1.1 MB: chunks of 1 x 187 x 700, the second axis cut at 200;
+     * u8 slabs of 22.5 kB: chunks of 46, the second holding 4 of the 50; f32 rows of 1.2 MB
+     * split along their last axis: chunks of 1 x 1 x 262144 */
+    enum { A = 2, B = 200, C = 700, P = 50, Q = 150, L = 300000 };
+    double *wide = malloc(sizeof(double) * A * B * C);
+    uint8_t *bytes = malloc((size_t)P * Q * Q);
+    float *row = malloc(sizeof(float) * 2 * L);
+    int64_t *small = malloc(sizeof(int64_t) * 3 * 7 * 11 * 13);
+    ck_assert(wide != NULL && bytes != NULL && row != NULL && small != NULL);
+    for (int64_t i = 0; i < (int64_t)A * B * C; ++i) wide[i] = sin(0.001 * (double)i) * 1e3;
+    for (int64_t i = 0; i < (int64_t)P * Q * Q; ++i) bytes[i] = (uint8_t)(i * 131 >> 3);
+    for (int64_t i = 0; i < 2 * L; ++i) row[i] = (float)i * 0.25f - 7.0f;
+    for (int i = 0; i < 3 * 7 * 11 * 13; ++i) small[i] = (int64_t)((uint64_t)i * 0x9E3779B97F4A7C15ull) - 5000;
+    const int64_t s_wide[3] = {A, B, C}, s_bytes[3] = {P, Q, Q}, s_row[3] = {2, 1, L}, s_small[4] = {3, 7, 11, 13};
+    ck_assert_int_eq(snow_grid_set_array(g, "melt/wide", SNOW_DTYPE_F64, 3, s_wide, wide), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "misc/bytes", SNOW_DTYPE_U8, 3, s_bytes, bytes), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "misc/row", SNOW_DTYPE_F32, 3, s_row, row), SNOW_OK);
+    ck_assert_int_eq(snow_grid_set_array(g, "misc/small", SNOW_DTYPE_I64, 4, s_small, small), SNOW_OK);
+    free(wide);
+    free(bytes);
+    free(row);
+    free(small);
+    const int threads = omp_get_max_threads();
+    for (int t = 1; t <= 2; ++t) {
+        omp_set_num_threads(t);
+        ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
+        snow_grid *back = load_ok(path);
+        assert_same_grid(g, back);
+        snow_grid_free(back);
+    }
+    omp_set_num_threads(threads);
     snow_grid_free(g);
     unlink(path);
 }
@@ -1460,6 +1516,7 @@ Suite *make_suite(void)
     tcase_add_test(tc, round_trip_is_exact);
     tcase_add_test(tc, round_trip_without_optional_parts);
     tcase_add_test(tc, round_trip_many_chunks);
+    tcase_add_test(tc, round_trip_edge_chunks);
     tcase_add_test(tc, history_keeps_its_order);
     tcase_add_test(tc, file_layout_for_other_readers);
     tcase_add_test(tc, save_leaves_no_temporary);
