@@ -375,22 +375,35 @@ START_TEST(round_trip_without_optional_parts)
 }
 END_TEST
 
-/* Several chunks per dataset (f32 slabs larger than one chunk). */
-START_TEST(round_trip_many_chunks)
+/* A grid of random material codes and temperatures: `levels` values `step` apart, from 0 down. */
+static snow_grid *random_grid(int nx, int ny, int nz, uint64_t seed, int levels, float step)
 {
-    const char *path = SNOW_TEST_PATH("io_chunks.h5");
-    snow_grid *g = test_grid_new(300, 257, 9, 0.02);
+    snow_grid *g = test_grid_new(nx, ny, nz, 0.02);
     ck_assert_int_eq(snow_grid_add_temperature(g, 0.0f), SNOW_OK);
-    uint64_t s = 12345;
+    uint64_t s = seed;
     for (int64_t i = 0; i < snow_grid_voxel_count(g); ++i) {
         s = s * 6364136223846793005ull + 1442695040888963407ull;
         snow_grid_material(g)[i] = (uint8_t)((s >> 33) % 4);
-        snow_grid_temperature(g)[i] = (float)((s >> 40) % 1000) * -0.01f;
+        snow_grid_temperature(g)[i] = (float)((s >> 40) % (uint64_t)levels) * -step;
     }
+    return g;
+}
+
+/* Saved to `path` and loaded, g comes back the same. */
+static void assert_round_trip(const snow_grid *g, const char *path)
+{
     ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
     snow_grid *back = load_ok(path);
     assert_same_grid(g, back);
     snow_grid_free(back);
+}
+
+/* Several chunks per dataset (f32 slabs larger than one chunk). */
+START_TEST(round_trip_many_chunks)
+{
+    const char *path = SNOW_TEST_PATH("io_chunks.h5");
+    snow_grid *g = random_grid(300, 257, 9, 12345, 1000, 0.01f);
+    assert_round_trip(g, path);
     snow_grid_free(g);
     unlink(path);
 }
@@ -407,14 +420,7 @@ END_TEST
 START_TEST(round_trip_edge_chunks)
 {
     const char *path = SNOW_TEST_PATH("io_edge_chunks.h5");
-    snow_grid *g = test_grid_new(40, 30, 20, 0.02);
-    ck_assert_int_eq(snow_grid_add_temperature(g, 0.0f), SNOW_OK);
-    uint64_t s = 777;
-    for (int64_t i = 0; i < snow_grid_voxel_count(g); ++i) {
-        s = s * 6364136223846793005ull + 1442695040888963407ull;
-        snow_grid_material(g)[i] = (uint8_t)((s >> 33) % 4);
-        snow_grid_temperature(g)[i] = (float)((s >> 40) % 100000) * -1e-3f;
-    }
+    snow_grid *g = random_grid(40, 30, 20, 777, 100000, 1e-3f);
     /* f64 slabs of 200 x 700 are 1.1 MB: chunks of 1 x 187 x 700, the second axis cut at 200;
      * u8 slabs of 22.5 kB: chunks of 46, the second holding 4 of the 50; f32 rows of 1.2 MB
      * split along their last axis: chunks of 1 x 1 x 262144 */
@@ -440,10 +446,7 @@ START_TEST(round_trip_edge_chunks)
     const int threads = omp_get_max_threads();
     for (int t = 1; t <= 2; ++t) {
         omp_set_num_threads(t);
-        ck_assert_int_eq(snow_grid_save(g, path), SNOW_OK);
-        snow_grid *back = load_ok(path);
-        assert_same_grid(g, back);
-        snow_grid_free(back);
+        assert_round_trip(g, path);
     }
     omp_set_num_threads(threads);
     snow_grid_free(g);
