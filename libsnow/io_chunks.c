@@ -21,6 +21,15 @@
 
 #include "io_chunks.h"
 
+/* H5Dwrite_chunk since HDF5 1.10.3; before it the high-level library's
+ * H5DOwrite_chunk (1.8.11), the same call. */
+#if H5_VERSION_GE(1, 10, 3)
+#define WRITE_CHUNK H5Dwrite_chunk
+#else
+#include <hdf5_hl.h>
+#define WRITE_CHUNK H5DOwrite_chunk
+#endif
+
 /* POOL: what deflate asks of its allocator at compress2's settings
  * (window bits 15, memory level 8: 2^17 + 2^17 bytes and its state, zlib's
  * zconf.h), with room to spare. */
@@ -192,7 +201,7 @@ snow_status io_write_chunks(hid_t ds, int rank, const hsize_t *dims, const hsize
             chunk_start(rank, dims, chunk, first + s, start);
             if (slots[s].failed)
                 rc = snow_fail(SNOW_ERR_IO, "%s: zlib could not compress chunk %lld", what, (long long)(first + s));
-            else if (H5Dwrite_chunk(ds, H5P_DEFAULT, 0, start, (size_t)slots[s].out_size, slots[s].out) < 0)
+            else if (WRITE_CHUNK(ds, H5P_DEFAULT, 0, start, (size_t)slots[s].out_size, slots[s].out) < 0)
                 rc = snow_h5_fail(SNOW_ERR_IO, "%s: cannot write chunk %lld", what, (long long)(first + s));
         }
     }
