@@ -290,7 +290,7 @@ START_TEST(traversal_is_exact)
         double ct = 2 * v[1] - 1, st = sqrt(1 - ct * ct), phi = 2 * PI * u[0] * 7.3;
         double dir[3] = {st * cos(phi), st * sin(phi), ct};
         double dist;
-        melt_bounds b = {9, {0, 0, 9}, {0, 0, 9}, NULL, NULL, 0, 0, NULL, NULL, NULL, 0, 0, NULL, NULL};
+        melt_bounds b = {.za = 9, .lo = {0, 0, 9}, .hi = {0, 0, 9}}; /* no shortcuts */
         int64_t hit = melt_trace(g->material, 12, 10, 9, &b, o, dir, &dist);
         int64_t start = (int64_t)snow_index(g, (int)o[0], (int)o[1], (int)o[2]), ref = MELT_RAY_SKY;
         for (double t = 0; t < 40; t += 1e-4) {
@@ -313,7 +313,7 @@ START_TEST(traversal_is_exact)
     snow_melt *m = NULL;
     ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
     ck_assert(m->bounds.za < 10 && m->bounds.hi[2] > 30 && m->bounds.hi[0] - m->bounds.lo[0] < 30);
-    melt_bounds none = {40, {0, 0, 40}, {0, 0, 40}, NULL, NULL, 0, 0, NULL, NULL, NULL, 0, 0, NULL, NULL};
+    melt_bounds none = {.za = 40, .lo = {0, 0, 40}, .hi = {0, 0, 40}}; /* no shortcuts */
     /* The same bounds without the layers' rectangles: those end a rising
      * ray earlier (a shorter distance to the dome), never change a hit. */
     melt_bounds no_layers = m->bounds;
@@ -354,7 +354,7 @@ START_TEST(traversal_is_exact)
     }
     ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
     ck_assert(m->bounds.block_solid != NULL);
-    melt_bounds open = {44, {0, 0, 44}, {0, 0, 44}, NULL, NULL, 0, 0, NULL, NULL, NULL, 0, 0, NULL, NULL};
+    melt_bounds open = {.za = 44, .lo = {0, 0, 44}, .hi = {0, 0, 44}}; /* no shortcuts */
     int hits = 0;
     for (int r = 0; r < 4000; ++r) {
         double u[2], v[2];
@@ -406,7 +406,7 @@ START_TEST(resumed_traversal_is_the_traversal)
     for (int r = 0; r < RAYS; ++r)
         if (hit[r] >= 0 && g->material[hit[r]] == SNOW_SNOW) g->material[hit[r]] = SNOW_AIR;
     ck_assert_int_eq(snow_melt_create(g, &d, &m), SNOW_OK);
-    melt_bounds none = {40, {0, 0, 40}, {0, 0, 40}, NULL, NULL, 0, 0, NULL, NULL, NULL, 0, 0, NULL, NULL};
+    melt_bounds none = {.za = 40, .lo = {0, 0, 40}, .hi = {0, 0, 40}}; /* no shortcuts */
     for (int r = 0; r < RAYS; ++r) {
         if (hit[r] < 0 || g->material[hit[r]] != SNOW_AIR) continue; /* not a melted hit */
         for (int k = 0; k < 2; ++k) {
