@@ -30,6 +30,7 @@ typedef struct stack_text {
     char api[256];   /* the API call that failed (top of the stack) */
     char inner[256]; /* where the error was first detected */
     unsigned depth;
+    int out_of_memory; /* an entry says an allocation failed */
 } stack_text;
 
 static herr_t walk_error(unsigned n, const H5E_error2_t *err, void *data)
@@ -40,28 +41,35 @@ static herr_t walk_error(unsigned n, const H5E_error2_t *err, void *data)
     if (n == 0) snprintf(t->api, sizeof t->api, "%s(): %s", func, desc);
     snprintf(t->inner, sizeof t->inner, "%s", desc);
     t->depth = n + 1;
+    t->out_of_memory |= err->maj_num == H5E_RESOURCE && (err->min_num == H5E_NOSPACE || err->min_num == H5E_CANTALLOC);
     return 0;
 }
 
-void snow_h5_error_text(char *buf, size_t size)
+/* The text, and whether HDF5 failed for want of memory. */
+static int error_text(char *buf, size_t size)
 {
     stack_text t;
     memset(&t, 0, sizeof t);
-    if (size == 0) return;
+    if (size == 0) return 0;
     buf[0] = '\0';
-    if (H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, walk_error, &t) < 0 || t.depth == 0) return;
+    if (H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, walk_error, &t) < 0 || t.depth == 0) return 0;
     /* The innermost text usually says what happened ("object 'x' doesn't
      * exist", "errno = 2"); the API line says which call it was. */
     if (t.depth > 1 && t.inner[0] != '\0' && strstr(t.api, t.inner) == NULL)
         snprintf(buf, size, "%s: %s", t.api, t.inner);
     else
         snprintf(buf, size, "%s", t.api);
+    return t.out_of_memory;
 }
+
+void snow_h5_error_text(char *buf, size_t size) { (void)error_text(buf, size); }
 
 snow_status snow_h5_fail(snow_status status, const char *fmt, ...)
 {
     char what[512], detail[600];
-    snow_h5_error_text(detail, sizeof detail); /* before anything touches the stack */
+    /* A read HDF5 could not make room for is out of memory, not a bad file
+     * (a contained load's child then reports its limit, io_contain.c). */
+    if (error_text(detail, sizeof detail) && status == SNOW_ERR_FORMAT) status = SNOW_ERR_NOMEM;
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(what, sizeof what, fmt, ap);

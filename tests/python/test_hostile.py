@@ -474,6 +474,20 @@ def test_fixed_fuzz_findings_exit_3(snowtool, path):
     assert str(path) in proc.stderr
 
 
+# ---- an allocation HDF5 cannot make is the contained load's limit, not a bad file ----
+
+HDF5_OOM = Path(__file__).resolve().parents[2] / "fuzz" / "hdf5_1.10_ooms" / "H5T__conv_vlen_4g_root_attribute.h5"
+
+
+def test_hdf5_out_of_memory_is_the_limit(snowtool):
+    # HDF5 1.10.8 sizes a 4.3 GB conversion buffer from the root attribute's string descriptor;
+    # in the child that allocation fails, and the error names the child's memory limit.
+    with pytest.raises(libsnow.SnowLimitError, match=r"memory allocation failed.*limited to \d+ MiB"):
+        libsnow.Scene.load(HDF5_OOM)
+    proc = snowtool("info", HDF5_OOM)
+    assert proc.returncode == 3 and "snow_contain_def.max_bytes" in proc.stderr, (proc.returncode, proc.stderr)
+
+
 # ---- crashes inside HDF5 1.10.8 itself: contained (docs/security.md, "Contained loads") ----
 
 HDF5_CRASHES = sorted((Path(__file__).resolve().parents[2] / "fuzz" / "hdf5_1.10_crashes").iterdir())
