@@ -41,6 +41,7 @@ enum { MAX_RANK = 4, SLOTS_PER_THREAD = 2, POOL = 320 * 1024 };
  * space that a later contained load's child could fill past its
  * RLIMIT_AS budget: docs/security.md.) */
 typedef struct chunk_slot {
+    hsize_t start[MAX_RANK]; /* the chunk's first element */
     unsigned char *raw, *shuffled, *out, *pool;
     size_t pool_used;
     uLongf out_size;
@@ -185,9 +186,8 @@ snow_status io_write_chunks(hid_t ds, int rank, const hsize_t *dims, const hsize
 #pragma omp parallel for schedule(dynamic, 1) if (batch > 1)
         for (int s = 0; s < batch; ++s) {
             chunk_slot *slot = &slots[s];
-            hsize_t start[MAX_RANK];
-            chunk_start(rank, dims, chunk, first + s, start);
-            gather(rank, dims, chunk, start, elem, data, slot->raw);
+            chunk_start(rank, dims, chunk, first + s, slot->start);
+            gather(rank, dims, chunk, slot->start, elem, data, slot->raw);
             const unsigned char *in = slot->raw;
             if (slot->shuffled != NULL) {
                 shuffle(elem, count, slot->raw, slot->shuffled);
@@ -197,11 +197,9 @@ snow_status io_write_chunks(hid_t ds, int rank, const hsize_t *dims, const hsize
             slot->failed = !deflate_chunk(slot, in, (uLong)bytes, level);
         }
         for (int s = 0; rc == SNOW_OK && s < batch; ++s) {
-            hsize_t start[MAX_RANK];
-            chunk_start(rank, dims, chunk, first + s, start);
             if (slots[s].failed)
                 rc = snow_fail(SNOW_ERR_IO, "%s: zlib could not compress chunk %lld", what, (long long)(first + s));
-            else if (WRITE_CHUNK(ds, H5P_DEFAULT, 0, start, (size_t)slots[s].out_size, slots[s].out) < 0)
+            else if (WRITE_CHUNK(ds, H5P_DEFAULT, 0, slots[s].start, (size_t)slots[s].out_size, slots[s].out) < 0)
                 rc = snow_h5_fail(SNOW_ERR_IO, "%s: cannot write chunk %lld", what, (long long)(first + s));
         }
     }
